@@ -1,0 +1,478 @@
+//! Arenas: the static world a robot moves in, loaded from the JSON format
+//! documented in `assets/arenas/README.md` and validated on load.
+//!
+//! Obstacles (blue) are boxes, polygons or segments; targets (yellow) are
+//! discs or boxes; a start pose places the robot.
+
+use crate::geometry::{point_in_polygon, polygon_area2, Disc, Segment, Vec2};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// An axis-aligned rectangle given by two corners.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoxSpec {
+    pub min: [f64; 2],
+    pub max: [f64; 2],
+}
+
+/// An obstacle as written in the file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum ObstacleSpec {
+    Box(BoxSpec),
+    /// A closed polygon: at least three vertices, in either winding order.
+    Polygon(Vec<[f64; 2]>),
+    /// A thin wall from one point to another.
+    Segment([[f64; 2]; 2]),
+}
+
+/// A disc given by centre and radius.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DiscSpec {
+    pub center: [f64; 2],
+    pub radius: f64,
+}
+
+/// A target as written in the file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum TargetSpec {
+    Disc(DiscSpec),
+    Box(BoxSpec),
+}
+
+/// The robot's start pose as written in the file.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StartSpec {
+    pub x: f64,
+    pub y: f64,
+    pub heading_deg: f64,
+}
+
+/// The arena file, exactly as serialised.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArenaSpec {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    pub start: StartSpec,
+    pub obstacles: Vec<ObstacleSpec>,
+    pub targets: Vec<TargetSpec>,
+}
+
+/// What is wrong with an arena; `source` names the file (or "<memory>").
+#[derive(Debug, thiserror::Error)]
+pub enum ArenaError {
+    #[error("{source_name}: cannot read arena file: {err}")]
+    Io {
+        source_name: String,
+        err: std::io::Error,
+    },
+    #[error("{source_name}: invalid arena JSON at line {line}, column {column}: {msg}")]
+    Parse {
+        source_name: String,
+        line: usize,
+        column: usize,
+        msg: String,
+    },
+    #[error("{source_name}: field `{field}` is not a finite number")]
+    NonFinite { source_name: String, field: String },
+    #[error("{source_name}: field `{field}` is degenerate: {why}")]
+    Degenerate {
+        source_name: String,
+        field: String,
+        why: String,
+    },
+    #[error("{source_name}: field `targets` is empty: an arena needs at least one target")]
+    NoTargets { source_name: String },
+    #[error("{source_name}: field `obstacles` is empty: an arena needs walls")]
+    NoObstacles { source_name: String },
+    #[error("{source_name}: field `start` lies inside obstacle `obstacles[{index}]`")]
+    StartInsideObstacle { source_name: String, index: usize },
+    #[error(
+        "{source_name}: field `start`: a robot of radius {radius} d.u. there overlaps `{what}`"
+    )]
+    StartOverlaps {
+        source_name: String,
+        radius: f64,
+        what: String,
+    },
+}
+
+/// A target shape, ready for queries.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TargetShape {
+    Disc(Disc),
+    Rect { min: Vec2, max: Vec2 },
+}
+
+impl TargetShape {
+    /// Distance from `p` to the shape (0 inside).
+    pub fn distance_to(&self, p: Vec2) -> f64 {
+        match *self {
+            TargetShape::Disc(d) => d.distance_to(p),
+            TargetShape::Rect { min, max } => {
+                let dx = (min.x - p.x).max(0.0).max(p.x - max.x);
+                let dy = (min.y - p.y).max(0.0).max(p.y - max.y);
+                Vec2::new(dx, dy).length()
+            }
+        }
+    }
+
+    /// Distance along a ray to the shape's boundary (0 inside).
+    pub fn ray_hit(&self, origin: Vec2, dir: Vec2) -> Option<f64> {
+        match *self {
+            TargetShape::Disc(d) => d.ray_hit(origin, dir),
+            TargetShape::Rect { min, max } => {
+                if self.distance_to(origin) == 0.0 {
+                    return Some(0.0);
+                }
+                rect_edges(min, max)
+                    .iter()
+                    .filter_map(|s| s.ray_hit(origin, dir))
+                    .reduce(f64::min)
+            }
+        }
+    }
+
+    /// The shape's centre.
+    pub fn center(&self) -> Vec2 {
+        match *self {
+            TargetShape::Disc(d) => d.center,
+            TargetShape::Rect { min, max } => min.add(max).scale(0.5),
+        }
+    }
+}
+
+/// An obstacle, ready for queries: its outline and, for closed shapes, its
+/// vertices (for inside tests).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Obstacle {
+    pub edges: Vec<Segment>,
+    /// Vertices of a closed shape; empty for a lone segment.
+    pub polygon: Vec<Vec2>,
+}
+
+/// The robot's pose: position in d.u. and heading in radians from +x.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pose {
+    pub position: Vec2,
+    pub heading_rad: f64,
+}
+
+/// A validated arena.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Arena {
+    pub name: String,
+    pub description: String,
+    pub start: Pose,
+    pub obstacles: Vec<Obstacle>,
+    pub targets: Vec<TargetShape>,
+    /// All obstacle edges, flattened for ray casting.
+    pub segments: Vec<Segment>,
+    /// Bounding box of all geometry.
+    pub bounds_min: Vec2,
+    pub bounds_max: Vec2,
+    /// The file this arena came from, for messages.
+    pub source_name: String,
+}
+
+fn rect_edges(min: Vec2, max: Vec2) -> [Segment; 4] {
+    let a = min;
+    let b = Vec2::new(max.x, min.y);
+    let c = max;
+    let d = Vec2::new(min.x, max.y);
+    [
+        Segment::new(a, b),
+        Segment::new(b, c),
+        Segment::new(c, d),
+        Segment::new(d, a),
+    ]
+}
+
+struct Checker<'a> {
+    source_name: &'a str,
+}
+
+impl Checker<'_> {
+    fn point(&self, p: [f64; 2], field: impl Fn() -> String) -> Result<Vec2, ArenaError> {
+        if p[0].is_finite() && p[1].is_finite() {
+            Ok(Vec2::new(p[0], p[1]))
+        } else {
+            Err(ArenaError::NonFinite {
+                source_name: self.source_name.into(),
+                field: field(),
+            })
+        }
+    }
+
+    fn degenerate(&self, field: String, why: &str) -> ArenaError {
+        ArenaError::Degenerate {
+            source_name: self.source_name.into(),
+            field,
+            why: why.into(),
+        }
+    }
+
+    fn rect(&self, b: &BoxSpec, field: &str) -> Result<(Vec2, Vec2), ArenaError> {
+        let min = self.point(b.min, || format!("{field}.min"))?;
+        let max = self.point(b.max, || format!("{field}.max"))?;
+        if !(min.x < max.x && min.y < max.y) {
+            return Err(self.degenerate(field.into(), "`min` must be below and left of `max`"));
+        }
+        Ok((min, max))
+    }
+}
+
+impl Arena {
+    /// Reads and validates an arena file.
+    pub fn load(path: &Path) -> Result<Arena, ArenaError> {
+        let source_name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|err| ArenaError::Io {
+            source_name: source_name.clone(),
+            err,
+        })?;
+        Arena::from_json(&text, &source_name)
+    }
+
+    /// Parses and validates arena JSON; `source_name` names it in errors.
+    pub fn from_json(text: &str, source_name: &str) -> Result<Arena, ArenaError> {
+        let spec: ArenaSpec = serde_json::from_str(text).map_err(|e| ArenaError::Parse {
+            source_name: source_name.into(),
+            line: e.line(),
+            column: e.column(),
+            msg: e.to_string(),
+        })?;
+        Arena::from_spec(&spec, source_name)
+    }
+
+    /// Validates a parsed arena.
+    pub fn from_spec(spec: &ArenaSpec, source_name: &str) -> Result<Arena, ArenaError> {
+        let ck = Checker { source_name };
+        let mut obstacles = Vec::with_capacity(spec.obstacles.len());
+        for (i, o) in spec.obstacles.iter().enumerate() {
+            obstacles.push(match o {
+                ObstacleSpec::Box(b) => {
+                    let (min, max) = ck.rect(b, &format!("obstacles[{i}].box"))?;
+                    let e = rect_edges(min, max);
+                    Obstacle {
+                        polygon: e.iter().map(|s| s.a).collect(),
+                        edges: e.to_vec(),
+                    }
+                }
+                ObstacleSpec::Polygon(pts) => {
+                    let field = format!("obstacles[{i}].polygon");
+                    let mut v = Vec::with_capacity(pts.len());
+                    for (k, p) in pts.iter().enumerate() {
+                        v.push(ck.point(*p, || format!("{field}[{k}]"))?);
+                    }
+                    if v.len() < 3 {
+                        return Err(ck.degenerate(field, "a polygon needs at least 3 vertices"));
+                    }
+                    if polygon_area2(&v).abs() <= 1e-9 {
+                        return Err(ck.degenerate(field, "the polygon has no area"));
+                    }
+                    let n = v.len();
+                    let edges = (0..n).map(|k| Segment::new(v[k], v[(k + 1) % n])).collect();
+                    Obstacle { edges, polygon: v }
+                }
+                ObstacleSpec::Segment([a, b]) => {
+                    let field = format!("obstacles[{i}].segment");
+                    let a = ck.point(*a, || format!("{field}[0]"))?;
+                    let b = ck.point(*b, || format!("{field}[1]"))?;
+                    let s = Segment::new(a, b);
+                    if s.length() <= 1e-9 {
+                        return Err(ck.degenerate(field, "the segment has zero length"));
+                    }
+                    Obstacle {
+                        edges: vec![s],
+                        polygon: Vec::new(),
+                    }
+                }
+            });
+        }
+        if obstacles.is_empty() {
+            return Err(ArenaError::NoObstacles {
+                source_name: source_name.into(),
+            });
+        }
+        let mut targets = Vec::with_capacity(spec.targets.len());
+        for (i, t) in spec.targets.iter().enumerate() {
+            targets.push(match t {
+                TargetSpec::Disc(d) => {
+                    let field = format!("targets[{i}].disc");
+                    let center = ck.point(d.center, || format!("{field}.center"))?;
+                    if !d.radius.is_finite() {
+                        return Err(ArenaError::NonFinite {
+                            source_name: source_name.into(),
+                            field: format!("{field}.radius"),
+                        });
+                    }
+                    if d.radius <= 0.0 {
+                        return Err(ck.degenerate(format!("{field}.radius"), "must be positive"));
+                    }
+                    TargetShape::Disc(Disc {
+                        center,
+                        radius: d.radius,
+                    })
+                }
+                TargetSpec::Box(b) => {
+                    let (min, max) = ck.rect(b, &format!("targets[{i}].box"))?;
+                    TargetShape::Rect { min, max }
+                }
+            });
+        }
+        if targets.is_empty() {
+            return Err(ArenaError::NoTargets {
+                source_name: source_name.into(),
+            });
+        }
+        let s = spec.start;
+        for (v, f) in [
+            (s.x, "start.x"),
+            (s.y, "start.y"),
+            (s.heading_deg, "start.heading_deg"),
+        ] {
+            if !v.is_finite() {
+                return Err(ArenaError::NonFinite {
+                    source_name: source_name.into(),
+                    field: f.into(),
+                });
+            }
+        }
+        let start = Pose {
+            position: Vec2::new(s.x, s.y),
+            heading_rad: s.heading_deg.to_radians(),
+        };
+        if let Some(index) = obstacles
+            .iter()
+            .position(|o| o.polygon.len() >= 3 && point_in_polygon(start.position, &o.polygon))
+        {
+            return Err(ArenaError::StartInsideObstacle {
+                source_name: source_name.into(),
+                index,
+            });
+        }
+        let segments: Vec<Segment> = obstacles
+            .iter()
+            .flat_map(|o| o.edges.iter().copied())
+            .collect();
+        let mut lo = Vec2::new(f64::INFINITY, f64::INFINITY);
+        let mut hi = Vec2::new(f64::NEG_INFINITY, f64::NEG_INFINITY);
+        let mut grow = |p: Vec2| {
+            lo = Vec2::new(lo.x.min(p.x), lo.y.min(p.y));
+            hi = Vec2::new(hi.x.max(p.x), hi.y.max(p.y));
+        };
+        for seg in &segments {
+            grow(seg.a);
+            grow(seg.b);
+        }
+        for t in &targets {
+            match *t {
+                TargetShape::Disc(d) => {
+                    grow(d.center.sub(Vec2::new(d.radius, d.radius)));
+                    grow(d.center.add(Vec2::new(d.radius, d.radius)));
+                }
+                TargetShape::Rect { min, max } => {
+                    grow(min);
+                    grow(max);
+                }
+            }
+        }
+        grow(start.position);
+        Ok(Arena {
+            name: spec.name.clone(),
+            description: spec.description.clone(),
+            start,
+            obstacles,
+            targets,
+            segments,
+            bounds_min: lo,
+            bounds_max: hi,
+            source_name: source_name.into(),
+        })
+    }
+
+    /// Checks that a robot body of `radius` at the start pose touches nothing.
+    pub fn check_start_clearance(&self, radius: f64) -> Result<(), ArenaError> {
+        let p = self.start.position;
+        let overlap = |what: String| ArenaError::StartOverlaps {
+            source_name: self.source_name.clone(),
+            radius,
+            what,
+        };
+        for (i, o) in self.obstacles.iter().enumerate() {
+            if o.edges.iter().any(|s| s.distance_to(p) < radius) {
+                return Err(overlap(format!("obstacles[{i}]")));
+            }
+        }
+        for (i, t) in self.targets.iter().enumerate() {
+            if t.distance_to(p) <= radius {
+                return Err(overlap(format!("targets[{i}]")));
+            }
+        }
+        Ok(())
+    }
+
+    /// Smallest distance from `p` to any obstacle edge.
+    pub fn obstacle_distance(&self, p: Vec2) -> f64 {
+        self.segments
+            .iter()
+            .map(|s| s.distance_to(p))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Whether `p` lies inside a closed obstacle.
+    pub fn inside_obstacle(&self, p: Vec2) -> bool {
+        self.obstacles
+            .iter()
+            .any(|o| o.polygon.len() >= 3 && point_in_polygon(p, &o.polygon))
+    }
+
+    /// The mirror image of this arena in the vertical line `x = axis_x`
+    /// (used by the symmetry tests).
+    pub fn mirrored_x(&self, axis_x: f64) -> Arena {
+        let m = |p: Vec2| Vec2::new(2.0 * axis_x - p.x, p.y);
+        let mut a = self.clone();
+        for o in &mut a.obstacles {
+            for e in &mut o.edges {
+                *e = Segment::new(m(e.b), m(e.a));
+            }
+            for v in &mut o.polygon {
+                *v = m(*v);
+            }
+            o.polygon.reverse();
+        }
+        a.segments = a
+            .obstacles
+            .iter()
+            .flat_map(|o| o.edges.iter().copied())
+            .collect();
+        for t in &mut a.targets {
+            *t = match *t {
+                TargetShape::Disc(d) => TargetShape::Disc(Disc {
+                    center: m(d.center),
+                    radius: d.radius,
+                }),
+                TargetShape::Rect { min, max } => TargetShape::Rect {
+                    min: Vec2::new(2.0 * axis_x - max.x, min.y),
+                    max: Vec2::new(2.0 * axis_x - min.x, max.y),
+                },
+            };
+        }
+        a.start = Pose {
+            position: m(self.start.position),
+            heading_rad: std::f64::consts::PI - self.start.heading_rad,
+        };
+        a.bounds_min = Vec2::new(2.0 * axis_x - self.bounds_max.x, self.bounds_min.y);
+        a.bounds_max = Vec2::new(2.0 * axis_x - self.bounds_min.x, self.bounds_max.y);
+        a
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,191 @@
+//! Data collection: condition the two INASY teachers from naive, freeze them,
+//! then record stage 1 (EE teacher, behaviour input 0) and stage 2 (TS
+//! teacher, behaviour input 1) in one arena, as the paper's section IV does.
+
+use crate::arena::{Arena, ArenaError};
+use crate::controller::Behavior;
+use crate::dataset::{Dataset, Sample};
+use crate::robot::RobotConfig;
+use crate::teacher::{Drive, Teacher, TeacherParams};
+use crate::world::World;
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+/// How a collection runs.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CollectConfig {
+    /// Recorded steps in each stage (the paper: 22,500).
+    pub steps_per_stage: usize,
+    /// Conditioning steps for each teacher before recording.
+    pub conditioning_steps: usize,
+    pub robot: RobotConfig,
+    pub teacher: TeacherParams,
+    pub seed: u64,
+}
+
+impl Default for CollectConfig {
+    fn default() -> Self {
+        Self {
+            steps_per_stage: 22_500,
+            conditioning_steps: 30_000,
+            robot: RobotConfig::default(),
+            teacher: TeacherParams::default(),
+            seed: 1,
+        }
+    }
+}
+
+/// Captures and collisions in each block of steps (the learning curve).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Curve {
+    pub block_steps: usize,
+    pub captures: Vec<u64>,
+    pub collisions: Vec<u64>,
+}
+
+impl Curve {
+    fn new(block_steps: usize) -> Self {
+        Self {
+            block_steps,
+            ..Default::default()
+        }
+    }
+
+    fn record(&mut self, step: usize, captured: bool, collided: bool) {
+        let b = step / self.block_steps;
+        if self.captures.len() <= b {
+            self.captures.resize(b + 1, 0);
+            self.collisions.resize(b + 1, 0);
+        }
+        self.captures[b] += u64::from(captured);
+        self.collisions[b] += u64::from(collided);
+    }
+}
+
+/// Totals for one recorded stage.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct StageStats {
+    pub steps: usize,
+    pub captures: u64,
+    pub collisions: u64,
+}
+
+/// Everything a collection produces.
+#[derive(Clone, Debug)]
+pub struct Collection {
+    pub dataset: Dataset,
+    pub ee_teacher: Teacher,
+    pub ts_teacher: Teacher,
+    pub ee_curve: Curve,
+    pub ts_curve: Curve,
+    pub ee_stats: StageStats,
+    pub ts_stats: StageStats,
+}
+
+/// Seeds of the sensor-noise streams, one per phase, derived from the run seed.
+fn phase_seed(seed: u64, phase: u64) -> u64 {
+    seed.wrapping_mul(0x9e37_79b9_7f4a_7c15).wrapping_add(phase)
+}
+
+/// Conditions a naive teacher of `drive` for `steps` steps, learning on.
+pub fn condition(
+    arena: &Arc<Arena>,
+    drive: Drive,
+    cfg: &CollectConfig,
+) -> Result<(Teacher, Curve), ArenaError> {
+    let phase = match drive {
+        Drive::Explore => 1,
+        Drive::SeekTargets => 2,
+    };
+    let mut world = World::new(arena.clone(), cfg.robot, phase_seed(cfg.seed, phase))?;
+    let mut teacher = Teacher::naive(drive, cfg.teacher);
+    let mut curve = Curve::new(1000);
+    for step in 0..cfg.conditioning_steps {
+        let frame = world.sense();
+        let turn = teacher.act(&frame);
+        let out = world.step(turn);
+        teacher.observe(&out);
+        curve.record(step, out.captured, out.collided);
+    }
+    Ok((teacher.frozen(), curve))
+}
+
+/// Runs a frozen teacher for `steps` steps from the arena's start pose and
+/// records what it saw and did.
+pub fn record(
+    arena: &Arc<Arena>,
+    teacher: &mut Teacher,
+    behavior: Behavior,
+    steps: usize,
+    first_step: u64,
+    cfg: &CollectConfig,
+    out: &mut Vec<Sample>,
+) -> Result<StageStats, ArenaError> {
+    let mut world = World::new(
+        arena.clone(),
+        cfg.robot,
+        phase_seed(cfg.seed, 10 + behavior.index() as u64),
+    )?;
+    teacher.reset_state();
+    let mut stats = StageStats {
+        steps,
+        ..Default::default()
+    };
+    for k in 0..steps {
+        let pose = world.pose();
+        let frame = world.sense();
+        let turn = teacher.act(&frame);
+        let o = world.step(turn);
+        teacher.observe(&o);
+        stats.captures += u64::from(o.captured);
+        stats.collisions += u64::from(o.collided);
+        out.push(Sample {
+            step: first_step + k as u64,
+            behavior: behavior.index() as u8,
+            distance: frame.distance,
+            colour: frame.colour_codes(),
+            turn_deg: turn.clamp(-cfg.robot.max_turn_deg, cfg.robot.max_turn_deg),
+            x: pose.position.x,
+            y: pose.position.y,
+            heading_deg: pose.heading_rad.to_degrees(),
+            captured: o.captured,
+            collided: o.collided,
+        });
+    }
+    Ok(stats)
+}
+
+/// Conditioning, then the two recorded stages.
+pub fn collect(arena: &Arc<Arena>, cfg: &CollectConfig) -> Result<Collection, ArenaError> {
+    let (mut ee_teacher, ee_curve) = condition(arena, Drive::Explore, cfg)?;
+    let (mut ts_teacher, ts_curve) = condition(arena, Drive::SeekTargets, cfg)?;
+    let n = cfg.steps_per_stage;
+    let mut samples = Vec::with_capacity(2 * n);
+    let ee_stats = record(
+        arena,
+        &mut ee_teacher,
+        Behavior::Ee,
+        n,
+        0,
+        cfg,
+        &mut samples,
+    )?;
+    let ts_stats = record(
+        arena,
+        &mut ts_teacher,
+        Behavior::Ts,
+        n,
+        n as u64,
+        cfg,
+        &mut samples,
+    )?;
+    Ok(Collection {
+        dataset: Dataset { samples },
+        ee_teacher,
+        ts_teacher,
+        ee_curve,
+        ts_curve,
+        ee_stats,
+        ts_stats,
+    })
+}

@@ -1,0 +1,59 @@
+//! RECNA core: the SINAR-style robot simulator, the INASY conditioning
+//! teachers, the echo state network controller (RECNA) with its least-squares
+//! readout, and the paper's experiment protocol. No GPU, window or browser
+//! code lives here, and everything builds for `wasm32-unknown-unknown`.
+
+pub mod activation;
+pub mod arena;
+pub mod collect;
+pub mod controller;
+pub mod dataset;
+pub mod geometry;
+pub mod reservoir;
+pub mod rng;
+pub mod robot;
+pub mod teacher;
+pub mod world;
+
+pub use arena::Arena;
+pub use controller::{Behavior, Controller};
+pub use world::World;
+
+/// A 64-bit FNV-1a hasher, the project's fingerprint for reservoirs,
+/// datasets and trajectories.
+#[derive(Clone, Copy, Debug)]
+pub struct Fnv1a(u64);
+
+impl Default for Fnv1a {
+    fn default() -> Self {
+        Self(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl Fnv1a {
+    pub fn write(&mut self, bytes: &[u8]) {
+        for b in bytes {
+            self.0 ^= u64::from(*b);
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+
+    pub fn write_f32s(&mut self, xs: &[f32]) {
+        for x in xs {
+            self.write(&x.to_bits().to_le_bytes());
+        }
+    }
+
+    pub fn write_f64(&mut self, x: f64) {
+        self.write(&x.to_bits().to_le_bytes());
+    }
+
+    pub fn finish(&self) -> u64 {
+        self.0
+    }
+
+    /// The hash as 16 hex digits.
+    pub fn hex(&self) -> String {
+        format!("{:016x}", self.0)
+    }
+}

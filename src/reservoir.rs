@@ -1,0 +1,392 @@
+//! The echo state network's fixed part (the paper's eq. 3): a random
+//! recurrent matrix W scaled to a spectral radius, sparse ternary input and
+//! bias weights, and the tanh state update
+//! x(t+1) = (1 - a) x(t) + a tanh(W x(t) + W_in u(t) + b), with leak a = 1 in
+//! the paper.
+//!
+//! Generation is portable: one seeded ChaCha stream and `libm`'s Box-Muller
+//! draw the same `f64` numbers everywhere; the spectral radius comes from a
+//! real Schur decomposition (nalgebra), and the scale factor it yields is
+//! stored with a model, so a reader rebuilds the same `f32` matrices bit for
+//! bit without redoing the eigenvalue problem. The state update sums in a
+//! fixed layout of 16 lanes, whatever SIMD width the machine has, and never
+//! fuses multiply and add, so native and wasm states are identical.
+
+use crate::activation::tanh_f32;
+use crate::rng::Rng;
+use crate::Fnv1a;
+use serde::{Deserialize, Serialize};
+
+/// Number of inputs: 17 distances, 17 colours, 1 behaviour.
+pub const N_INPUTS: usize = 35;
+/// Index of the behaviour input.
+pub const BEHAVIOR_INPUT: usize = 34;
+/// Lanes of the fixed accumulator layout.
+const LANES: usize = 16;
+/// ChaCha stream the reservoir is drawn from.
+const RESERVOIR_STREAM: u64 = 0x7265_7365_7276_6f69;
+
+/// Hyper-parameters of a reservoir (checked by [`ReservoirParams::validate`]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReservoirParams {
+    /// Number of reservoir units n_r.
+    pub size: usize,
+    pub seed: u64,
+    /// Target spectral radius of W (the paper: 0.9).
+    pub spectral_radius: f64,
+    /// Magnitude of the non-zero input and bias weights (the paper: 0.2).
+    pub input_value: f64,
+    /// Probability of each sign for an input or bias weight (the paper: 0.1
+    /// for -v and 0.1 for +v, so 80 % zeros).
+    pub input_probability: f64,
+    /// Magnitude of the behaviour input's weights.
+    pub behavior_scale: f64,
+    /// Fraction of non-zero weights in the behaviour input's column (half of
+    /// each sign).
+    pub behavior_density: f64,
+    /// Leak rate a in (0, 1] (the paper: 1, no leak).
+    pub leak_rate: f64,
+}
+
+impl ReservoirParams {
+    /// The paper's setting: the behaviour column drawn like the others.
+    pub fn paper(size: usize, seed: u64) -> Self {
+        Self {
+            size,
+            seed,
+            spectral_radius: 0.9,
+            input_value: 0.2,
+            input_probability: 0.1,
+            behavior_scale: 0.2,
+            behavior_density: 0.2,
+            leak_rate: 1.0,
+        }
+    }
+
+    /// RECNA's default: the paper's, with a stronger behaviour column (see
+    /// README, "The behaviour input").
+    pub fn recna(size: usize, seed: u64) -> Self {
+        Self {
+            behavior_scale: 1.0,
+            behavior_density: 0.2,
+            ..Self::paper(size, seed)
+        }
+    }
+
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let check = |ok: bool, field: &'static str, value: f64, rule: &'static str| {
+            if ok {
+                Ok(())
+            } else {
+                Err(ParamError { field, value, rule })
+            }
+        };
+        check(
+            (1..=10_000).contains(&self.size),
+            "size",
+            self.size as f64,
+            "an integer in 1..=10000",
+        )?;
+        let sr = self.spectral_radius;
+        check(
+            sr.is_finite() && sr > 0.0,
+            "spectral_radius",
+            sr,
+            "positive and finite",
+        )?;
+        let v = self.input_value;
+        check(
+            v.is_finite() && v >= 0.0,
+            "input_value",
+            v,
+            "non-negative and finite",
+        )?;
+        let p = self.input_probability;
+        check(
+            p.is_finite() && (0.0..=0.5).contains(&p),
+            "input_probability",
+            p,
+            "in [0, 0.5]",
+        )?;
+        let bs = self.behavior_scale;
+        check(
+            bs.is_finite() && bs >= 0.0,
+            "behavior_scale",
+            bs,
+            "non-negative and finite",
+        )?;
+        let bd = self.behavior_density;
+        check(
+            bd.is_finite() && (0.0..=1.0).contains(&bd),
+            "behavior_density",
+            bd,
+            "in [0, 1]",
+        )?;
+        let a = self.leak_rate;
+        check(
+            a.is_finite() && a > 0.0 && a <= 1.0,
+            "leak_rate",
+            a,
+            "in (0, 1]",
+        )?;
+        Ok(())
+    }
+}
+
+/// A hyper-parameter outside its range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("reservoir parameter `{field}` = {value} must be {rule}")]
+pub struct ParamError {
+    pub field: &'static str,
+    pub value: f64,
+    pub rule: &'static str,
+}
+
+/// A generated reservoir.
+#[derive(Clone, Debug)]
+pub struct Reservoir {
+    pub params: ReservoirParams,
+    /// The factor W's raw N(0, 1) draw was multiplied by.
+    pub scale_factor: f64,
+    /// Row stride of the padded matrices (size rounded up to 16).
+    stride: usize,
+    /// W, row-major, `size` rows of `stride` (zero padding).
+    w: Vec<f32>,
+    /// W_in, row-major, `size` rows of `N_INPUTS`.
+    w_in: Vec<f32>,
+    bias: Vec<f32>,
+}
+
+/// Draws an input weight: -v or +v with probability `p` each, else 0.
+fn ternary(rng: &mut Rng, v: f64, p: f64) -> f64 {
+    let u = rng.uniform();
+    if u < p {
+        -v
+    } else if u < 2.0 * p {
+        v
+    } else {
+        0.0
+    }
+}
+
+/// The raw draw: W from N(0, 1) (f64, row-major), then W_in, then b.
+fn draw(params: &ReservoirParams) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let n = params.size;
+    let mut rng = Rng::stream(params.seed, RESERVOIR_STREAM);
+    let w: Vec<f64> = (0..n * n).map(|_| rng.normal()).collect();
+    let mut w_in = Vec::with_capacity(n * N_INPUTS);
+    for _ in 0..n {
+        for k in 0..N_INPUTS {
+            w_in.push(if k == BEHAVIOR_INPUT {
+                ternary(
+                    &mut rng,
+                    params.behavior_scale,
+                    params.behavior_density / 2.0,
+                )
+            } else {
+                ternary(&mut rng, params.input_value, params.input_probability)
+            });
+        }
+    }
+    let bias = (0..n)
+        .map(|_| ternary(&mut rng, params.input_value, params.input_probability))
+        .collect();
+    (w, w_in, bias)
+}
+
+/// Largest |eigenvalue| of a square row-major matrix, from its real Schur form.
+pub fn spectral_radius(w: &[f64], n: usize) -> f64 {
+    let m = nalgebra::DMatrix::from_row_slice(n, n, w);
+    let schur = nalgebra::linalg::Schur::new(m);
+    schur
+        .complex_eigenvalues()
+        .iter()
+        .map(|z| (z.re * z.re + z.im * z.im).sqrt())
+        .fold(0.0, f64::max)
+}
+
+impl Reservoir {
+    /// Draws a reservoir and scales W to the target spectral radius.
+    pub fn generate(params: ReservoirParams) -> Result<Reservoir, ParamError> {
+        params.validate()?;
+        let (w, w_in, bias) = draw(&params);
+        let rho = spectral_radius(&w, params.size);
+        if !(rho.is_finite() && rho > 0.0) {
+            return Err(ParamError {
+                field: "size",
+                value: params.size as f64,
+                rule: "large enough for a non-zero spectral radius",
+            });
+        }
+        Ok(Self::assemble(
+            params,
+            params.spectral_radius / rho,
+            w,
+            w_in,
+            bias,
+        ))
+    }
+
+    /// Rebuilds a reservoir from its parameters and a stored scale factor.
+    pub fn with_scale(params: ReservoirParams, scale_factor: f64) -> Result<Reservoir, ParamError> {
+        params.validate()?;
+        if !(scale_factor.is_finite() && scale_factor > 0.0) {
+            return Err(ParamError {
+                field: "scale_factor",
+                value: scale_factor,
+                rule: "positive and finite",
+            });
+        }
+        let (w, w_in, bias) = draw(&params);
+        Ok(Self::assemble(params, scale_factor, w, w_in, bias))
+    }
+
+    fn assemble(
+        params: ReservoirParams,
+        scale_factor: f64,
+        w: Vec<f64>,
+        w_in: Vec<f64>,
+        bias: Vec<f64>,
+    ) -> Reservoir {
+        let n = params.size;
+        let stride = n.div_ceil(LANES) * LANES;
+        let mut wp = vec![0.0f32; n * stride];
+        for i in 0..n {
+            for j in 0..n {
+                wp[i * stride + j] = (w[i * n + j] * scale_factor) as f32;
+            }
+        }
+        Reservoir {
+            params,
+            scale_factor,
+            stride,
+            w: wp,
+            w_in: w_in.iter().map(|&v| v as f32).collect(),
+            bias: bias.iter().map(|&v| v as f32).collect(),
+        }
+    }
+
+    pub fn size(&self) -> usize {
+        self.params.size
+    }
+
+    /// FNV-1a over the bits of W, W_in and b (row-major, unpadded).
+    pub fn checksum(&self) -> String {
+        let mut h = Fnv1a::default();
+        let n = self.size();
+        for i in 0..n {
+            h.write_f32s(&self.w[i * self.stride..i * self.stride + n]);
+        }
+        h.write_f32s(&self.w_in);
+        h.write_f32s(&self.bias);
+        h.hex()
+    }
+
+    /// W as rows (for export).
+    pub fn w_rows(&self) -> Vec<Vec<f32>> {
+        let n = self.size();
+        (0..n)
+            .map(|i| self.w[i * self.stride..i * self.stride + n].to_vec())
+            .collect()
+    }
+
+    /// W_in as rows of `N_INPUTS` (for export).
+    pub fn w_in_rows(&self) -> Vec<Vec<f32>> {
+        self.w_in.chunks(N_INPUTS).map(<[f32]>::to_vec).collect()
+    }
+
+    pub fn bias(&self) -> &[f32] {
+        &self.bias
+    }
+
+    /// A zero state (x(0) = 0), padded to the stride.
+    pub fn zero_state(&self) -> Vec<f32> {
+        vec![0.0; self.stride]
+    }
+
+    /// One state update in place: `x` (length `stride`, padding zero) becomes
+    /// x(t+1) for input `u`. `scratch` holds the pre-activations.
+    pub fn update(&self, x: &mut [f32], u: &[f32; N_INPUTS], scratch: &mut Vec<f32>) {
+        let n = self.size();
+        scratch.resize(n, 0.0);
+        matvec(&self.w, self.stride, n, x, scratch);
+        for (i, pre) in scratch.iter_mut().enumerate() {
+            let row = &self.w_in[i * N_INPUTS..(i + 1) * N_INPUTS];
+            let mut s = 0.0f32;
+            for (w, v) in row.iter().zip(u) {
+                s += w * v;
+            }
+            *pre += s + self.bias[i];
+        }
+        let a = self.params.leak_rate as f32;
+        if a == 1.0 {
+            for (xi, pre) in x.iter_mut().zip(scratch.iter()) {
+                *xi = tanh_f32(*pre);
+            }
+        } else {
+            for (xi, pre) in x.iter_mut().zip(scratch.iter()) {
+                *xi = (1.0 - a) * *xi + a * tanh_f32(*pre);
+            }
+        }
+    }
+}
+
+/// `out[i] = sum_j w[i, j] x[j]` over padded rows, in 16 fixed lanes.
+#[inline(always)]
+fn matvec_lanes(w: &[f32], stride: usize, n: usize, x: &[f32], out: &mut [f32]) {
+    let x = &x[..stride];
+    for (i, o) in out.iter_mut().enumerate().take(n) {
+        let row = &w[i * stride..(i + 1) * stride];
+        let mut acc = [0.0f32; LANES];
+        for (rc, xc) in row.chunks_exact(LANES).zip(x.chunks_exact(LANES)) {
+            for k in 0..LANES {
+                acc[k] += rc[k] * xc[k];
+            }
+        }
+        *o = reduce_lanes(&acc);
+    }
+}
+
+/// Pairwise sum of the 16 lanes in a fixed order.
+#[inline(always)]
+fn reduce_lanes(acc: &[f32; LANES]) -> f32 {
+    let mut a8 = [0.0f32; 8];
+    for k in 0..8 {
+        a8[k] = acc[k] + acc[k + 8];
+    }
+    let a4 = [a8[0] + a8[4], a8[1] + a8[5], a8[2] + a8[6], a8[3] + a8[7]];
+    (a4[0] + a4[2]) + (a4[1] + a4[3])
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn matvec_avx512(w: &[f32], stride: usize, n: usize, x: &[f32], out: &mut [f32]) {
+    matvec_lanes(w, stride, n, x, out);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn matvec_avx2(w: &[f32], stride: usize, n: usize, x: &[f32], out: &mut [f32]) {
+    matvec_lanes(w, stride, n, x, out);
+}
+
+/// The matrix-vector product, on the widest SIMD the CPU has; the lane
+/// layout, and so every bit of the result, is the same on all of them.
+fn matvec(w: &[f32], stride: usize, n: usize, x: &[f32], out: &mut [f32]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F, checked just above.
+            return unsafe { matvec_avx512(w, stride, n, x, out) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked just above.
+            return unsafe { matvec_avx2(w, stride, n, x, out) };
+        }
+    }
+    matvec_lanes(w, stride, n, x, out);
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,136 @@
+use super::*;
+
+#[test]
+fn spectral_radius_after_scaling_is_the_target() {
+    for (n, seed) in [(50, 1), (100, 2), (200, 3)] {
+        let r = Reservoir::generate(ReservoirParams::paper(n, seed)).unwrap();
+        let w: Vec<f64> = r.w_rows().concat().iter().map(|&v| f64::from(v)).collect();
+        let rho = spectral_radius(&w, n);
+        assert!((rho - 0.9).abs() < 1e-6, "n={n}: rho={rho}");
+    }
+}
+
+#[test]
+fn spectral_radius_of_known_matrices() {
+    // Rotation by 90 degrees scaled by 2: eigenvalues +-2i.
+    assert!((spectral_radius(&[0.0, -2.0, 2.0, 0.0], 2) - 2.0).abs() < 1e-12);
+    // Upper triangular: eigenvalues on the diagonal.
+    let m = [0.5, 3.0, 1.0, 0.0, -1.5, 2.0, 0.0, 0.0, 0.25];
+    assert!((spectral_radius(&m, 3) - 1.5).abs() < 1e-12);
+}
+
+#[test]
+fn input_weights_follow_the_ternary_distribution() {
+    let r = Reservoir::generate(ReservoirParams::paper(400, 5)).unwrap();
+    let all: Vec<f32> = r
+        .w_in_rows()
+        .concat()
+        .into_iter()
+        .chain(r.bias().iter().copied())
+        .collect();
+    let n = all.len() as f64;
+    let neg = all.iter().filter(|&&v| v == -0.2).count() as f64 / n;
+    let pos = all.iter().filter(|&&v| v == 0.2).count() as f64 / n;
+    let zero = all.iter().filter(|&&v| v == 0.0).count() as f64 / n;
+    assert_eq!(neg + pos + zero, 1.0, "only -0.2, 0 and 0.2 occur");
+    assert!(
+        (neg - 0.1).abs() < 0.01 && (pos - 0.1).abs() < 0.01,
+        "neg {neg} pos {pos}"
+    );
+}
+
+#[test]
+fn behavior_column_has_its_own_scale_and_density() {
+    let p = ReservoirParams {
+        behavior_scale: 1.0,
+        behavior_density: 1.0,
+        ..ReservoirParams::paper(300, 9)
+    };
+    let r = Reservoir::generate(p).unwrap();
+    let col: Vec<f32> = r
+        .w_in_rows()
+        .iter()
+        .map(|row| row[BEHAVIOR_INPUT])
+        .collect();
+    assert!(col.iter().all(|&v| v == 1.0 || v == -1.0));
+    let pos = col.iter().filter(|&&v| v > 0.0).count();
+    assert!((120..180).contains(&pos), "{pos} positive of 300");
+}
+
+#[test]
+fn same_seed_same_bits_and_stored_scale_rebuilds() {
+    let p = ReservoirParams::recna(120, 42);
+    let a = Reservoir::generate(p).unwrap();
+    let b = Reservoir::generate(p).unwrap();
+    assert_eq!(a.checksum(), b.checksum());
+    let c = Reservoir::with_scale(p, a.scale_factor).unwrap();
+    assert_eq!(a.checksum(), c.checksum());
+    let d = Reservoir::generate(ReservoirParams { seed: 43, ..p }).unwrap();
+    assert_ne!(a.checksum(), d.checksum());
+}
+
+#[test]
+fn state_update_is_deterministic_and_matches_a_scalar_reference() {
+    let r = Reservoir::generate(ReservoirParams::recna(37, 3)).unwrap();
+    let mut x = r.zero_state();
+    let mut scratch = Vec::new();
+    let mut reference = vec![0.0f64; 37];
+    let w = r.w_rows();
+    let w_in = r.w_in_rows();
+    for t in 0..50 {
+        let mut u = [0.0f32; N_INPUTS];
+        for (k, v) in u.iter_mut().enumerate() {
+            *v = ((t * 7 + k * 3) % 11) as f32 / 10.0;
+        }
+        r.update(&mut x, &u, &mut scratch);
+        let next: Vec<f64> = (0..37)
+            .map(|i| {
+                let s: f64 = (0..37)
+                    .map(|j| f64::from(w[i][j]) * reference[j])
+                    .sum::<f64>()
+                    + (0..N_INPUTS)
+                        .map(|k| f64::from(w_in[i][k]) * f64::from(u[k]))
+                        .sum::<f64>()
+                    + f64::from(r.bias()[i]);
+                libm::tanh(s)
+            })
+            .collect();
+        reference = next;
+        for i in 0..37 {
+            assert!((f64::from(x[i]) - reference[i]).abs() < 1e-5, "t={t} i={i}");
+        }
+    }
+    assert!(x[37..].iter().all(|&v| v == 0.0), "padding stays zero");
+}
+
+#[test]
+fn bad_parameters_are_named() {
+    let e = ReservoirParams {
+        spectral_radius: f64::NAN,
+        ..ReservoirParams::paper(10, 1)
+    }
+    .validate()
+    .unwrap_err();
+    assert_eq!(e.field, "spectral_radius");
+    let e = ReservoirParams {
+        leak_rate: 0.0,
+        ..ReservoirParams::paper(10, 1)
+    }
+    .validate()
+    .unwrap_err();
+    assert_eq!(e.field, "leak_rate");
+    let e = ReservoirParams {
+        size: 0,
+        ..ReservoirParams::paper(10, 1)
+    }
+    .validate()
+    .unwrap_err();
+    assert_eq!(e.field, "size");
+    let e = ReservoirParams {
+        input_probability: 0.7,
+        ..ReservoirParams::paper(10, 1)
+    }
+    .validate()
+    .unwrap_err();
+    assert_eq!(e.field, "input_probability");
+}

@@ -1,0 +1,126 @@
+//! The robot of the paper's Table I and its sensors: 17 distance and 17
+//! colour sensors spread over the front, from -90° (right) to +90° (left).
+
+use crate::arena::Arena;
+use crate::geometry::Vec2;
+use serde::{Deserialize, Serialize};
+
+/// Number of sensor directions (each holds a distance and a colour sensor).
+pub const N_SENSORS: usize = 17;
+
+/// Angular spacing of the sensors, degrees.
+pub const SENSOR_SPACING_DEG: f64 = 11.25;
+
+/// The bearing of sensor `i` relative to the heading, degrees; positive is to
+/// the left (counter-clockwise). Sensor 0 looks right (-90°), sensor 8 ahead,
+/// sensor 16 left (+90°).
+pub fn sensor_bearing_deg(i: usize) -> f64 {
+    -90.0 + SENSOR_SPACING_DEG * i as f64
+}
+
+/// What a ray hit, with the numeric code the colour sensor reports.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Hit {
+    /// Nothing within range: code 0.
+    Nothing,
+    /// A blue obstacle: code -1.
+    Obstacle,
+    /// A yellow target: code +1.
+    Target,
+}
+
+impl Hit {
+    /// The colour sensor's reading for this hit.
+    pub fn code(self) -> f64 {
+        match self {
+            Hit::Nothing => 0.0,
+            Hit::Obstacle => -1.0,
+            Hit::Target => 1.0,
+        }
+    }
+}
+
+/// Physical parameters of the robot (Table I), all configurable.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotConfig {
+    /// Body radius, d.u. (the paper gives none; see docs/teacher.md).
+    pub radius_du: f64,
+    /// Constant forward speed, d.u. a step (Table I: 0.28).
+    pub speed_du: f64,
+    /// Distance sensors saturate beyond this, d.u. (Table I: 300).
+    pub sensor_range_du: f64,
+    /// Standard deviation of the Gaussian noise on a distance reading, in
+    /// reading units (Table I: N(0, 0.01), a variance, so 0.1).
+    pub noise_std: f64,
+    /// Largest heading change a step, degrees (the paper: 15).
+    pub max_turn_deg: f64,
+}
+
+impl Default for RobotConfig {
+    fn default() -> Self {
+        Self {
+            radius_du: 3.0,
+            speed_du: 0.28,
+            sensor_range_du: 300.0,
+            noise_std: 0.1,
+            max_turn_deg: 15.0,
+        }
+    }
+}
+
+/// One step's readings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SensorFrame {
+    /// Distance readings in [0, 1]: 0 touching, 1 nothing within range.
+    pub distance: [f64; N_SENSORS],
+    /// What each ray hit.
+    pub hit: [Hit; N_SENSORS],
+}
+
+impl SensorFrame {
+    /// Colour readings as their numeric codes.
+    pub fn colour_codes(&self) -> [f64; N_SENSORS] {
+        self.hit.map(Hit::code)
+    }
+}
+
+/// Casts one ray from the robot centre and returns the noiseless reading and
+/// what it hit. `targets_present[k]` says whether target `k` is in the arena.
+pub fn cast(
+    arena: &Arena,
+    targets_present: &[bool],
+    origin: Vec2,
+    dir: Vec2,
+    cfg: &RobotConfig,
+) -> (f64, Hit) {
+    let mut best = f64::INFINITY;
+    let mut hit = Hit::Nothing;
+    for s in &arena.segments {
+        if let Some(t) = s.ray_hit(origin, dir) {
+            if t < best {
+                best = t;
+                hit = Hit::Obstacle;
+            }
+        }
+    }
+    for (t, _) in arena
+        .targets
+        .iter()
+        .zip(targets_present)
+        .filter(|(_, &p)| p)
+    {
+        if let Some(d) = t.ray_hit(origin, dir) {
+            if d < best {
+                best = d;
+                hit = Hit::Target;
+            }
+        }
+    }
+    let gap = best - cfg.radius_du;
+    if gap >= cfg.sensor_range_du {
+        (1.0, Hit::Nothing)
+    } else {
+        ((gap / cfg.sensor_range_du).clamp(0.0, 1.0), hit)
+    }
+}

@@ -1,0 +1,292 @@
+//! INASY teachers: reactive controllers that learn by classical conditioning
+//! (after SINAR/INASY and Verschure's Distributed Adaptive Control).
+//!
+//! The robot starts naive. Its only innate behaviour is a reflex: when the
+//! body is blocked by an obstacle it turns away from the contact at full
+//! rate. Collisions are an innate aversive signal (US-), captures an innate
+//! appetitive one (US+). Conditioned stimuli are features of the distance
+//! and colour readings; at each US moment the features in an eligibility
+//! trace (what was seen over the last few steps) are associated with that
+//! US by a saturating Hebbian rule. Aversion (turn away from the side where
+//! aversive stimuli are seen) and attraction (turn towards appetitive ones)
+//! then compete additively to set the turn. The model and its equations are
+//! in `docs/teacher.md`.
+
+use crate::robot::{sensor_bearing_deg, Hit, SensorFrame, N_SENSORS};
+use crate::world::StepOutcome;
+use serde::{Deserialize, Serialize};
+
+/// Which teacher: what a target means to it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Drive {
+    /// Environment Exploration: touching a target is aversive, like a
+    /// collision, so it learns to avoid blue and yellow alike.
+    Explore,
+    /// Target Seeking: touching a target is appetitive.
+    SeekTargets,
+}
+
+/// Number of conditioned-stimulus features per sensor.
+const FEATURES_PER_SENSOR: usize = 3;
+/// Total number of conditioned-stimulus features.
+pub const N_FEATURES: usize = FEATURES_PER_SENSOR * N_SENSORS;
+
+/// The teacher's hyper-parameters (see docs/teacher.md).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TeacherParams {
+    /// Length scale of the "near" features, in reading units (0.1 = 30 d.u.).
+    pub near_scale: f64,
+    /// Eligibility trace decay a step.
+    pub trace_decay: f64,
+    /// Decay a step of the features' running mean (the background).
+    pub baseline_decay: f64,
+    /// Learning rate of the conditioning rule.
+    pub learning_rate: f64,
+    /// Preference for straight ahead in the motor map: the valence a
+    /// direction at 90° loses against one straight ahead.
+    pub forward_bias: f64,
+    /// Turn commanded a step, as a fraction of the winning bearing.
+    pub steer_gain: f64,
+    /// The reflex turn while blocked, degrees.
+    pub reflex_turn_deg: f64,
+    /// Steps the reflex turn lasts after a blocked step.
+    pub reflex_steps: u32,
+    /// Sharpness of the motor map's competition (inverse temperature of a
+    /// soft winner-take-all over directions).
+    pub competition: f64,
+    /// Range of the innate approach reflex of the target-seeking drive, in
+    /// reading units (0.06 = 18 d.u.): a yellow reading nearer than this
+    /// turns the robot towards it.
+    pub approach_range: f64,
+}
+
+impl Default for TeacherParams {
+    fn default() -> Self {
+        Self {
+            near_scale: 0.05,
+            trace_decay: 0.9,
+            baseline_decay: 0.999,
+            learning_rate: 0.3,
+            forward_bias: 0.2,
+            steer_gain: 0.5,
+            reflex_turn_deg: 15.0,
+            reflex_steps: 4,
+            competition: 20.0,
+            approach_range: 0.06,
+        }
+    }
+}
+
+/// A conditioning teacher. Weights start at zero (naive); `learning` says
+/// whether US moments change them.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Teacher {
+    pub drive: Drive,
+    pub params: TeacherParams,
+    /// Aversive association of each feature, in [0, 1].
+    pub aversive: Vec<f64>,
+    /// Appetitive association of each feature, in [0, 1].
+    pub appetitive: Vec<f64>,
+    pub learning: bool,
+    #[serde(skip)]
+    trace: Vec<f64>,
+    /// Slow running mean of the features: the background a US is compared with.
+    #[serde(skip)]
+    baseline: Vec<f64>,
+    #[serde(skip)]
+    features: Vec<f64>,
+    #[serde(skip)]
+    last_contact_bearing_rad: Option<f64>,
+    /// Steps of reflex turning left, and its direction (+1 left, -1 right).
+    #[serde(skip)]
+    reflex: (u32, f64),
+}
+
+/// How the valence seen by one sensor spreads over the motor map, by
+/// distance in sensor steps (the last entry covers all farther ones).
+const SPREAD: [f64; 8] = [1.0, 0.95, 0.9, 0.8, 0.65, 0.5, 0.3, 0.0];
+
+impl Teacher {
+    /// A naive teacher with learning on.
+    pub fn naive(drive: Drive, params: TeacherParams) -> Teacher {
+        Teacher {
+            drive,
+            params,
+            aversive: vec![0.0; N_FEATURES],
+            appetitive: vec![0.0; N_FEATURES],
+            learning: true,
+            trace: vec![0.0; N_FEATURES],
+            baseline: vec![0.0; N_FEATURES],
+            features: vec![0.0; N_FEATURES],
+            last_contact_bearing_rad: None,
+            reflex: (0, 0.0),
+        }
+    }
+
+    /// Freezes the weights (no more learning) and clears the trace.
+    pub fn frozen(mut self) -> Teacher {
+        self.learning = false;
+        self.reset_state();
+        self
+    }
+
+    /// Forgets the short-term state (trace, reflex), keeping the weights.
+    pub fn reset_state(&mut self) {
+        self.trace = vec![0.0; N_FEATURES];
+        self.baseline = vec![0.0; N_FEATURES];
+        self.features = vec![0.0; N_FEATURES];
+        self.last_contact_bearing_rad = None;
+        self.reflex = (0, 0.0);
+    }
+
+    /// Conditioned-stimulus features of a frame: for each sensor, blue near,
+    /// yellow near (exp(-d / near_scale)) and yellow at any range (1 - d).
+    fn compute_features(&mut self, frame: &SensorFrame) {
+        for i in 0..N_SENSORS {
+            let d = frame.distance[i];
+            let near = libm::exp(-d / self.params.near_scale);
+            let (blue, yellow) = match frame.hit[i] {
+                Hit::Obstacle => (1.0, 0.0),
+                Hit::Target => (0.0, 1.0),
+                Hit::Nothing => (0.0, 0.0),
+            };
+            self.features[i] = blue * near;
+            self.features[N_SENSORS + i] = yellow * near;
+            self.features[2 * N_SENSORS + i] = yellow * (1.0 - d);
+        }
+    }
+
+    /// The turn (degrees, left positive) for this frame.
+    pub fn act(&mut self, frame: &SensorFrame) -> f64 {
+        self.compute_features(frame);
+        let decay = self.params.trace_decay;
+        let slow = self.params.baseline_decay;
+        for ((t, b), f) in self
+            .trace
+            .iter_mut()
+            .zip(&mut self.baseline)
+            .zip(&self.features)
+        {
+            *t = decay * *t + (1.0 - decay) * f;
+            *b = slow * *b + (1.0 - slow) * f;
+        }
+        if let Some(b) = self.last_contact_bearing_rad.take() {
+            // Innate reflex: turn away from the contact at full rate, for a
+            // few steps after the body is free again.
+            let away = if b > 0.0 { -1.0 } else { 1.0 };
+            self.reflex = (self.params.reflex_steps, away);
+        }
+        if self.reflex.0 > 0 {
+            self.reflex.0 -= 1;
+            return self.reflex.1 * self.params.reflex_turn_deg;
+        }
+        if self.drive == Drive::SeekTargets {
+            // Innate approach reflex: turn towards the nearest yellow reading
+            // within the proximal range.
+            let nearest = (0..N_SENSORS)
+                .filter(|&i| {
+                    frame.hit[i] == Hit::Target && frame.distance[i] < self.params.approach_range
+                })
+                .min_by(|&a, &b| frame.distance[a].total_cmp(&frame.distance[b]));
+            if let Some(i) = nearest {
+                return sensor_bearing_deg(i)
+                    .clamp(-self.params.reflex_turn_deg, self.params.reflex_turn_deg);
+            }
+        }
+        self.motor_map_turn()
+    }
+
+    /// The motor map: each sensor direction gets the net valence of what is
+    /// seen there (attraction minus aversion), spread to its neighbours and
+    /// biased to straight ahead; a winner-take-all picks the direction to
+    /// steer to, and the turn is a fixed fraction of its bearing.
+    fn motor_map_turn(&self) -> f64 {
+        // Opponent valences: each feature's net association decides whether
+        // it attracts or repels.
+        let mut attraction = [0.0; N_SENSORS];
+        let mut aversion = [0.0; N_SENSORS];
+        for (k, f) in self.features.iter().enumerate() {
+            let net = self.appetitive[k] - self.aversive[k];
+            if net > 0.0 {
+                attraction[k % N_SENSORS] += net * f;
+            } else {
+                aversion[k % N_SENSORS] -= net * f;
+            }
+        }
+        let mut map = [0.0; N_SENSORS];
+        for (j, slot) in map.iter_mut().enumerate() {
+            // An aversive stimulus blocks the directions around it (the
+            // body is wide); an attractive one draws only its own.
+            let mut block = 0.0f64;
+            let mut draw = 0.0;
+            for k in 0..N_SENSORS {
+                let w = SPREAD[j.abs_diff(k).min(SPREAD.len() - 1)];
+                block = block.max(w * aversion[k]);
+                if j == k {
+                    draw += attraction[k];
+                }
+            }
+            let b = sensor_bearing_deg(j);
+            *slot = draw - block - self.params.forward_bias * b.abs() / 90.0;
+        }
+        // Soft winner-take-all: a population vector weighted by exp(beta u).
+        let top = map.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let (mut num, mut den) = (0.0, 0.0);
+        for (j, u) in map.iter().enumerate() {
+            let w = libm::exp(self.params.competition * (u - top));
+            num += w * sensor_bearing_deg(j);
+            den += w;
+        }
+        self.params.steer_gain * num / den
+    }
+
+    /// Tells the teacher what its last command did: sets the reflex and, when
+    /// learning, conditions the features in the trace on the US.
+    pub fn observe(&mut self, outcome: &StepOutcome) {
+        if outcome.blocked {
+            self.last_contact_bearing_rad = outcome.contact_bearing_rad;
+        }
+        if !self.learning {
+            return;
+        }
+        let eta = self.params.learning_rate;
+        if outcome.collided {
+            Self::condition_aversive(&mut self.aversive, &self.trace, eta);
+        }
+        if outcome.captured {
+            match self.drive {
+                Drive::Explore => Self::condition_aversive(&mut self.aversive, &self.trace, eta),
+                Drive::SeekTargets => Self::condition_appetitive(
+                    &mut self.appetitive,
+                    &self.trace,
+                    &self.baseline,
+                    eta,
+                ),
+            }
+        }
+    }
+
+    /// Aversive (fear-like) conditioning: fast and unselective, a Hebbian
+    /// step with a soft bound, w += eta * e * (1 - w).
+    fn condition_aversive(w: &mut [f64], trace: &[f64], eta: f64) {
+        for (wk, e) in w.iter_mut().zip(trace) {
+            *wk += eta * e * (1.0 - *wk);
+        }
+    }
+
+    /// Appetitive conditioning: selective, a covariance Hebbian step with soft bounds: the features that were more
+    /// present than usual just before the US gain association, those less
+    /// present lose it; `w` stays in [0, 1].
+    fn condition_appetitive(w: &mut [f64], trace: &[f64], baseline: &[f64], eta: f64) {
+        for ((wk, e), b) in w.iter_mut().zip(trace).zip(baseline) {
+            let c = e - b;
+            *wk += if c > 0.0 {
+                eta * c * (1.0 - *wk)
+            } else {
+                eta * c * *wk
+            };
+        }
+    }
+}
