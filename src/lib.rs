@@ -9,10 +9,14 @@ pub mod collect;
 pub mod controller;
 pub mod dataset;
 pub mod geometry;
+pub mod model;
+pub mod protocol;
+pub mod recna;
 pub mod reservoir;
 pub mod rng;
 pub mod robot;
 pub mod teacher;
+pub mod training;
 pub mod world;
 
 pub use arena::Arena;

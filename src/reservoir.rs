@@ -155,6 +155,8 @@ pub struct Reservoir {
     w: Vec<f32>,
     /// W_in, row-major, `size` rows of `N_INPUTS`.
     w_in: Vec<f32>,
+    /// W_in column-major (`N_INPUTS` columns of `size`), for the update.
+    w_in_cols: Vec<f32>,
     bias: Vec<f32>,
 }
 
@@ -257,12 +259,18 @@ impl Reservoir {
                 wp[i * stride + j] = (w[i * n + j] * scale_factor) as f32;
             }
         }
+        let w_in: Vec<f32> = w_in.iter().map(|&v| v as f32).collect();
+        let w_in_cols = (0..N_INPUTS)
+            .flat_map(|k| (0..n).map(move |i| (i, k)))
+            .map(|(i, k)| w_in[i * N_INPUTS + k])
+            .collect();
         Reservoir {
             params,
             scale_factor,
             stride,
             w: wp,
-            w_in: w_in.iter().map(|&v| v as f32).collect(),
+            w_in,
+            w_in_cols,
             bias: bias.iter().map(|&v| v as f32).collect(),
         }
     }
@@ -309,16 +317,21 @@ impl Reservoir {
     /// x(t+1) for input `u`. `scratch` holds the pre-activations.
     pub fn update(&self, x: &mut [f32], u: &[f32; N_INPUTS], scratch: &mut Vec<f32>) {
         let n = self.size();
-        scratch.resize(n, 0.0);
-        matvec(&self.w, self.stride, n, x, scratch);
-        for (i, pre) in scratch.iter_mut().enumerate() {
-            let row = &self.w_in[i * N_INPUTS..(i + 1) * N_INPUTS];
-            let mut s = 0.0f32;
-            for (w, v) in row.iter().zip(u) {
-                s += w * v;
+        scratch.resize(2 * n, 0.0);
+        let (pre, inp) = scratch.split_at_mut(n);
+        matvec(&self.w, self.stride, n, x, pre);
+        // The input term, W_in u, summed over inputs in order for each unit
+        // (column by column, so that it vectorises across units).
+        inp.fill(0.0);
+        for (col, &uk) in self.w_in_cols.chunks_exact(n).zip(u) {
+            for (s, w) in inp.iter_mut().zip(col) {
+                *s += w * uk;
             }
-            *pre += s + self.bias[i];
         }
+        for ((p, s), b) in pre.iter_mut().zip(inp.iter()).zip(&self.bias) {
+            *p += *s + *b;
+        }
+        let scratch = &scratch[..n];
         let a = self.params.leak_rate as f32;
         if a == 1.0 {
             for (xi, pre) in x.iter_mut().zip(scratch.iter()) {
@@ -340,12 +353,22 @@ fn matvec_lanes(w: &[f32], stride: usize, n: usize, x: &[f32], out: &mut [f32]) 
         let row = &w[i * stride..(i + 1) * stride];
         let mut acc = [0.0f32; LANES];
         for (rc, xc) in row.chunks_exact(LANES).zip(x.chunks_exact(LANES)) {
-            for k in 0..LANES {
-                acc[k] += rc[k] * xc[k];
-            }
+            let rc: &[f32; LANES] = rc.try_into().expect("exact chunk");
+            let xc: &[f32; LANES] = xc.try_into().expect("exact chunk");
+            acc = lanes_mul_add(acc, rc, xc);
         }
         *o = reduce_lanes(&acc);
     }
+}
+
+/// acc + a * b lane by lane (two roundings, never fused).
+#[inline(always)]
+fn lanes_mul_add(acc: [f32; LANES], a: &[f32; LANES], b: &[f32; LANES]) -> [f32; LANES] {
+    let mut p = [0.0f32; LANES];
+    for k in 0..LANES {
+        p[k] = acc[k] + a[k] * b[k];
+    }
+    p
 }
 
 /// Pairwise sum of the 16 lanes in a fixed order.
@@ -359,16 +382,71 @@ fn reduce_lanes(acc: &[f32; LANES]) -> f32 {
     (a4[0] + a4[2]) + (a4[1] + a4[3])
 }
 
+/// Rows processed together, so that their independent accumulator chains
+/// overlap in the pipeline (a row's own sum order is unchanged).
+#[cfg(target_arch = "x86_64")]
+const ROW_BLOCK: usize = 4;
+
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 fn matvec_avx512(w: &[f32], stride: usize, n: usize, x: &[f32], out: &mut [f32]) {
-    matvec_lanes(w, stride, n, x, out);
+    use std::arch::x86_64::*;
+    assert!(w.len() >= n * stride && x.len() >= stride && out.len() >= n && stride % LANES == 0);
+    let mut i = 0;
+    while i < n {
+        let rows = ROW_BLOCK.min(n - i);
+        let mut lanes = [[0.0f32; LANES]; ROW_BLOCK];
+        // SAFETY: AVX-512F is enabled for this function; every load reads 16
+        // floats inside row i + r of `w` or inside `x` (stride is a multiple
+        // of 16 and the sizes are asserted above).
+        unsafe {
+            let mut acc = [_mm512_setzero_ps(); ROW_BLOCK];
+            for c in (0..stride).step_by(LANES) {
+                let v = _mm512_loadu_ps(x.as_ptr().add(c));
+                for r in 0..rows {
+                    let m = _mm512_loadu_ps(w.as_ptr().add((i + r) * stride + c));
+                    acc[r] = _mm512_add_ps(acc[r], _mm512_mul_ps(m, v));
+                }
+            }
+            for r in 0..rows {
+                _mm512_storeu_ps(lanes[r].as_mut_ptr(), acc[r]);
+            }
+        }
+        for r in 0..rows {
+            out[i + r] = reduce_lanes(&lanes[r]);
+        }
+        i += rows;
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn matvec_avx2(w: &[f32], stride: usize, n: usize, x: &[f32], out: &mut [f32]) {
-    matvec_lanes(w, stride, n, x, out);
+    use std::arch::x86_64::*;
+    assert!(w.len() >= n * stride && x.len() >= stride && out.len() >= n && stride % LANES == 0);
+    for (i, o) in out.iter_mut().enumerate().take(n) {
+        let row = &w[i * stride..(i + 1) * stride];
+        // SAFETY: AVX2 is enabled for this function; each pair of loads reads
+        // lanes 0-7 and 8-15 of a 16-float chunk inside `row` or `x`.
+        let acc = unsafe {
+            let mut lo = _mm256_setzero_ps();
+            let mut hi = _mm256_setzero_ps();
+            for c in (0..stride).step_by(LANES) {
+                let r = row.as_ptr().add(c);
+                let v = x.as_ptr().add(c);
+                lo = _mm256_add_ps(lo, _mm256_mul_ps(_mm256_loadu_ps(r), _mm256_loadu_ps(v)));
+                hi = _mm256_add_ps(
+                    hi,
+                    _mm256_mul_ps(_mm256_loadu_ps(r.add(8)), _mm256_loadu_ps(v.add(8))),
+                );
+            }
+            let mut lanes = [0.0f32; LANES];
+            _mm256_storeu_ps(lanes.as_mut_ptr(), lo);
+            _mm256_storeu_ps(lanes.as_mut_ptr().add(8), hi);
+            lanes
+        };
+        *o = reduce_lanes(&acc);
+    }
 }
 
 /// The matrix-vector product, on the widest SIMD the CPU has; the lane

@@ -1,0 +1,123 @@
+//! RECNA: the reservoir controller. The reservoir runs on the 35 inputs
+//! (17 distances, 17 colour codes, the behaviour input) and the linear
+//! readout gives the turn (eq. 4): y = W_out [x; 1], clamped to [-1, 1] and
+//! scaled by 15°.
+
+use crate::controller::{Behavior, Controller};
+use crate::reservoir::{Reservoir, N_INPUTS};
+use crate::rng::Rng;
+use crate::robot::{SensorFrame, N_SENSORS};
+use crate::training::{Readout, TURN_SCALE_DEG};
+
+/// Number of reservoir units shown in plots and trajectories (Fig. 6).
+pub const N_PROBES: usize = 6;
+
+/// A trained reservoir driving the robot.
+#[derive(Clone, Debug)]
+pub struct Recna {
+    reservoir: Reservoir,
+    readout: Vec<f32>,
+    bias: f32,
+    state: Vec<f32>,
+    scratch: Vec<f32>,
+    probes: [usize; N_PROBES],
+    last_output: f64,
+}
+
+/// The input vector for a frame and behaviour.
+pub fn input_vector(frame: &SensorFrame, behavior: Behavior) -> [f32; N_INPUTS] {
+    let mut u = [0.0f32; N_INPUTS];
+    let colour = frame.colour_codes();
+    for i in 0..N_SENSORS {
+        u[i] = frame.distance[i] as f32;
+        u[N_SENSORS + i] = colour[i] as f32;
+    }
+    u[N_INPUTS - 1] = behavior.input() as f32;
+    u
+}
+
+/// Six distinct units chosen by a seeded draw (the same for a given
+/// reservoir seed everywhere).
+pub fn probe_units(size: usize, seed: u64) -> [usize; N_PROBES] {
+    let mut rng = Rng::stream(seed, 0x7072_6f62_6573);
+    let mut chosen = [0usize; N_PROBES];
+    let mut k = 0;
+    while k < N_PROBES.min(size) {
+        let c = (rng.next_u64() % size as u64) as usize;
+        if !chosen[..k].contains(&c) {
+            chosen[k] = c;
+            k += 1;
+        }
+    }
+    chosen
+}
+
+impl Recna {
+    pub fn new(reservoir: Reservoir, readout: &Readout) -> Recna {
+        let n = reservoir.size();
+        let probes = probe_units(n, reservoir.params.seed);
+        Recna {
+            readout: readout.weights[..n].iter().map(|&w| w as f32).collect(),
+            bias: readout.weights[n] as f32,
+            state: reservoir.zero_state(),
+            scratch: Vec::new(),
+            probes,
+            reservoir,
+            last_output: 0.0,
+        }
+    }
+
+    pub fn reservoir(&self) -> &Reservoir {
+        &self.reservoir
+    }
+
+    /// Back to x(0) = 0.
+    pub fn reset(&mut self) {
+        self.state = self.reservoir.zero_state();
+        self.last_output = 0.0;
+    }
+
+    /// The reservoir state x(t) (length n_r).
+    pub fn state(&self) -> &[f32] {
+        &self.state[..self.reservoir.size()]
+    }
+
+    /// The probed units' indices.
+    pub fn probes(&self) -> [usize; N_PROBES] {
+        self.probes
+    }
+
+    /// The probed units' current values.
+    pub fn probe_values(&self) -> [f32; N_PROBES] {
+        self.probes.map(|i| self.state[i])
+    }
+
+    /// The raw readout output of the last step (before clamping).
+    pub fn last_output(&self) -> f64 {
+        self.last_output
+    }
+
+    fn step(&mut self, frame: &SensorFrame, behavior: Behavior) -> f64 {
+        let u = input_vector(frame, behavior);
+        self.reservoir
+            .update(&mut self.state, &u, &mut self.scratch);
+        let mut acc = [0.0f32; 8];
+        let n = self.reservoir.size();
+        for (w, x) in self.readout.chunks(8).zip(self.state[..n].chunks(8)) {
+            for k in 0..w.len() {
+                acc[k] += w[k] * x[k];
+            }
+        }
+        let y = ((acc[0] + acc[4]) + (acc[1] + acc[5]))
+            + ((acc[2] + acc[6]) + (acc[3] + acc[7]))
+            + self.bias;
+        self.last_output = f64::from(y);
+        f64::from(y).clamp(-1.0, 1.0) * TURN_SCALE_DEG
+    }
+}
+
+impl Controller for Recna {
+    fn act(&mut self, frame: &SensorFrame, behavior: Behavior) -> f64 {
+        self.step(frame, behavior)
+    }
+}

@@ -1,0 +1,87 @@
+//! `recna bench`: wall-clock figures for the speed targets, as a table.
+
+use anyhow::Result;
+use recna::collect::{collect, CollectConfig};
+use recna::dataset::Dataset;
+use recna::protocol::{evaluate, ProtocolConfig};
+use recna::recna::Recna;
+use recna::reservoir::{Reservoir, ReservoirParams};
+use recna::training::{train, train_reference_f64, TrainParams};
+use recna::{Arena, World};
+use std::path::Path;
+use std::sync::Arc;
+use std::time::Instant;
+
+fn best_of<T>(reps: usize, mut f: impl FnMut() -> T) -> (f64, T) {
+    let mut best = f64::INFINITY;
+    let mut last = None;
+    for _ in 0..reps {
+        let t0 = Instant::now();
+        let v = f();
+        best = best.min(t0.elapsed().as_secs_f64());
+        last = Some(v);
+    }
+    (best, last.expect("reps > 0"))
+}
+
+pub fn run(quick: bool) -> Result<()> {
+    let reps = if quick { 1 } else { 3 };
+    let arena = Arc::new(Arena::load(Path::new("assets/arenas/e1.json"))?);
+    println!("| benchmark | best of {reps} (s) | notes |");
+    println!("|---|---:|---|");
+    let cfg = CollectConfig::default();
+    let (t, c) = best_of(reps, || collect(&arena, &cfg));
+    let c = c?;
+    println!(
+        "| collect E1 (2 x 30,000 conditioning + 45,000 recorded steps) | {t:.3} | target < 2 s |"
+    );
+    let data = Dataset::from_csv(&c.dataset.to_csv(), "bench")?;
+    let sizes: &[usize] = if quick {
+        &[100, 600]
+    } else {
+        &[100, 200, 400, 600, 1000, 2000]
+    };
+    for &n in sizes {
+        let res = Reservoir::generate(ReservoirParams::recna(n, 1))?;
+        let (t, fit) = best_of(reps, || train(&res, &data, &TrainParams::default()));
+        let (_, report) = fit?;
+        let target = match n {
+            100 => "target <= 0.05 s",
+            600 => "target <= 0.5 s",
+            _ => "",
+        };
+        let mut note = format!("NMSE {:.4}; {target}", report.nmse);
+        if n <= 600 && !quick {
+            let (_, r64) = train_reference_f64(&res, &data, &TrainParams::default())?;
+            note = format!(
+                "NMSE {:.4} (f64 reference {:.4}, diff {:.1e}); {target}",
+                report.nmse,
+                r64.nmse,
+                (report.nmse - r64.nmse).abs()
+            );
+        }
+        println!("| train n_r = {n}, 45,000 samples (harvest + solve) | {t:.3} | {note} |");
+    }
+    let res = Reservoir::generate(ReservoirParams::recna(600, 1))?;
+    for frac in [4usize, 2] {
+        let part = Dataset {
+            samples: data.samples[..data.samples.len() / frac].to_vec(),
+        };
+        let (t, _) = best_of(reps, || train(&res, &part, &TrainParams::default()));
+        println!(
+            "| train n_r = 600, {} samples | {t:.3} | |",
+            part.samples.len()
+        );
+    }
+    let (readout, _) = train(&res, &data, &TrainParams::default())?;
+    let (t, _) = best_of(reps, || {
+        let mut world = World::new(arena.clone(), Default::default(), 1).expect("arena checked");
+        let mut recna = Recna::new(res.clone(), &readout);
+        evaluate(&mut world, &mut recna, &ProtocolConfig::default(), 1)
+    });
+    println!("| eval n_r = 600, 20,000 closed-loop steps | {t:.3} | target <= 0.5 s |");
+    let t0 = Instant::now();
+    let _ = Reservoir::generate(ReservoirParams::recna(600, 1))?;
+    println!("| generate n_r = 600 (draw + Schur spectral radius) | {:.3} | once per model, not training |", t0.elapsed().as_secs_f64());
+    Ok(())
+}

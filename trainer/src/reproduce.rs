@@ -1,0 +1,333 @@
+//! `recna reproduce`: the paper's Table III (five runs for each of 100, 200,
+//! 400 and 600 units, trained on E1 data and evaluated in E1), the 600-unit
+//! models in E2 and E3 for generalization, and the paper's behaviour-column
+//! setting beside RECNA's. Runs are spread over threads; every run's seeds
+//! depend only on its place in the table, so results do not depend on the
+//! thread count (training times do).
+
+use crate::commands::{load_arena, train_model, ReservoirArgs};
+use anyhow::{Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use recna::collect::{collect, CollectConfig};
+use recna::dataset::Dataset;
+use recna::model::{write_atomic, Model};
+use recna::protocol::{evaluate, trajectory_csv, ProtocolConfig, RunSummary};
+use recna::recna::Recna;
+use recna::World;
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+#[derive(clap::Args, Clone, Debug)]
+pub struct ReproduceArgs {
+    /// Reservoir sizes (comma separated).
+    #[arg(long, value_delimiter = ',', default_value = "100,200,400,600")]
+    pub sizes: Vec<usize>,
+    /// Runs (reservoir seeds 1..=runs) per size.
+    #[arg(long, default_value_t = 5)]
+    pub runs: usize,
+    /// Seed of the teacher data collection.
+    #[arg(long, default_value_t = 1)]
+    pub data_seed: u64,
+    /// Recorded steps per stage.
+    #[arg(long, default_value_t = 22_500)]
+    pub stage_steps: usize,
+    /// Conditioning steps per teacher.
+    #[arg(long, default_value_t = 30_000)]
+    pub conditioning_steps: usize,
+    /// Steps of each evaluation run.
+    #[arg(long, default_value_t = 20_000)]
+    pub eval_steps: usize,
+    #[arg(long, default_value = "assets/arenas/e1.json")]
+    pub train_arena: PathBuf,
+    /// Arenas for the generalization runs of the largest size.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "assets/arenas/e2.json,assets/arenas/e3.json"
+    )]
+    pub general_arenas: Vec<PathBuf>,
+    /// Skip the rows with the paper's behaviour column.
+    #[arg(long)]
+    pub no_paper_rows: bool,
+    #[command(flatten)]
+    pub reservoir: ReservoirArgs,
+}
+
+/// One evaluated run.
+#[derive(Clone, Debug, Serialize)]
+struct RunRecord {
+    setting: String,
+    size: usize,
+    reservoir_seed: u64,
+    arena: String,
+    nmse: f64,
+    train_seconds: f64,
+    summary: RunSummary,
+}
+
+/// One table row.
+#[derive(Clone, Debug, Serialize)]
+struct Row {
+    setting: String,
+    arena: String,
+    size: usize,
+    runs: usize,
+    nmse: f64,
+    train_seconds: f64,
+    captures: f64,
+    collisions: f64,
+    correct_percent: f64,
+}
+
+struct Job {
+    setting: &'static str,
+    size: usize,
+    seed: u64,
+    paper: bool,
+}
+
+pub fn run(out: &Path, a: &ReproduceArgs) -> Result<()> {
+    anyhow::ensure!(
+        a.runs > 0 && !a.sizes.is_empty(),
+        "--runs and --sizes must not be empty"
+    );
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let train_arena = load_arena(&a.train_arena)?;
+    let general: Vec<_> = a
+        .general_arenas
+        .iter()
+        .map(|p| load_arena(p))
+        .collect::<Result<_>>()?;
+    let cfg = CollectConfig {
+        steps_per_stage: a.stage_steps,
+        conditioning_steps: a.conditioning_steps,
+        seed: a.data_seed,
+        ..Default::default()
+    };
+    println!(
+        "collecting teacher data in {} (seed {})",
+        train_arena.name, a.data_seed
+    );
+    let c = collect(&train_arena, &cfg)?;
+    let csv = c.dataset.to_csv();
+    // Train on exactly what a CSV round trip gives, as `recna train` would.
+    let data = Dataset::from_csv(&csv, "teacher data")?;
+    write_atomic(&out.join("data.csv"), csv.as_bytes())?;
+    let curves = serde_json::json!({ "ee": c.ee_curve, "ts": c.ts_curve, "ee_stage": c.ee_stats, "ts_stage": c.ts_stats });
+    write_atomic(
+        &out.join("teacher_curves.json"),
+        serde_json::to_string_pretty(&curves)?.as_bytes(),
+    )?;
+    println!(
+        "  EE stage: {} captures, {} collisions; TS stage: {} captures, {} collisions",
+        c.ee_stats.captures, c.ee_stats.collisions, c.ts_stats.captures, c.ts_stats.collisions
+    );
+
+    let largest = *a.sizes.iter().max().expect("non-empty");
+    let mut jobs: Vec<Job> = Vec::new();
+    for &size in &a.sizes {
+        for k in 1..=a.runs as u64 {
+            jobs.push(Job {
+                setting: "recna",
+                size,
+                seed: k,
+                paper: false,
+            });
+        }
+    }
+    if !a.no_paper_rows {
+        for k in 1..=a.runs as u64 {
+            jobs.push(Job {
+                setting: "paper",
+                size: largest,
+                seed: k,
+                paper: true,
+            });
+        }
+    }
+    let evals_per_job = |j: &Job| {
+        if j.size == largest {
+            1 + general.len()
+        } else {
+            1
+        }
+    };
+    let total: usize = jobs.iter().map(evals_per_job).sum();
+    let bar = ProgressBar::new(total as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} runs  {elapsed} {msg}")
+            .expect("template"),
+    );
+    let protocol = ProtocolConfig {
+        steps: a.eval_steps,
+        ..Default::default()
+    };
+    let results: Vec<Result<Vec<(RunRecord, Option<String>)>>> = jobs
+        .par_iter()
+        .map(|job| {
+            let mut args = a.reservoir.clone();
+            args.paper_behavior_column = job.paper;
+            let model = train_model(
+                &data,
+                &train_arena.name,
+                args.params(job.size, job.seed),
+                &args.train_params(),
+            )?;
+            let mut arenas = vec![train_arena.clone()];
+            if job.size == largest {
+                arenas.extend(general.iter().cloned());
+            }
+            let mut records = Vec::new();
+            for arena in arenas {
+                let mut world = World::new(arena.clone(), Default::default(), job.seed)?;
+                let mut recna = Recna::new(model.reservoir.clone(), &model.readout);
+                let run = evaluate(&mut world, &mut recna, &protocol, job.seed);
+                let keep = (job.seed == 1).then(|| trajectory_csv(&run.trajectory));
+                records.push((
+                    RunRecord {
+                        setting: job.setting.into(),
+                        size: job.size,
+                        reservoir_seed: job.seed,
+                        arena: arena.name.clone(),
+                        nmse: model.file.training.nmse,
+                        train_seconds: model.file.training.seconds,
+                        summary: run.summary,
+                    },
+                    keep,
+                ));
+                bar.inc(1);
+            }
+            if job.seed == 1 && !job.paper {
+                save_model(out, &model, job.size)?;
+            }
+            Ok(records)
+        })
+        .collect();
+    bar.finish_with_message("done");
+    let mut records = Vec::new();
+    for r in results {
+        for (rec, traj) in r? {
+            if let Some(t) = traj {
+                let name = format!(
+                    "trajectory-{}-{}-{}.csv",
+                    rec.setting,
+                    rec.size,
+                    rec.arena.to_lowercase()
+                );
+                write_atomic(&out.join(name), t.as_bytes())?;
+            }
+            records.push(rec);
+        }
+    }
+    let rows = table(&records);
+    let md = markdown(&rows, &c.ee_stats, &c.ts_stats);
+    println!("\n{md}");
+    write_atomic(&out.join("table.md"), md.as_bytes())?;
+    write_atomic(&out.join("table.csv"), csv_table(&rows).as_bytes())?;
+    write_atomic(
+        &out.join("table.json"),
+        serde_json::to_string_pretty(&serde_json::json!({ "rows": rows, "runs": records }))?
+            .as_bytes(),
+    )?;
+    println!("wrote {}/table.md, table.csv, table.json", out.display());
+    Ok(())
+}
+
+fn save_model(out: &Path, model: &Model, size: usize) -> Result<()> {
+    model.save(&out.join(format!("model-{size}.json")))?;
+    Ok(())
+}
+
+fn table(records: &[RunRecord]) -> Vec<Row> {
+    let mut keys: Vec<(String, String, usize)> = Vec::new();
+    for r in records {
+        let k = (r.setting.clone(), r.arena.clone(), r.size);
+        if !keys.contains(&k) {
+            keys.push(k);
+        }
+    }
+    keys.sort_by(|a, b| (&a.0 != "recna", &a.1, a.2).cmp(&(&b.0 != "recna", &b.1, b.2)));
+    keys.into_iter()
+        .map(|(setting, arena, size)| {
+            let rs: Vec<&RunRecord> = records
+                .iter()
+                .filter(|r| r.setting == setting && r.arena == arena && r.size == size)
+                .collect();
+            let n = rs.len() as f64;
+            let mean = |f: &dyn Fn(&RunRecord) -> f64| rs.iter().map(|r| f(r)).sum::<f64>() / n;
+            Row {
+                setting,
+                arena,
+                size,
+                runs: rs.len(),
+                nmse: mean(&|r| r.nmse),
+                train_seconds: mean(&|r| r.train_seconds),
+                captures: mean(&|r| r.summary.captures as f64),
+                collisions: mean(&|r| r.summary.collisions as f64),
+                correct_percent: 100.0 * mean(&|r| f64::from(u8::from(r.summary.correct))),
+            }
+        })
+        .collect()
+}
+
+fn markdown(
+    rows: &[Row],
+    ee: &recna::collect::StageStats,
+    ts: &recna::collect::StageStats,
+) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "| Setting | Arena | No. neurons (n_r) | Training NMSE | Training time (s) | No. target captures | No. collisions | Correct behavior |");
+    let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---:|---:|");
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {:.3} | {:.3} | {:.1} | {:.1} | {:.0} % |",
+            if r.setting == "paper" {
+                "paper's behaviour column"
+            } else {
+                "RECNA default"
+            },
+            r.arena,
+            r.size,
+            r.nmse,
+            r.train_seconds,
+            r.captures,
+            r.collisions,
+            r.correct_percent
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nMeans over {} runs a row (20,000-step protocol runs unless changed). Teacher data: EE stage {} captures, {} collisions; TS stage {} captures, {} collisions.",
+        rows.first().map_or(0, |r| r.runs),
+        ee.captures,
+        ee.collisions,
+        ts.captures,
+        ts.collisions
+    );
+    s
+}
+
+fn csv_table(rows: &[Row]) -> String {
+    let mut s = String::from(
+        "setting,arena,n_r,runs,nmse,train_seconds,captures,collisions,correct_percent\n",
+    );
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{:.6},{:.6},{:.3},{:.3},{:.1}",
+            r.setting,
+            r.arena,
+            r.size,
+            r.runs,
+            r.nmse,
+            r.train_seconds,
+            r.captures,
+            r.collisions,
+            r.correct_percent
+        );
+    }
+    s
+}
