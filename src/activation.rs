@@ -11,29 +11,37 @@
 //! below, is 4.4e-7 (about 7 `f32` ulps at 1, reached where the
 //! input is clamped); near 0 the error is far smaller.
 
+// Eigen's constants as published; the compiler rounds each to the nearest f32.
+#[allow(clippy::excessive_precision)]
 const CLAMP: f32 = 7.905_311;
+#[allow(clippy::excessive_precision)]
 const A1: f32 = 4.893_524_6e-3;
+#[allow(clippy::excessive_precision)]
 const A3: f32 = 6.372_619_3e-4;
+#[allow(clippy::excessive_precision)]
 const A5: f32 = 1.485_722_4e-5;
+#[allow(clippy::excessive_precision)]
 const A7: f32 = 5.122_297e-8;
+#[allow(clippy::excessive_precision)]
 const A9: f32 = -8.604_671_5e-11;
+#[allow(clippy::excessive_precision)]
 const A11: f32 = 2.000_188e-13;
+#[allow(clippy::excessive_precision)]
 const A13: f32 = -2.760_768_5e-16;
+#[allow(clippy::excessive_precision)]
 const B0: f32 = 4.893_525_2e-3;
+#[allow(clippy::excessive_precision)]
 const B2: f32 = 2.268_434_6e-3;
+#[allow(clippy::excessive_precision)]
 const B4: f32 = 1.185_347e-4;
+#[allow(clippy::excessive_precision)]
 const B6: f32 = 1.198_258_4e-6;
 
 /// tanh(x) to within 5e-7, identical on every platform.
 #[inline(always)]
+#[allow(clippy::excessive_precision)]
 pub fn tanh_f32(x: f32) -> f32 {
-    let x = if x > CLAMP {
-        CLAMP
-    } else if x < -CLAMP {
-        -CLAMP
-    } else {
-        x
-    };
+    let x = x.clamp(-CLAMP, CLAMP);
     let x2 = x * x;
     let mut p = A13;
     p = p * x2 + A11;

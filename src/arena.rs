@@ -143,7 +143,7 @@ impl TargetShape {
     pub fn center(&self) -> Vec2 {
         match *self {
             TargetShape::Disc(d) => d.center,
-            TargetShape::Rect { min, max } => min.add(max).scale(0.5),
+            TargetShape::Rect { min, max } => min.plus(max).scale(0.5),
         }
     }
 }
@@ -241,12 +241,13 @@ impl Arena {
 
     /// Parses and validates arena JSON; `source_name` names it in errors.
     pub fn from_json(text: &str, source_name: &str) -> Result<Arena, ArenaError> {
-        let spec: ArenaSpec = serde_json::from_str(text).map_err(|e| ArenaError::Parse {
-            source_name: source_name.into(),
-            line: e.line(),
-            column: e.column(),
-            msg: e.to_string(),
-        })?;
+        let spec: ArenaSpec =
+            crate::parse_json(text).map_err(|(line, column, msg)| ArenaError::Parse {
+                source_name: source_name.into(),
+                line,
+                column,
+                msg,
+            })?;
         Arena::from_spec(&spec, source_name)
     }
 
@@ -374,8 +375,8 @@ impl Arena {
         for t in &targets {
             match *t {
                 TargetShape::Disc(d) => {
-                    grow(d.center.sub(Vec2::new(d.radius, d.radius)));
-                    grow(d.center.add(Vec2::new(d.radius, d.radius)));
+                    grow(d.center.minus(Vec2::new(d.radius, d.radius)));
+                    grow(d.center.plus(Vec2::new(d.radius, d.radius)));
                 }
                 TargetShape::Rect { min, max } => {
                     grow(min);

@@ -189,3 +189,6 @@ pub fn collect(arena: &Arc<Arena>, cfg: &CollectConfig) -> Result<Collection, Ar
         ts_stats,
     })
 }
+
+#[cfg(test)]
+mod tests;

@@ -22,11 +22,11 @@ impl Vec2 {
         Self::new(libm::cos(angle_rad), libm::sin(angle_rad))
     }
 
-    pub fn add(self, o: Vec2) -> Vec2 {
+    pub fn plus(self, o: Vec2) -> Vec2 {
         Vec2::new(self.x + o.x, self.y + o.y)
     }
 
-    pub fn sub(self, o: Vec2) -> Vec2 {
+    pub fn minus(self, o: Vec2) -> Vec2 {
         Vec2::new(self.x - o.x, self.y - o.y)
     }
 
@@ -65,38 +65,38 @@ impl Segment {
     }
 
     pub fn length(&self) -> f64 {
-        self.b.sub(self.a).length()
+        self.b.minus(self.a).length()
     }
 
     /// The point of the segment nearest to `p`.
     pub fn closest_point(&self, p: Vec2) -> Vec2 {
-        let ab = self.b.sub(self.a);
+        let ab = self.b.minus(self.a);
         let len2 = ab.dot(ab);
         if len2 == 0.0 {
             return self.a;
         }
-        let t = (p.sub(self.a).dot(ab) / len2).clamp(0.0, 1.0);
-        self.a.add(ab.scale(t))
+        let t = (p.minus(self.a).dot(ab) / len2).clamp(0.0, 1.0);
+        self.a.plus(ab.scale(t))
     }
 
     /// Euclidean distance from `p` to the segment.
     pub fn distance_to(&self, p: Vec2) -> f64 {
-        self.closest_point(p).sub(p).length()
+        self.closest_point(p).minus(p).length()
     }
 
     /// Distance along the ray `origin + t * dir` (`dir` a unit vector) to the
     /// segment, if the ray meets it at some `t >= 0`.
     pub fn ray_hit(&self, origin: Vec2, dir: Vec2) -> Option<f64> {
-        let e = self.b.sub(self.a);
+        let e = self.b.minus(self.a);
         let denom = dir.cross(e);
-        let w = self.a.sub(origin);
+        let w = self.a.minus(origin);
         if denom == 0.0 {
             // Parallel: a collinear segment is hit at its nearer end.
             if w.cross(dir) != 0.0 {
                 return None;
             }
             let ta = w.dot(dir);
-            let tb = self.b.sub(origin).dot(dir);
+            let tb = self.b.minus(origin).dot(dir);
             let t = match (ta >= 0.0, tb >= 0.0) {
                 (true, true) => ta.min(tb),
                 (false, false) => return None,
@@ -124,13 +124,13 @@ pub struct Disc {
 impl Disc {
     /// Distance from `p` to the disc (0 inside it).
     pub fn distance_to(&self, p: Vec2) -> f64 {
-        (p.sub(self.center).length() - self.radius).max(0.0)
+        (p.minus(self.center).length() - self.radius).max(0.0)
     }
 
     /// Distance along the ray `origin + t * dir` (`dir` a unit vector) to the
     /// disc's boundary; 0 when the origin is inside.
     pub fn ray_hit(&self, origin: Vec2, dir: Vec2) -> Option<f64> {
-        let oc = origin.sub(self.center);
+        let oc = origin.minus(self.center);
         let b = oc.dot(dir);
         let c = oc.dot(oc) - self.radius * self.radius;
         if c <= 0.0 {

@@ -157,12 +157,13 @@ impl Model {
 
     /// Parses and validates model JSON; `file` names it in errors.
     pub fn from_json(text: &str, file: &str) -> Result<Model, ModelError> {
-        let mf: ModelFile = serde_json::from_str(text).map_err(|e| ModelError::Parse {
-            file: file.into(),
-            line: e.line(),
-            column: e.column(),
-            msg: e.to_string(),
-        })?;
+        let mf: ModelFile =
+            crate::parse_json(text).map_err(|(line, column, msg)| ModelError::Parse {
+                file: file.into(),
+                line,
+                column,
+                msg,
+            })?;
         let field = |field: &str, why: String| ModelError::Field {
             file: file.into(),
             field: field.into(),

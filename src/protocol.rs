@@ -42,7 +42,7 @@ impl Default for ProtocolConfig {
 impl ProtocolConfig {
     /// The behaviour selected at step `t`.
     pub fn behavior_at(&self, t: usize) -> Behavior {
-        if (t / self.switch_every.max(1)) % 2 == 0 {
+        if (t / self.switch_every.max(1)).is_multiple_of(2) {
             self.first
         } else {
             self.first.other()
@@ -254,3 +254,6 @@ pub fn trajectory_csv(rows: &[TrajectoryRow]) -> String {
     }
     out
 }
+
+#[cfg(test)]
+mod tests;

@@ -389,9 +389,15 @@ const ROW_BLOCK: usize = 4;
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
+#[allow(clippy::needless_range_loop)]
 fn matvec_avx512(w: &[f32], stride: usize, n: usize, x: &[f32], out: &mut [f32]) {
     use std::arch::x86_64::*;
-    assert!(w.len() >= n * stride && x.len() >= stride && out.len() >= n && stride % LANES == 0);
+    assert!(
+        w.len() >= n * stride
+            && x.len() >= stride
+            && out.len() >= n
+            && stride.is_multiple_of(LANES)
+    );
     let mut i = 0;
     while i < n {
         let rows = ROW_BLOCK.min(n - i);
@@ -423,7 +429,12 @@ fn matvec_avx512(w: &[f32], stride: usize, n: usize, x: &[f32], out: &mut [f32])
 #[target_feature(enable = "avx2")]
 fn matvec_avx2(w: &[f32], stride: usize, n: usize, x: &[f32], out: &mut [f32]) {
     use std::arch::x86_64::*;
-    assert!(w.len() >= n * stride && x.len() >= stride && out.len() >= n && stride % LANES == 0);
+    assert!(
+        w.len() >= n * stride
+            && x.len() >= stride
+            && out.len() >= n
+            && stride.is_multiple_of(LANES)
+    );
     for (i, o) in out.iter_mut().enumerate().take(n) {
         let row = &w[i * stride..(i + 1) * stride];
         // SAFETY: AVX2 is enabled for this function; each pair of loads reads

@@ -109,7 +109,8 @@ impl World {
         self.collisions
     }
 
-    /// Whether the robot touched an obstacle on its last step.
+    /// Whether the robot is in contact: blocked on some step and not yet
+    /// more than one step's length clear of every obstacle since.
     pub fn in_contact(&self) -> bool {
         self.in_contact
     }
@@ -159,7 +160,7 @@ impl World {
         let ahead = self
             .pose
             .position
-            .add(Vec2::from_angle(self.pose.heading_rad).scale(self.config.speed_du));
+            .plus(Vec2::from_angle(self.pose.heading_rad).scale(self.config.speed_du));
         let mut out = StepOutcome::default();
         if self.clearance(ahead) < self.config.radius_du {
             out.blocked = true;
@@ -171,7 +172,10 @@ impl World {
             self.in_contact = true;
         } else {
             self.pose.position = ahead;
-            self.in_contact = false;
+            // A contact lasts until the body is more than one step clear, so
+            // grazing along a wall is one collision, not one per step.
+            self.in_contact = self.in_contact
+                && self.clearance(ahead) < self.config.radius_du + self.config.speed_du;
         }
         self.steps += 1;
         self.check_capture(&mut out);
@@ -192,7 +196,7 @@ impl World {
         let mut best = (f64::INFINITY, p);
         for s in &self.arena.segments {
             let c = s.closest_point(p);
-            let d = c.sub(p).length();
+            let d = c.minus(p).length();
             if d < best.0 {
                 best = (d, c);
             }
@@ -201,7 +205,7 @@ impl World {
     }
 
     fn bearing_to(&self, p: Vec2) -> f64 {
-        let v = p.sub(self.pose.position);
+        let v = p.minus(self.pose.position);
         wrap_angle(libm::atan2(v.y, v.x) - self.pose.heading_rad)
     }
 

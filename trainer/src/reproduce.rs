@@ -81,6 +81,9 @@ struct Row {
     correct_percent: f64,
 }
 
+/// A job's evaluated runs, each with its trajectory CSV when it is kept.
+type JobOutput = Vec<(RunRecord, Option<String>)>;
+
 struct Job {
     setting: &'static str,
     size: usize,
@@ -164,7 +167,7 @@ pub fn run(out: &Path, a: &ReproduceArgs) -> Result<()> {
         steps: a.eval_steps,
         ..Default::default()
     };
-    let results: Vec<Result<Vec<(RunRecord, Option<String>)>>> = jobs
+    let results: Vec<Result<JobOutput>> = jobs
         .par_iter()
         .map(|job| {
             let mut args = a.reservoir.clone();

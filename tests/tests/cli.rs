@@ -1,0 +1,141 @@
+//! The `recna` command end to end: collect, train, eval, export, reproduce.
+
+mod common;
+use common::{recna, scratch, text};
+
+#[test]
+fn collect_train_eval_export_end_to_end() {
+    let d = scratch("e2e");
+    let data = d.join("data.csv");
+    let ds = data.to_str().unwrap();
+    let o = recna(&[
+        "collect",
+        "--arena",
+        "assets/arenas/e1.json",
+        "--seed",
+        "3",
+        "--steps",
+        "2000",
+        "--conditioning-steps",
+        "5000",
+        "--out",
+        ds,
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("stage 1 (EE"), "{}", text(&o));
+    let csv = std::fs::read_to_string(&data).unwrap();
+    assert!(csv.starts_with("step,behavior,d0,"));
+    assert_eq!(csv.lines().count(), 1 + 4000);
+
+    // Same seed, same bytes.
+    let again = d.join("again.csv");
+    let o = recna(&[
+        "collect",
+        "--arena",
+        "assets/arenas/e1.json",
+        "--seed",
+        "3",
+        "--steps",
+        "2000",
+        "--conditioning-steps",
+        "5000",
+        "--out",
+        again.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    assert_eq!(
+        std::fs::read(&data).unwrap(),
+        std::fs::read(&again).unwrap()
+    );
+
+    let model = d.join("model.json");
+    let ms = model.to_str().unwrap();
+    let o = recna(&[
+        "train",
+        "--data",
+        ds,
+        "--reservoir",
+        "50",
+        "--seed",
+        "2",
+        "--out",
+        ms,
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+    assert_eq!(m["format"], "recna-model");
+    assert_eq!(m["readout"][0].as_array().unwrap().len(), 51);
+    assert_eq!(m["training"]["samples"], 4000);
+
+    let run = d.join("run");
+    let o = recna(&[
+        "eval",
+        "--model",
+        ms,
+        "--arena",
+        "assets/arenas/e1.json",
+        "--steps",
+        "2400",
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    // --steps 2400 with the default switch every 5,000 steps is a single EE phase.
+    assert_eq!(s["phases"].as_array().unwrap().len(), 1);
+    assert_eq!(s["trajectory_hash"].as_str().unwrap().len(), 16);
+    let traj = std::fs::read_to_string(run.join("trajectory.csv")).unwrap();
+    assert!(traj.starts_with("step,x,y,heading,behavior,turn,captured,collided,held,s0,"));
+    assert_eq!(traj.lines().count(), 2401);
+
+    let full = d.join("full.json");
+    let o = recna(&[
+        "export-reservoir",
+        "--model",
+        ms,
+        "--out",
+        full.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let f: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&full).unwrap()).unwrap();
+    assert_eq!(f["w"].as_array().unwrap().len(), 50);
+    assert_eq!(f["w"][0].as_array().unwrap().len(), 50);
+    assert_eq!(f["w_in"][0].as_array().unwrap().len(), 35);
+    assert_eq!(f["bias"].as_array().unwrap().len(), 50);
+    assert_eq!(f["readout"][0].as_array().unwrap().len(), 51);
+}
+
+#[test]
+fn small_reproduce_end_to_end() {
+    let d = scratch("reproduce");
+    let o = recna(&[
+        "reproduce",
+        "--out",
+        d.to_str().unwrap(),
+        "--sizes",
+        "20,40",
+        "--runs",
+        "2",
+        "--stage-steps",
+        "1500",
+        "--conditioning-steps",
+        "3000",
+        "--eval-steps",
+        "1200",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let md = std::fs::read_to_string(d.join("table.md")).unwrap();
+    assert!(md.contains("| RECNA default | E1 | 20 |"), "{md}");
+    assert!(md.contains("| RECNA default | E2 | 40 |"), "{md}");
+    assert!(md.contains("paper's behaviour column"), "{md}");
+    let csv = std::fs::read_to_string(d.join("table.csv")).unwrap();
+    assert!(csv.starts_with("setting,arena,n_r,runs,nmse"));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("table.json")).unwrap()).unwrap();
+    // 2 sizes x 2 runs in E1, the largest also in E2 and E3, and the paper's rows.
+    assert_eq!(json["runs"].as_array().unwrap().len(), 2 + 2 * 3 + 2 * 3);
+    assert!(d.join("model-40.json").exists());
+}
