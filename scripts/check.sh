@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# Everything CI checks, in order: formatting, clippy (warnings denied), the
+# core's wasm32 build, and all tests (unit tests beside the code, system tests
+# in tests/). Installs what it needs first. Run from anywhere.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+# Toolchain pieces: rustfmt, clippy and the wasm32 target.
+rustup component add rustfmt clippy >/dev/null 2>&1 || true
+rustup target list --installed | grep -qx wasm32-unknown-unknown || rustup target add wasm32-unknown-unknown
+
+echo "== rustfmt"
+cargo fmt --all -- --check
+echo "== clippy (-D warnings)"
+cargo clippy --workspace --all-targets --release -- -D warnings
+echo "== core builds for wasm32-unknown-unknown"
+cargo check -p recna --target wasm32-unknown-unknown --release
+echo "== tests"
+cargo test --workspace --release
