@@ -4,6 +4,7 @@
 
 mod bench;
 mod commands;
+mod figures;
 mod reproduce;
 
 use clap::{Parser, Subcommand};

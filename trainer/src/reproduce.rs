@@ -6,15 +6,16 @@
 //! thread count (training times do).
 
 use crate::commands::{load_arena, train_model, ReservoirArgs};
+use crate::figures::{roughness, save, Figure};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use recna::collect::{collect, CollectConfig};
 use recna::dataset::Dataset;
 use recna::model::{write_atomic, Model};
-use recna::protocol::{evaluate, trajectory_csv, ProtocolConfig, RunSummary};
+use recna::protocol::{evaluate, trajectory_csv, ProtocolConfig, RunSummary, TrajectoryRow};
 use recna::recna::Recna;
-use recna::World;
+use recna::{Behavior, World};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -82,7 +83,7 @@ struct Row {
 }
 
 /// A job's evaluated runs, each with its trajectory CSV when it is kept.
-type JobOutput = Vec<(RunRecord, Option<String>)>;
+type JobOutput = Vec<(RunRecord, Option<Vec<TrajectoryRow>>)>;
 
 struct Job {
     setting: &'static str,
@@ -187,7 +188,7 @@ pub fn run(out: &Path, a: &ReproduceArgs) -> Result<()> {
                 let mut world = World::new(arena.clone(), Default::default(), job.seed)?;
                 let mut recna = Recna::new(model.reservoir.clone(), &model.readout);
                 let run = evaluate(&mut world, &mut recna, &protocol, job.seed);
-                let keep = (job.seed == 1).then(|| trajectory_csv(&run.trajectory));
+                let keep = (job.seed == 1).then_some(run.trajectory);
                 records.push((
                     RunRecord {
                         setting: job.setting.into(),
@@ -210,6 +211,7 @@ pub fn run(out: &Path, a: &ReproduceArgs) -> Result<()> {
         .collect();
     bar.finish_with_message("done");
     let mut records = Vec::new();
+    let mut kept = Vec::new();
     for r in results {
         for (rec, traj) in r? {
             if let Some(t) = traj {
@@ -219,13 +221,99 @@ pub fn run(out: &Path, a: &ReproduceArgs) -> Result<()> {
                     rec.size,
                     rec.arena.to_lowercase()
                 );
-                write_atomic(&out.join(name), t.as_bytes())?;
+                write_atomic(&out.join(name), trajectory_csv(&t).as_bytes())?;
+                kept.push((
+                    rec.setting.clone(),
+                    rec.size,
+                    rec.arena.clone(),
+                    rec.summary.probe_units,
+                    t,
+                ));
             }
             records.push(rec);
         }
     }
     let rows = table(&records);
-    let md = markdown(&rows, &c.ee_stats, &c.ts_stats);
+    let mut md = markdown(&rows, &c.ee_stats, &c.ts_stats);
+    let figures_dir = out.join("figures");
+    std::fs::create_dir_all(&figures_dir)
+        .with_context(|| format!("creating {}", figures_dir.display()))?;
+    let find = |arena: &str| {
+        kept.iter()
+            .find(|k| k.0 == "recna" && k.1 == largest && k.2 == arena)
+    };
+    save(
+        &figures_dir,
+        "teacher-curves",
+        &Figure::Curves {
+            ee: &c.ee_curve,
+            ts: &c.ts_curve,
+        },
+    )?;
+    if let Some((_, _, _, probes, t)) = find(&train_arena.name) {
+        let title = format!("Fig. 5: RECNA {largest} units in {}", train_arena.name);
+        save(
+            &figures_dir,
+            "fig5-e1",
+            &Figure::Trajectory {
+                title: &title,
+                arena: &train_arena,
+                rows: t,
+            },
+        )?;
+        save(
+            &figures_dir,
+            "fig6-states",
+            &Figure::States {
+                rows: t,
+                probes: *probes,
+            },
+        )?;
+        let teacher: Vec<f64> = data
+            .samples
+            .iter()
+            .filter(|s| s.behavior == 0)
+            .take(3000)
+            .map(|s| s.turn_deg)
+            .collect();
+        let recna: Vec<f64> = t
+            .iter()
+            .filter(|r| r.behavior == Behavior::Ee && !r.held)
+            .take(3000)
+            .map(|r| r.turn_deg)
+            .collect();
+        save(
+            &figures_dir,
+            "fig8-outputs",
+            &Figure::Outputs {
+                teacher: &teacher,
+                recna: &recna,
+            },
+        )?;
+        let _ = writeln!(
+            md,
+            "\nTurning output over 3,000 EE steps (Fig. 8), mean |change per step|: teacher {:.2} deg, RECNA ({largest} units, seed 1) {:.2} deg.",
+            roughness(&teacher),
+            roughness(&recna)
+        );
+    }
+    for g in &general {
+        if let Some((_, _, _, _, t)) = find(&g.name) {
+            let title = format!(
+                "Fig. 7: RECNA {largest} units (trained in {}) in {}",
+                train_arena.name, g.name
+            );
+            save(
+                &figures_dir,
+                &format!("fig7-{}", g.name.to_lowercase()),
+                &Figure::Trajectory {
+                    title: &title,
+                    arena: g,
+                    rows: t,
+                },
+            )?;
+        }
+    }
     println!("\n{md}");
     write_atomic(&out.join("table.md"), md.as_bytes())?;
     write_atomic(&out.join("table.csv"), csv_table(&rows).as_bytes())?;
@@ -234,7 +322,10 @@ pub fn run(out: &Path, a: &ReproduceArgs) -> Result<()> {
         serde_json::to_string_pretty(&serde_json::json!({ "rows": rows, "runs": records }))?
             .as_bytes(),
     )?;
-    println!("wrote {}/table.md, table.csv, table.json", out.display());
+    println!(
+        "wrote {0}/table.md, table.csv, table.json and {0}/figures/",
+        out.display()
+    );
     Ok(())
 }
 

@@ -1,0 +1,128 @@
+use super::*;
+use recna::model::Model;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap()
+        .to_path_buf()
+}
+
+fn app() -> App {
+    let model = Model::load(&root().join("assets/models/recna-100.json")).unwrap();
+    let e1 = Arc::new(recna::Arena::load(&root().join("assets/arenas/e1.json")).unwrap());
+    App::new(model, e1.clone(), &e1, 1).unwrap()
+}
+
+#[test]
+fn scene_holds_arena_robot_rays_and_plots() {
+    let mut a = app();
+    for _ in 0..300 {
+        a.step();
+    }
+    let s = build(&a, (960, 540));
+    let discs: Vec<_> = s
+        .arena
+        .iter()
+        .filter(|p| matches!(p, Primitive::Disc { colour, .. } if *colour == ROBOT))
+        .collect();
+    assert_eq!(discs.len(), 1, "one robot");
+    let targets = s
+        .arena
+        .iter()
+        .filter(|p| matches!(p, Primitive::Disc { colour, .. } if *colour == TARGET))
+        .count();
+    assert_eq!(
+        targets,
+        a.world().targets_present().iter().filter(|&&p| p).count()
+    );
+    let rays = s
+        .arena
+        .iter()
+        .filter(|p| matches!(p, Primitive::Segment { width, .. } if *width == 0.5))
+        .count();
+    assert_eq!(rays, 17);
+    let plots = s
+        .overlay
+        .iter()
+        .filter(|p| matches!(p, Primitive::Polyline { .. }))
+        .count();
+    assert_eq!(
+        plots,
+        6 + 1 + 1,
+        "six states, the turn, the behaviour input"
+    );
+    assert!(s.labels.iter().any(|l| l.text.contains("step 300")));
+    a.show_rays = false;
+    a.show_trail = false;
+    let s = build(&a, (960, 540));
+    assert!(
+        !s.arena
+            .iter()
+            .any(|p| matches!(p, Primitive::Polyline { .. })),
+        "trail off"
+    );
+    assert!(
+        !s.arena
+            .iter()
+            .any(|p| matches!(p, Primitive::Segment { width, .. } if *width == 0.5)),
+        "rays off"
+    );
+}
+
+#[test]
+fn switch_pauses_and_colours_the_trail() {
+    let mut a = app();
+    for _ in 0..100 {
+        a.step();
+    }
+    let before = a.world().pose();
+    a.switch_behavior();
+    for _ in 0..15 {
+        a.step();
+    }
+    assert_eq!(
+        a.world().pose(),
+        before,
+        "the 15-step pause holds the robot"
+    );
+    for _ in 0..50 {
+        a.step();
+    }
+    assert_ne!(a.world().pose(), before);
+    let s = build(&a, (800, 450));
+    let colours: Vec<Rgba> = s
+        .arena
+        .iter()
+        .filter_map(|p| {
+            if let Primitive::Polyline { colour, .. } = p {
+                Some(*colour)
+            } else {
+                None
+            }
+        })
+        .collect();
+    assert_eq!(colours, vec![EE_TRAIL, TS_TRAIL]);
+    let switch_lines = s
+        .overlay
+        .iter()
+        .filter(|p| matches!(p, Primitive::Segment { colour, .. } if *colour == SWITCH_LINE))
+        .count();
+    assert_eq!(switch_lines, 8, "one switch line in each of the 8 plots");
+}
+
+#[test]
+fn arena_maps_into_its_viewport_with_aspect_kept() {
+    let a = app();
+    let s = build(&a, (960, 540));
+    let v = s.arena_viewport;
+    let (lo, hi) = s.arena_bounds;
+    let p0 = s.to_pixels(lo);
+    let p1 = s.to_pixels(hi);
+    assert!((p0[0] - v.x).abs() < 1e-3 && (p0[1] - (v.y + v.h)).abs() < 1e-3);
+    assert!((p1[0] - (v.x + v.w)).abs() < 1e-3 && (p1[1] - v.y).abs() < 1e-3);
+    let aspect = (hi[0] - lo[0]) / (hi[1] - lo[1]);
+    assert!((v.w / v.h - aspect).abs() < 1e-3);
+}
