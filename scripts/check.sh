@@ -5,6 +5,18 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+# Software adapters for headless rendering (lavapipe, and GL on llvmpipe).
+need=()
+for pkg in mesa-vulkan-drivers libvulkan1 libegl1 libegl-mesa0 libgl1-mesa-dri; do
+  dpkg -s "$pkg" >/dev/null 2>&1 || need+=("$pkg")
+done
+if [ ${#need[@]} -gt 0 ]; then
+  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${need[@]}"
+fi
+# Quiet, private runtime dir for Vulkan/EGL loaders.
+export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-/tmp/recna-xdg-$(id -u)}"
+mkdir -p -m 0700 "$XDG_RUNTIME_DIR"
+
 # Toolchain pieces: rustfmt, clippy and the wasm32 target.
 rustup component add rustfmt clippy >/dev/null 2>&1 || true
 rustup target list --installed | grep -qx wasm32-unknown-unknown || rustup target add wasm32-unknown-unknown

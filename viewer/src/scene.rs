@@ -123,7 +123,7 @@ fn behavior_colour(b: Behavior) -> Rgba {
 /// Builds the frame for `app` at `size` pixels.
 pub fn build(app: &App, size: (u32, u32)) -> Scene {
     let (w, h) = (size.0 as f32, size.1 as f32);
-    let header = 28.0;
+    let header = 40.0;
     let plots_w = (w * 0.38).max(160.0);
     let region = PixelRect {
         x: 8.0,
@@ -391,29 +391,41 @@ fn plot_layer(app: &App, area: PixelRect, scene: &mut Scene) {
 
 fn header_labels(app: &App, scene: &mut Scene) {
     let w = app.world();
-    let mut text = format!(
-        "step {}   behaviour {}{}   captures {}   collisions {}   speed {} steps/frame{}   driver {}   n_r {}",
+    let line1 = format!(
+        "step {}   behaviour {}{}   captures {}   collisions {}",
         app.steps,
         app.behavior.label(),
         if app.holding() { " (switch pause)" } else { "" },
         w.captures(),
         w.collisions(),
+    );
+    let line2 = format!(
+        "{} steps/frame{}   driver {}   RECNA {} units{}",
         app.steps_per_frame,
         if app.paused { " (paused)" } else { "" },
         match app.driver {
             Driver::Recna => "RECNA",
             Driver::Teacher => "teacher",
         },
-        app.recna().reservoir().size()
+        app.recna().reservoir().size(),
+        if app.protocol {
+            "   paper's protocol"
+        } else {
+            ""
+        }
     );
-    if app.protocol {
-        text.push_str("   protocol on");
-    }
     scene.labels.push(Label {
-        text,
+        text: line1,
         x: 8.0,
-        y: 6.0,
+        y: 3.0,
         size: 14.0,
+        colour: TEXT,
+    });
+    scene.labels.push(Label {
+        text: line2,
+        x: 8.0,
+        y: 21.0,
+        size: 12.0,
         colour: TEXT,
     });
 }

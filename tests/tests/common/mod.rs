@@ -1,4 +1,5 @@
 //! Helpers for the system tests: the `recna` binary and scratch folders.
+#![allow(dead_code)] // each test file uses its own subset
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
