@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Everything CI checks, in order: formatting, clippy (warnings denied), the
-# core's wasm32 build, and all tests (unit tests beside the code, system tests
-# in tests/). Installs what it needs first. Run from anywhere.
+# core's wasm32 build, all Rust tests (unit tests beside the code, system and
+# screenshot tests in tests/), the web build and the browser tests. Installs
+# what it needs first (apt packages, rustup target, wasm-bindgen-cli, npm
+# packages, Chromium). Run from anywhere.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -27,5 +29,13 @@ echo "== clippy (-D warnings)"
 cargo clippy --workspace --all-targets --release -- -D warnings
 echo "== core builds for wasm32-unknown-unknown"
 cargo check -p recna --target wasm32-unknown-unknown --release
+cargo clippy -p recna-viewer --target wasm32-unknown-unknown --release -- -D warnings
 echo "== tests"
 cargo test --workspace --release
+
+echo "== web site build"
+bash web/build.sh
+echo "== browser tests (headless Chromium, WebGL2 and WebGPU)"
+command -v chromium >/dev/null 2>&1 || { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; }
+cargo build --release -q -p recna-trainer
+node --test tests/browser/

@@ -1,4 +1,5 @@
 use super::*;
+use crate::rng::Rng;
 
 #[test]
 fn spectral_radius_after_scaling_is_the_target() {
@@ -133,4 +134,32 @@ fn bad_parameters_are_named() {
     .validate()
     .unwrap_err();
     assert_eq!(e.field, "input_probability");
+}
+
+/// The SIMD kernels and the portable one (what wasm runs) give the same bits.
+#[test]
+fn simd_and_portable_matvec_agree_bit_for_bit() {
+    let r = Reservoir::generate(ReservoirParams::recna(203, 8)).unwrap();
+    let mut rng = Rng::seed_from_u64(2);
+    let mut x = r.zero_state();
+    for v in x.iter_mut().take(203) {
+        *v = (rng.uniform() * 2.0 - 1.0) as f32;
+    }
+    let mut fast = vec![0.0f32; 203];
+    let mut portable = vec![0.0f32; 203];
+    matvec(&r.w, r.stride, 203, &x, &mut fast);
+    matvec_lanes(&r.w, r.stride, 203, &x, &mut portable);
+    for i in 0..203 {
+        assert_eq!(fast[i].to_bits(), portable[i].to_bits(), "unit {i}");
+    }
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        let mut avx2 = vec![0.0f32; 203];
+        // SAFETY: AVX2 is present, checked just above.
+        unsafe { matvec_avx2(&r.w, r.stride, 203, &x, &mut avx2) };
+        assert!(avx2
+            .iter()
+            .zip(&portable)
+            .all(|(a, b)| a.to_bits() == b.to_bits()));
+    }
 }

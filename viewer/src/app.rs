@@ -11,7 +11,7 @@ use recna::recna::{Recna, N_PROBES};
 use recna::robot::{Hit, SensorFrame, N_SENSORS};
 use recna::teacher::{Drive, Teacher};
 use recna::world::World;
-use recna::Arena;
+use recna::{Arena, Fnv1a};
 use std::collections::VecDeque;
 use std::sync::Arc;
 
@@ -74,6 +74,9 @@ pub struct App {
     /// Steps since the start; the step at which each plotted sample was taken
     /// is `steps - history.len() + k`.
     pub steps: u64,
+    /// FNV-1a over the bits of (x, y) before every step: the same figure
+    /// `recna eval` reports as `trajectory_hash` for the same run.
+    trajectory_hash: Fnv1a,
 }
 
 fn conditioned(arena: &Arc<Arena>, drive: Drive, seed: u64) -> anyhow::Result<Teacher> {
@@ -119,6 +122,7 @@ impl App {
             switch_marks: Vec::new(),
             history: VecDeque::with_capacity(PLOT_WINDOW),
             steps: 0,
+            trajectory_hash: Fnv1a::default(),
         })
     }
 
@@ -157,7 +161,13 @@ impl App {
         self.history.clear();
         self.pause_left = 0;
         self.steps = 0;
+        self.trajectory_hash = Fnv1a::default();
         self.behavior = Behavior::Ee;
+    }
+
+    /// The trajectory hash so far (16 hex digits).
+    pub fn trajectory_hash(&self) -> String {
+        self.trajectory_hash.hex()
     }
 
     /// Switches EE/TS, with the paper's 15-step pause.
@@ -178,6 +188,9 @@ impl App {
         if self.protocol && self.steps > 0 && self.steps.is_multiple_of(PROTOCOL_PHASE_STEPS) {
             self.switch_behavior();
         }
+        let pose = self.world.pose();
+        self.trajectory_hash.write_f64(pose.position.x);
+        self.trajectory_hash.write_f64(pose.position.y);
         let frame = self.world.sense();
         let behavior = self.behavior;
         let held = self.pause_left > 0;

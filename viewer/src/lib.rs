@@ -14,3 +14,6 @@ pub mod offscreen;
 
 pub use app::App;
 pub use scene::{build, Scene};
+
+#[cfg(target_arch = "wasm32")]
+pub mod web;

@@ -1,0 +1,147 @@
+// The static site in headless Debian Chromium, once with WebGL2 and once
+// with WebGPU (flags from shared/PLATFORM.md). Run by scripts/check.sh after
+// web/build.sh. Screenshots land in tests/browser/out/ (git-ignored).
+import { test } from "node:test";
+import assert from "node:assert/strict";
+import { spawn, execFileSync } from "node:child_process";
+import { mkdtempSync, mkdirSync, readFileSync, rmSync } from "node:fs";
+import { createRequire } from "node:module";
+import { tmpdir } from "node:os";
+import { join, dirname } from "node:path";
+import { fileURLToPath } from "node:url";
+import net from "node:net";
+
+const require = createRequire(import.meta.url);
+const here = dirname(fileURLToPath(import.meta.url));
+const root = join(here, "..", "..");
+const { chromium } = require(join(root, "web", "node_modules", "playwright-core"));
+const dist = join(root, "web", "dist");
+const out = join(here, "out");
+mkdirSync(out, { recursive: true });
+
+const BASE = ["--headless", "--no-sandbox", "--disable-quic", "--no-first-run", "--disable-background-networking",
+  "--disable-component-update", "--disable-sync"];
+const WEBGPU = ["--enable-unsafe-webgpu", "--use-angle=swiftshader", "--use-webgpu-adapter=opengles", "--enable-unsafe-swiftshader"];
+
+function freePort() {
+  return new Promise((resolve) => {
+    const s = net.createServer();
+    s.listen(0, "127.0.0.1", () => { const p = s.address().port; s.close(() => resolve(p)); });
+  });
+}
+
+async function serve() {
+  const port = await freePort();
+  const proc = spawn("python3", ["-m", "http.server", String(port), "--bind", "127.0.0.1", "--directory", dist], { stdio: "ignore" });
+  for (let i = 0; i < 100; i++) {
+    try { const r = await fetch(`http://127.0.0.1:${port}/index.html`); if (r.ok) break; } catch { /* not up yet */ }
+    await new Promise((r) => setTimeout(r, 100));
+  }
+  return { url: `http://127.0.0.1:${port}/`, stop: () => proc.kill() };
+}
+
+async function launch(flags) {
+  const dir = mkdtempSync(join(tmpdir(), "recna-chromium-"));
+  const ctx = await chromium.launchPersistentContext(dir, { executablePath: "/usr/bin/chromium", headless: true, args: [...BASE, ...flags], viewport: { width: 1280, height: 1000 } });
+  return { ctx, close: async () => { await ctx.close(); rmSync(dir, { recursive: true, force: true }); } };
+}
+
+/// Pixel colour counts in a PNG screenshot of the canvas, by decoding it in the page.
+async function colourShare(page, png, rgb, tol = 40) {
+  return page.evaluate(async ({ b64, rgb, tol }) => {
+    const img = new Image();
+    img.src = "data:image/png;base64," + b64;
+    await img.decode();
+    const c = new OffscreenCanvas(img.width, img.height);
+    const g = c.getContext("2d");
+    g.drawImage(img, 0, 0);
+    const d = g.getImageData(0, 0, img.width, img.height).data;
+    let n = 0;
+    for (let i = 0; i < d.length; i += 4) {
+      if (Math.abs(d[i] - rgb[0]) <= tol && Math.abs(d[i + 1] - rgb[1]) <= tol && Math.abs(d[i + 2] - rgb[2]) <= tol) n++;
+    }
+    return n / (d.length / 4);
+  }, { b64: png.toString("base64"), rgb, tol });
+}
+
+const stats = (page) => page.evaluate(() => window.recnaStats);
+const waitSteps = (page, n) => page.waitForFunction((n) => window.recnaStats && window.recnaStats.step >= n, n, { timeout: 60000 });
+
+function nativeHash(steps) {
+  const dir = mkdtempSync(join(tmpdir(), "recna-eval-"));
+  execFileSync(join(root, "target", "release", "recna"), ["eval", "--model", "assets/models/recna-600.json", "--arena", "assets/arenas/e1.json",
+    "--seed", "1", "--steps", String(steps), "--out", dir], { cwd: root });
+  const s = JSON.parse(readFileSync(join(dir, "summary.json"), "utf8"));
+  rmSync(dir, { recursive: true, force: true });
+  return s.trajectory_hash;
+}
+
+for (const [backend, flags, expect] of [["webgl", [], "gl"], ["webgpu", WEBGPU, "browserwebgpu"]]) {
+  test(`page on ${backend}`, async (t) => {
+    const server = await serve();
+    const { ctx, close } = await launch(flags);
+    t.after(async () => { await close(); server.stop(); });
+    const page = await ctx.newPage();
+    const errors = [];
+    page.on("console", (m) => { if (m.type() === "error") errors.push(m.text()); });
+    page.on("pageerror", (e) => errors.push(String(e)));
+    await page.goto(`${server.url}?backend=${backend}`);
+    await page.waitForFunction(() => window.recnaStats || window.recnaError, null, { timeout: 60000 });
+    assert.equal(await page.evaluate(() => window.recnaError), undefined, "the page started");
+    const s0 = await stats(page);
+    assert.equal(s0.backend, expect);
+    await waitSteps(page, 200);
+    const canvas = page.locator("#view");
+    const shot1 = await canvas.screenshot({ path: join(out, `${backend}-running.png`) });
+    // Arena and robot are drawn: blue walls and the red robot in real pixels.
+    assert.ok(await colourShare(page, shot1, [40, 70, 200]) > 0.05, "blue obstacles visible");
+    assert.ok(await colourShare(page, shot1, [200, 30, 40], 30) > 0.0002, "red robot visible");
+    // The switch changes the reported behaviour and the trail colour.
+    assert.equal((await stats(page)).behavior, "EE");
+    await page.click("#switch");
+    assert.equal((await stats(page)).behavior, "TS");
+    const at = (await stats(page)).step;
+    await waitSteps(page, at + 400);
+    const shot2 = await canvas.screenshot({ path: join(out, `${backend}-ts.png`) });
+    assert.ok(await colourShare(page, shot2, [230, 120, 0], 30) > 0.0005, "orange TS trail visible");
+    // Pause stops the step counter.
+    await page.click("#pause");
+    const p1 = (await stats(page)).step;
+    await page.waitForTimeout(400);
+    const p2 = (await stats(page)).step;
+    assert.equal(p1, p2, "paused");
+    assert.equal((await stats(page)).paused, true);
+    // Another model loads.
+    await page.selectOption("#model", "100");
+    await page.waitForFunction(() => window.recnaStats.units === 100, null, { timeout: 30000 });
+    // Same run as native: the protocol with the 600-unit model, seed 1.
+    await page.selectOption("#model", "600");
+    await page.waitForFunction(() => window.recnaStats.units === 600, null, { timeout: 30000 });
+    await page.check("#protocol");
+    const steps = 6000;
+    const t0 = Date.now();
+    const hash = await page.evaluate((n) => { window.recna.run_steps(n); return JSON.parse(window.recna.stats()).trajectory_hash; }, steps);
+    const rate = steps / ((Date.now() - t0) / 1000);
+    console.log(`${backend}: ${rate.toFixed(0)} steps/s (600 units, rendering paused); fps at default speed logged below`);
+    assert.equal(hash, nativeHash(steps), "browser trajectory = native trajectory");
+    await page.uncheck("#protocol");
+    await page.click("#pause");
+    await page.waitForTimeout(1000);
+    const fps = await page.evaluate(() => Number(document.getElementById("status").textContent.match(/(\d+) fps/)[1]));
+    console.log(`${backend}: ${fps} fps at 10 steps/frame`);
+    assert.deepEqual(errors, [], "no console errors");
+  });
+}
+
+test("a bad model URL shows an error message", async (t) => {
+  const server = await serve();
+  const { ctx, close } = await launch([]);
+  t.after(async () => { await close(); server.stop(); });
+  const page = await ctx.newPage();
+  await page.goto(`${server.url}?backend=webgl&model=models/nope.json`);
+  await page.waitForFunction(() => window.recnaError, null, { timeout: 30000 });
+  const text = await page.locator("#error").textContent();
+  assert.match(text, /nope\.json.*404/);
+  assert.equal(await page.locator("#error").isVisible(), true);
+  await page.locator(".stage").screenshot({ path: join(out, "bad-model.png") });
+});

@@ -1,0 +1,222 @@
+//! The web entry: one `#[wasm_bindgen]` handle the page drives. The page
+//! owns the DOM and the controls; this owns the simulation, the GPU surface
+//! on the canvas and the renderer.
+
+use crate::app::{App, Driver};
+use crate::render::Renderer;
+use crate::scene::build;
+use recna::controller::Behavior;
+use recna::model::Model;
+use recna::Arena;
+use std::sync::Arc;
+use wasm_bindgen::prelude::*;
+
+fn js_err(e: impl std::fmt::Display) -> JsValue {
+    JsValue::from_str(&e.to_string())
+}
+
+/// RECNA running on a canvas.
+#[wasm_bindgen]
+pub struct WebHandle {
+    app: App,
+    surface: wgpu::Surface<'static>,
+    config: wgpu::SurfaceConfiguration,
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    renderer: Renderer,
+    backend: String,
+    teacher_arena: Arc<Arena>,
+    seed: u64,
+}
+
+/// Starts RECNA on `canvas` with the given model and arenas (JSON text).
+/// `backend` is "webgpu", "webgl" or "auto" (WebGPU where offered, else WebGL2).
+#[wasm_bindgen]
+pub async fn start(
+    canvas: web_sys::HtmlCanvasElement,
+    backend: String,
+    model_json: String,
+    arena_json: String,
+    teacher_arena_json: String,
+    seed: u32,
+) -> Result<WebHandle, JsValue> {
+    console_error_panic_hook::set_once();
+    let model = Model::from_json(&model_json, "model").map_err(js_err)?;
+    let arena = Arc::new(Arena::from_json(&arena_json, "arena").map_err(js_err)?);
+    let teacher_arena =
+        Arc::new(Arena::from_json(&teacher_arena_json, "teacher arena").map_err(js_err)?);
+    let app = App::new(model, arena, &teacher_arena, u64::from(seed)).map_err(js_err)?;
+    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+    desc.backends = match backend.as_str() {
+        "webgpu" => wgpu::Backends::BROWSER_WEBGPU,
+        "webgl" => wgpu::Backends::GL,
+        _ => wgpu::Backends::BROWSER_WEBGPU | wgpu::Backends::GL,
+    };
+    let instance = wgpu::util::new_instance_with_webgpu_detection(desc).await;
+    let (w, h) = (canvas.width().max(1), canvas.height().max(1));
+    let surface = instance
+        .create_surface(wgpu::SurfaceTarget::Canvas(canvas))
+        .map_err(|e| js_err(format!("cannot draw on the canvas: {e}")))?;
+    let adapter = instance
+        .request_adapter(&wgpu::RequestAdapterOptions {
+            compatible_surface: Some(&surface),
+            ..Default::default()
+        })
+        .await
+        .map_err(|e| js_err(format!("no {backend} adapter: {e}")))?;
+    let info = adapter.get_info();
+    let limits = wgpu::Limits::downlevel_webgl2_defaults().using_resolution(adapter.limits());
+    let (device, queue) = adapter
+        .request_device(&wgpu::DeviceDescriptor {
+            required_limits: limits,
+            ..Default::default()
+        })
+        .await
+        .map_err(|e| js_err(format!("cannot open the {:?} device: {e}", info.backend)))?;
+    let config = surface
+        .get_default_config(&adapter, w, h)
+        .ok_or_else(|| js_err("the canvas surface is not supported by the adapter"))?;
+    surface.configure(&device, &config);
+    let renderer = Renderer::new(&device, &queue, config.format);
+    let backend = format!("{:?}", info.backend).to_lowercase();
+    Ok(WebHandle {
+        app,
+        surface,
+        config,
+        device,
+        queue,
+        renderer,
+        backend,
+        teacher_arena,
+        seed: u64::from(seed),
+    })
+}
+
+#[wasm_bindgen]
+impl WebHandle {
+    /// Advances a frame's worth of steps (unless paused) and draws.
+    pub fn frame(&mut self) -> Result<(), JsValue> {
+        self.app.advance();
+        self.draw()
+    }
+
+    /// Draws the current state.
+    pub fn draw(&mut self) -> Result<(), JsValue> {
+        let frame = match self.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(f) => f,
+            wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => {
+                return Ok(())
+            }
+            _ => {
+                self.surface.configure(&self.device, &self.config);
+                return Ok(());
+            }
+        };
+        let view = frame
+            .texture
+            .create_view(&wgpu::TextureViewDescriptor::default());
+        let scene = build(&self.app, (self.config.width, self.config.height));
+        self.renderer
+            .render(&self.device, &self.queue, &view, &scene)
+            .map_err(js_err)?;
+        self.queue.present(frame);
+        Ok(())
+    }
+
+    /// Runs `n` steps without drawing (for speed runs and hash checks).
+    pub fn run_steps(&mut self, n: u32) {
+        for _ in 0..n {
+            self.app.step();
+        }
+    }
+
+    pub fn toggle_behavior(&mut self) {
+        self.app.switch_behavior();
+    }
+
+    pub fn set_paused(&mut self, paused: bool) {
+        self.app.paused = paused;
+    }
+
+    pub fn step_once(&mut self) {
+        self.app.step();
+    }
+
+    pub fn set_steps_per_frame(&mut self, n: u32) {
+        self.app.steps_per_frame = n.clamp(1, 100_000) as usize;
+    }
+
+    pub fn reset(&mut self) {
+        self.app.reset();
+    }
+
+    pub fn set_protocol(&mut self, on: bool) {
+        self.app.protocol = on;
+        self.app.reset();
+    }
+
+    pub fn set_teacher_drives(&mut self, on: bool) {
+        self.app.driver = if on { Driver::Teacher } else { Driver::Recna };
+    }
+
+    pub fn set_rays(&mut self, on: bool) {
+        self.app.show_rays = on;
+    }
+
+    pub fn set_trail(&mut self, on: bool) {
+        self.app.show_trail = on;
+    }
+
+    /// Replaces the model and/or arena (JSON text; empty keeps the current
+    /// one) and restarts the run.
+    pub fn load(&mut self, model_json: String, arena_json: String) -> Result<(), JsValue> {
+        let model = if model_json.is_empty() {
+            self.app.model().clone()
+        } else {
+            Model::from_json(&model_json, "model").map_err(js_err)?
+        };
+        let arena = if arena_json.is_empty() {
+            self.app.arena.clone()
+        } else {
+            Arc::new(Arena::from_json(&arena_json, "arena").map_err(js_err)?)
+        };
+        let mut app = App::new(model, arena, &self.teacher_arena, self.seed).map_err(js_err)?;
+        app.steps_per_frame = self.app.steps_per_frame;
+        app.show_rays = self.app.show_rays;
+        app.show_trail = self.app.show_trail;
+        app.paused = self.app.paused;
+        app.protocol = self.app.protocol;
+        app.driver = self.app.driver;
+        self.app = app;
+        Ok(())
+    }
+
+    /// The counters as JSON: step, behavior, captures, collisions, paused,
+    /// units, arena, backend, trajectory_hash, holding, driver.
+    pub fn stats(&self) -> String {
+        let w = self.app.world();
+        format!(
+            r#"{{"step":{},"behavior":"{}","captures":{},"collisions":{},"paused":{},"units":{},"arena":"{}","backend":"{}","trajectory_hash":"{}","holding":{},"driver":"{}","steps_per_frame":{}}}"#,
+            self.app.steps,
+            if self.app.behavior == Behavior::Ee {
+                "EE"
+            } else {
+                "TS"
+            },
+            w.captures(),
+            w.collisions(),
+            self.app.paused,
+            self.app.recna().reservoir().size(),
+            self.app.arena.name.replace('"', "'"),
+            self.backend,
+            self.app.trajectory_hash(),
+            self.app.holding(),
+            if self.app.driver == Driver::Recna {
+                "recna"
+            } else {
+                "teacher"
+            },
+            self.app.steps_per_frame
+        )
+    }
+}

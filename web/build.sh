@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Builds the static site into web/dist/: the viewer as wasm (wasm-bindgen,
+# then wasm-opt from npm binaryen when available), the page, the arenas and
+# the pretrained models. Relative URLs only, so any static host and sub-path
+# works. Installs what it needs (rustup target, matching wasm-bindgen-cli,
+# npm binaryen).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$(pwd)
+rustup target list --installed | grep -qx wasm32-unknown-unknown || rustup target add wasm32-unknown-unknown
+want=$(awk '/^name = "wasm-bindgen"$/{getline; gsub(/version = |"/, ""); print; exit}' Cargo.lock)
+have=$(wasm-bindgen --version 2>/dev/null | awk '{print $2}' || true)
+if [ "$have" != "$want" ]; then
+  echo "installing wasm-bindgen-cli $want (a few minutes, once)"
+  cargo install -q wasm-bindgen-cli --version "$want"
+fi
+if [ ! -x web/node_modules/.bin/wasm-opt ]; then
+  (cd web && npm install --silent --no-audit --no-fund)
+fi
+cargo build --release --target wasm32-unknown-unknown -p recna-viewer --lib
+dist=web/dist
+rm -rf "$dist"
+mkdir -p "$dist/pkg" "$dist/arenas" "$dist/models"
+wasm-bindgen --target web --no-typescript --out-dir "$dist/pkg" target/wasm32-unknown-unknown/release/recna_viewer.wasm
+if [ -x web/node_modules/.bin/wasm-opt ]; then
+  web/node_modules/.bin/wasm-opt -Oz --strip-debug --strip-producers --enable-bulk-memory --enable-nontrapping-float-to-int --enable-sign-ext --enable-mutable-globals \
+    "$dist/pkg/recna_viewer_bg.wasm" -o "$dist/pkg/recna_viewer_bg.opt.wasm"
+  mv "$dist/pkg/recna_viewer_bg.opt.wasm" "$dist/pkg/recna_viewer_bg.wasm"
+fi
+cp web/index.html web/main.js web/style.css "$dist/"
+cp assets/arenas/e1.json assets/arenas/e2.json assets/arenas/e3.json "$dist/arenas/"
+cp assets/models/recna-*.json "$dist/models/"
+raw=$(stat -c %s "$dist/pkg/recna_viewer_bg.wasm")
+gz=$(gzip -9 -c "$dist/pkg/recna_viewer_bg.wasm" | wc -c)
+echo "built $root/$dist (wasm $raw bytes, $gz gzipped)"

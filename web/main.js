@@ -1,0 +1,107 @@
+// The page owns the DOM and the controls; the wasm handle owns the run.
+import init, { start } from "./pkg/recna_viewer.js";
+
+const params = new URLSearchParams(location.search);
+const backend = params.get("backend") || "auto";
+const seed = Number(params.get("seed") || 1);
+const $ = (id) => document.getElementById(id);
+const status = $("status");
+let handle = null;
+let lastFrame = performance.now();
+let fps = 0;
+
+function showError(msg) {
+  const box = $("error");
+  box.textContent = msg;
+  box.hidden = false;
+  status.textContent = "error: " + msg;
+  window.recnaError = msg;
+}
+
+async function fetchText(url) {
+  const r = await fetch(url);
+  if (!r.ok) throw new Error(`cannot load ${url}: HTTP ${r.status}`);
+  return r.text();
+}
+
+const modelUrl = (units) => params.get("model") || `models/recna-${units}.json`;
+const arenaUrl = (name) => `arenas/${name}.json`;
+
+function refreshStats() {
+  if (!handle) return;
+  const s = JSON.parse(handle.stats());
+  window.recnaStats = s;
+  $("switch").textContent = s.behavior === "EE" ? "Switch to TS" : "Switch to EE";
+  $("pause").textContent = s.paused ? "Play" : "Pause";
+  status.textContent = `step ${s.step} · behaviour ${s.behavior}${s.holding ? " (switch pause)" : ""} · captures ${s.captures} · ` +
+    `collisions ${s.collisions} · ${s.units} units · ${s.arena} · ${s.backend} · ${fps.toFixed(0)} fps · trajectory ${s.trajectory_hash}`;
+}
+
+function loop(now) {
+  if (handle) {
+    try {
+      handle.frame();
+    } catch (e) {
+      showError(String(e));
+      handle = null;
+      return;
+    }
+    fps = 0.9 * fps + 0.1 * (1000 / Math.max(1, now - lastFrame));
+    lastFrame = now;
+    refreshStats();
+  }
+  requestAnimationFrame(loop);
+}
+
+async function reload(what) {
+  try {
+    const model = what.model ? await fetchText(modelUrl(what.model)) : "";
+    const arena = what.arena ? await fetchText(arenaUrl(what.arena)) : "";
+    handle.load(model, arena);
+    refreshStats();
+  } catch (e) {
+    showError(String(e.message || e));
+  }
+}
+
+function wire() {
+  $("switch").onclick = () => { handle.toggle_behavior(); refreshStats(); };
+  $("pause").onclick = () => { handle.set_paused(!window.recnaStats.paused); refreshStats(); };
+  $("step").onclick = () => { handle.set_paused(true); handle.step_once(); handle.draw(); refreshStats(); };
+  $("reset").onclick = () => { handle.reset(); refreshStats(); };
+  $("speed").onchange = (e) => handle.set_steps_per_frame(Number(e.target.value));
+  $("arena").onchange = (e) => reload({ arena: e.target.value });
+  $("model").onchange = (e) => reload({ model: e.target.value });
+  $("rays").onchange = (e) => handle.set_rays(e.target.checked);
+  $("trail").onchange = (e) => handle.set_trail(e.target.checked);
+  $("protocol").onchange = (e) => { handle.set_protocol(e.target.checked); refreshStats(); };
+  $("teacher").onchange = (e) => handle.set_teacher_drives(e.target.checked);
+  window.addEventListener("keydown", (e) => {
+    if (e.target.tagName === "SELECT" || e.target.tagName === "INPUT") return;
+    const k = e.key.toLowerCase();
+    if (k === "t") $("switch").click();
+    else if (k === " ") { e.preventDefault(); $("pause").click(); }
+    else if (k === "s") $("step").click();
+    else if (k === "r") $("reset").click();
+  });
+}
+
+async function main() {
+  try {
+    await init();
+    const [model, arena, teacherArena] = await Promise.all([
+      fetchText(modelUrl($("model").value)),
+      fetchText(arenaUrl($("arena").value)),
+      fetchText(arenaUrl("e1")),
+    ]);
+    handle = await start($("view"), backend, model, arena, teacherArena, seed);
+    window.recna = handle;
+    wire();
+    refreshStats();
+    requestAnimationFrame(loop);
+  } catch (e) {
+    showError(String(e.message || e));
+  }
+}
+
+main();
