@@ -72,11 +72,7 @@ mod tests {
             let got = f64::from(tanh_f32(xf));
             let want = libm::tanh(f64::from(xf));
             worst = worst.max((got - want).abs());
-            assert_eq!(
-                tanh_f32(xf).to_bits(),
-                (-tanh_f32(-xf)).to_bits(),
-                "odd at {xf}"
-            );
+            assert_eq!(tanh_f32(xf).to_bits(), (-tanh_f32(-xf)).to_bits(), "odd at {xf}");
         }
         assert!(worst < 5e-7, "worst error {worst}");
         assert!(tanh_f32(100.0) <= 1.0 && tanh_f32(100.0) > 0.999_999);

@@ -68,39 +68,21 @@ pub struct ArenaSpec {
 #[derive(Debug, thiserror::Error)]
 pub enum ArenaError {
     #[error("{source_name}: cannot read arena file: {err}")]
-    Io {
-        source_name: String,
-        err: std::io::Error,
-    },
+    Io { source_name: String, err: std::io::Error },
     #[error("{source_name}: invalid arena JSON at line {line}, column {column}: {msg}")]
-    Parse {
-        source_name: String,
-        line: usize,
-        column: usize,
-        msg: String,
-    },
+    Parse { source_name: String, line: usize, column: usize, msg: String },
     #[error("{source_name}: field `{field}` is not a finite number")]
     NonFinite { source_name: String, field: String },
     #[error("{source_name}: field `{field}` is degenerate: {why}")]
-    Degenerate {
-        source_name: String,
-        field: String,
-        why: String,
-    },
+    Degenerate { source_name: String, field: String, why: String },
     #[error("{source_name}: field `targets` is empty: an arena needs at least one target")]
     NoTargets { source_name: String },
     #[error("{source_name}: field `obstacles` is empty: an arena needs walls")]
     NoObstacles { source_name: String },
     #[error("{source_name}: field `start` lies inside obstacle `obstacles[{index}]`")]
     StartInsideObstacle { source_name: String, index: usize },
-    #[error(
-        "{source_name}: field `start`: a robot of radius {radius} d.u. there overlaps `{what}`"
-    )]
-    StartOverlaps {
-        source_name: String,
-        radius: f64,
-        what: String,
-    },
+    #[error("{source_name}: field `start`: a robot of radius {radius} d.u. there overlaps `{what}`")]
+    StartOverlaps { source_name: String, radius: f64, what: String },
 }
 
 /// A target shape, ready for queries.
@@ -131,10 +113,7 @@ impl TargetShape {
                 if self.distance_to(origin) == 0.0 {
                     return Some(0.0);
                 }
-                rect_edges(min, max)
-                    .iter()
-                    .filter_map(|s| s.ray_hit(origin, dir))
-                    .reduce(f64::min)
+                rect_edges(min, max).iter().filter_map(|s| s.ray_hit(origin, dir)).reduce(f64::min)
             }
         }
     }
@@ -186,12 +165,7 @@ fn rect_edges(min: Vec2, max: Vec2) -> [Segment; 4] {
     let b = Vec2::new(max.x, min.y);
     let c = max;
     let d = Vec2::new(min.x, max.y);
-    [
-        Segment::new(a, b),
-        Segment::new(b, c),
-        Segment::new(c, d),
-        Segment::new(d, a),
-    ]
+    [Segment::new(a, b), Segment::new(b, c), Segment::new(c, d), Segment::new(d, a)]
 }
 
 struct Checker<'a> {
@@ -203,19 +177,12 @@ impl Checker<'_> {
         if p[0].is_finite() && p[1].is_finite() {
             Ok(Vec2::new(p[0], p[1]))
         } else {
-            Err(ArenaError::NonFinite {
-                source_name: self.source_name.into(),
-                field: field(),
-            })
+            Err(ArenaError::NonFinite { source_name: self.source_name.into(), field: field() })
         }
     }
 
     fn degenerate(&self, field: String, why: &str) -> ArenaError {
-        ArenaError::Degenerate {
-            source_name: self.source_name.into(),
-            field,
-            why: why.into(),
-        }
+        ArenaError::Degenerate { source_name: self.source_name.into(), field, why: why.into() }
     }
 
     fn rect(&self, b: &BoxSpec, field: &str) -> Result<(Vec2, Vec2), ArenaError> {
@@ -232,22 +199,19 @@ impl Arena {
     /// Reads and validates an arena file.
     pub fn load(path: &Path) -> Result<Arena, ArenaError> {
         let source_name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|err| ArenaError::Io {
-            source_name: source_name.clone(),
-            err,
-        })?;
+        let text =
+            std::fs::read_to_string(path).map_err(|err| ArenaError::Io { source_name: source_name.clone(), err })?;
         Arena::from_json(&text, &source_name)
     }
 
     /// Parses and validates arena JSON; `source_name` names it in errors.
     pub fn from_json(text: &str, source_name: &str) -> Result<Arena, ArenaError> {
-        let spec: ArenaSpec =
-            crate::parse_json(text).map_err(|(line, column, msg)| ArenaError::Parse {
-                source_name: source_name.into(),
-                line,
-                column,
-                msg,
-            })?;
+        let spec: ArenaSpec = crate::parse_json(text).map_err(|(line, column, msg)| ArenaError::Parse {
+            source_name: source_name.into(),
+            line,
+            column,
+            msg,
+        })?;
         Arena::from_spec(&spec, source_name)
     }
 
@@ -260,10 +224,7 @@ impl Arena {
                 ObstacleSpec::Box(b) => {
                     let (min, max) = ck.rect(b, &format!("obstacles[{i}].box"))?;
                     let e = rect_edges(min, max);
-                    Obstacle {
-                        polygon: e.iter().map(|s| s.a).collect(),
-                        edges: e.to_vec(),
-                    }
+                    Obstacle { polygon: e.iter().map(|s| s.a).collect(), edges: e.to_vec() }
                 }
                 ObstacleSpec::Polygon(pts) => {
                     let field = format!("obstacles[{i}].polygon");
@@ -289,17 +250,12 @@ impl Arena {
                     if s.length() <= 1e-9 {
                         return Err(ck.degenerate(field, "the segment has zero length"));
                     }
-                    Obstacle {
-                        edges: vec![s],
-                        polygon: Vec::new(),
-                    }
+                    Obstacle { edges: vec![s], polygon: Vec::new() }
                 }
             });
         }
         if obstacles.is_empty() {
-            return Err(ArenaError::NoObstacles {
-                source_name: source_name.into(),
-            });
+            return Err(ArenaError::NoObstacles { source_name: source_name.into() });
         }
         let mut targets = Vec::with_capacity(spec.targets.len());
         for (i, t) in spec.targets.iter().enumerate() {
@@ -316,10 +272,7 @@ impl Arena {
                     if d.radius <= 0.0 {
                         return Err(ck.degenerate(format!("{field}.radius"), "must be positive"));
                     }
-                    TargetShape::Disc(Disc {
-                        center,
-                        radius: d.radius,
-                    })
+                    TargetShape::Disc(Disc { center, radius: d.radius })
                 }
                 TargetSpec::Box(b) => {
                     let (min, max) = ck.rect(b, &format!("targets[{i}].box"))?;
@@ -328,40 +281,21 @@ impl Arena {
             });
         }
         if targets.is_empty() {
-            return Err(ArenaError::NoTargets {
-                source_name: source_name.into(),
-            });
+            return Err(ArenaError::NoTargets { source_name: source_name.into() });
         }
         let s = spec.start;
-        for (v, f) in [
-            (s.x, "start.x"),
-            (s.y, "start.y"),
-            (s.heading_deg, "start.heading_deg"),
-        ] {
+        for (v, f) in [(s.x, "start.x"), (s.y, "start.y"), (s.heading_deg, "start.heading_deg")] {
             if !v.is_finite() {
-                return Err(ArenaError::NonFinite {
-                    source_name: source_name.into(),
-                    field: f.into(),
-                });
+                return Err(ArenaError::NonFinite { source_name: source_name.into(), field: f.into() });
             }
         }
-        let start = Pose {
-            position: Vec2::new(s.x, s.y),
-            heading_rad: s.heading_deg.to_radians(),
-        };
-        if let Some(index) = obstacles
-            .iter()
-            .position(|o| o.polygon.len() >= 3 && point_in_polygon(start.position, &o.polygon))
+        let start = Pose { position: Vec2::new(s.x, s.y), heading_rad: s.heading_deg.to_radians() };
+        if let Some(index) =
+            obstacles.iter().position(|o| o.polygon.len() >= 3 && point_in_polygon(start.position, &o.polygon))
         {
-            return Err(ArenaError::StartInsideObstacle {
-                source_name: source_name.into(),
-                index,
-            });
+            return Err(ArenaError::StartInsideObstacle { source_name: source_name.into(), index });
         }
-        let segments: Vec<Segment> = obstacles
-            .iter()
-            .flat_map(|o| o.edges.iter().copied())
-            .collect();
+        let segments: Vec<Segment> = obstacles.iter().flat_map(|o| o.edges.iter().copied()).collect();
         let mut lo = Vec2::new(f64::INFINITY, f64::INFINITY);
         let mut hi = Vec2::new(f64::NEG_INFINITY, f64::NEG_INFINITY);
         let mut grow = |p: Vec2| {
@@ -401,11 +335,7 @@ impl Arena {
     /// Checks that a robot body of `radius` at the start pose touches nothing.
     pub fn check_start_clearance(&self, radius: f64) -> Result<(), ArenaError> {
         let p = self.start.position;
-        let overlap = |what: String| ArenaError::StartOverlaps {
-            source_name: self.source_name.clone(),
-            radius,
-            what,
-        };
+        let overlap = |what: String| ArenaError::StartOverlaps { source_name: self.source_name.clone(), radius, what };
         for (i, o) in self.obstacles.iter().enumerate() {
             if o.edges.iter().any(|s| s.distance_to(p) < radius) {
                 return Err(overlap(format!("obstacles[{i}]")));
@@ -421,17 +351,12 @@ impl Arena {
 
     /// Smallest distance from `p` to any obstacle edge.
     pub fn obstacle_distance(&self, p: Vec2) -> f64 {
-        self.segments
-            .iter()
-            .map(|s| s.distance_to(p))
-            .fold(f64::INFINITY, f64::min)
+        self.segments.iter().map(|s| s.distance_to(p)).fold(f64::INFINITY, f64::min)
     }
 
     /// Whether `p` lies inside a closed obstacle.
     pub fn inside_obstacle(&self, p: Vec2) -> bool {
-        self.obstacles
-            .iter()
-            .any(|o| o.polygon.len() >= 3 && point_in_polygon(p, &o.polygon))
+        self.obstacles.iter().any(|o| o.polygon.len() >= 3 && point_in_polygon(p, &o.polygon))
     }
 
     /// The mirror image of this arena in the vertical line `x = axis_x`
@@ -448,27 +373,17 @@ impl Arena {
             }
             o.polygon.reverse();
         }
-        a.segments = a
-            .obstacles
-            .iter()
-            .flat_map(|o| o.edges.iter().copied())
-            .collect();
+        a.segments = a.obstacles.iter().flat_map(|o| o.edges.iter().copied()).collect();
         for t in &mut a.targets {
             *t = match *t {
-                TargetShape::Disc(d) => TargetShape::Disc(Disc {
-                    center: m(d.center),
-                    radius: d.radius,
-                }),
+                TargetShape::Disc(d) => TargetShape::Disc(Disc { center: m(d.center), radius: d.radius }),
                 TargetShape::Rect { min, max } => TargetShape::Rect {
                     min: Vec2::new(2.0 * axis_x - max.x, min.y),
                     max: Vec2::new(2.0 * axis_x - min.x, max.y),
                 },
             };
         }
-        a.start = Pose {
-            position: m(self.start.position),
-            heading_rad: std::f64::consts::PI - self.start.heading_rad,
-        };
+        a.start = Pose { position: m(self.start.position), heading_rad: std::f64::consts::PI - self.start.heading_rad };
         a.bounds_min = Vec2::new(2.0 * axis_x - self.bounds_max.x, self.bounds_min.y);
         a.bounds_max = Vec2::new(2.0 * axis_x - self.bounds_min.x, self.bounds_max.y);
         a

@@ -45,10 +45,7 @@ pub struct Curve {
 
 impl Curve {
     fn new(block_steps: usize) -> Self {
-        Self {
-            block_steps,
-            ..Default::default()
-        }
+        Self { block_steps, ..Default::default() }
     }
 
     fn record(&mut self, step: usize, captured: bool, collided: bool) {
@@ -88,11 +85,7 @@ fn phase_seed(seed: u64, phase: u64) -> u64 {
 }
 
 /// Conditions a naive teacher of `drive` for `steps` steps, learning on.
-pub fn condition(
-    arena: &Arc<Arena>,
-    drive: Drive,
-    cfg: &CollectConfig,
-) -> Result<(Teacher, Curve), ArenaError> {
+pub fn condition(arena: &Arc<Arena>, drive: Drive, cfg: &CollectConfig) -> Result<(Teacher, Curve), ArenaError> {
     let phase = match drive {
         Drive::Explore => 1,
         Drive::SeekTargets => 2,
@@ -121,16 +114,9 @@ pub fn record(
     cfg: &CollectConfig,
     out: &mut Vec<Sample>,
 ) -> Result<StageStats, ArenaError> {
-    let mut world = World::new(
-        arena.clone(),
-        cfg.robot,
-        phase_seed(cfg.seed, 10 + behavior.index() as u64),
-    )?;
+    let mut world = World::new(arena.clone(), cfg.robot, phase_seed(cfg.seed, 10 + behavior.index() as u64))?;
     teacher.reset_state();
-    let mut stats = StageStats {
-        steps,
-        ..Default::default()
-    };
+    let mut stats = StageStats { steps, ..Default::default() };
     for k in 0..steps {
         let pose = world.pose();
         let frame = world.sense();
@@ -161,33 +147,9 @@ pub fn collect(arena: &Arc<Arena>, cfg: &CollectConfig) -> Result<Collection, Ar
     let (mut ts_teacher, ts_curve) = condition(arena, Drive::SeekTargets, cfg)?;
     let n = cfg.steps_per_stage;
     let mut samples = Vec::with_capacity(2 * n);
-    let ee_stats = record(
-        arena,
-        &mut ee_teacher,
-        Behavior::Ee,
-        n,
-        0,
-        cfg,
-        &mut samples,
-    )?;
-    let ts_stats = record(
-        arena,
-        &mut ts_teacher,
-        Behavior::Ts,
-        n,
-        n as u64,
-        cfg,
-        &mut samples,
-    )?;
-    Ok(Collection {
-        dataset: Dataset { samples },
-        ee_teacher,
-        ts_teacher,
-        ee_curve,
-        ts_curve,
-        ee_stats,
-        ts_stats,
-    })
+    let ee_stats = record(arena, &mut ee_teacher, Behavior::Ee, n, 0, cfg, &mut samples)?;
+    let ts_stats = record(arena, &mut ts_teacher, Behavior::Ts, n, n as u64, cfg, &mut samples)?;
+    Ok(Collection { dataset: Dataset { samples }, ee_teacher, ts_teacher, ee_curve, ts_curve, ee_stats, ts_stats })
 }
 
 #[cfg(test)]

@@ -40,19 +40,9 @@ pub enum DatasetError {
     #[error("{file}: the header does not match: expected `{expected}`")]
     Header { file: String, expected: String },
     #[error("{file}:{line}: expected {expected} fields, found {found}")]
-    FieldCount {
-        file: String,
-        line: usize,
-        expected: usize,
-        found: usize,
-    },
+    FieldCount { file: String, line: usize, expected: usize, found: usize },
     #[error("{file}:{line}: field `{field}`: {why}")]
-    Field {
-        file: String,
-        line: usize,
-        field: String,
-        why: String,
-    },
+    Field { file: String, line: usize, field: String, why: String },
     #[error("{file}: no samples")]
     Empty { file: String },
 }
@@ -113,10 +103,7 @@ impl Dataset {
     /// Reads a dataset written by [`Dataset::to_csv`].
     pub fn load(path: &Path) -> Result<Dataset, DatasetError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|err| DatasetError::Io {
-            file: file.clone(),
-            err,
-        })?;
+        let text = std::fs::read_to_string(path).map_err(|err| DatasetError::Io { file: file.clone(), err })?;
         Dataset::from_csv(&text, &file)
     }
 
@@ -125,10 +112,7 @@ impl Dataset {
         let mut lines = text.lines();
         let expected = header();
         if lines.next().map(str::trim) != Some(expected.as_str()) {
-            return Err(DatasetError::Header {
-                file: file.into(),
-                expected,
-            });
+            return Err(DatasetError::Header { file: file.into(), expected });
         }
         let mut samples = Vec::new();
         for (n, line) in lines.enumerate() {
@@ -152,10 +136,7 @@ impl Dataset {
                 why,
             };
             let num = |k: usize| -> Result<f64, DatasetError> {
-                let v: f64 = fields[k]
-                    .trim()
-                    .parse()
-                    .map_err(|e| bad(k, format!("`{}`: {e}", fields[k])))?;
+                let v: f64 = fields[k].trim().parse().map_err(|e| bad(k, format!("`{}`: {e}", fields[k])))?;
                 if v.is_finite() {
                     Ok(v)
                 } else {
@@ -169,10 +150,7 @@ impl Dataset {
                     other => Err(bad(k, format!("`{other}` is not 0 or 1"))),
                 }
             };
-            let step = fields[0]
-                .trim()
-                .parse::<u64>()
-                .map_err(|e| bad(0, format!("`{}`: {e}", fields[0])))?;
+            let step = fields[0].trim().parse::<u64>().map_err(|e| bad(0, format!("`{}`: {e}", fields[0])))?;
             let behavior = match fields[1].trim() {
                 "0" => 0,
                 "1" => 1,
@@ -188,10 +166,7 @@ impl Dataset {
                 distance[i] = d;
                 let c = num(2 + N_SENSORS + i)?;
                 if ![-1.0, 0.0, 1.0].contains(&c) {
-                    return Err(bad(
-                        2 + N_SENSORS + i,
-                        format!("{c} is not a colour code (-1, 0, 1)"),
-                    ));
+                    return Err(bad(2 + N_SENSORS + i, format!("{c} is not a colour code (-1, 0, 1)")));
                 }
                 colour[i] = c;
             }

@@ -175,14 +175,8 @@ mod tests {
     #[test]
     fn ray_meets_segment_at_exact_distance() {
         let wall = Segment::new(Vec2::new(10.0, -5.0), Vec2::new(10.0, 5.0));
-        assert_eq!(
-            wall.ray_hit(Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0)),
-            Some(10.0)
-        );
-        assert_eq!(
-            wall.ray_hit(Vec2::new(0.0, 0.0), Vec2::new(-1.0, 0.0)),
-            None
-        );
+        assert_eq!(wall.ray_hit(Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0)), Some(10.0));
+        assert_eq!(wall.ray_hit(Vec2::new(0.0, 0.0), Vec2::new(-1.0, 0.0)), None);
         // Misses past the end.
         assert_eq!(wall.ray_hit(Vec2::new(0.0, 6.0), Vec2::new(1.0, 0.0)), None);
     }
@@ -190,27 +184,15 @@ mod tests {
     #[test]
     fn collinear_segment_is_hit_at_near_end() {
         let s = Segment::new(Vec2::new(3.0, 0.0), Vec2::new(8.0, 0.0));
-        assert_eq!(
-            s.ray_hit(Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0)),
-            Some(3.0)
-        );
+        assert_eq!(s.ray_hit(Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0)), Some(3.0));
     }
 
     #[test]
     fn ray_meets_disc() {
-        let d = Disc {
-            center: Vec2::new(0.0, 20.0),
-            radius: 5.0,
-        };
-        assert_eq!(
-            d.ray_hit(Vec2::new(0.0, 0.0), Vec2::new(0.0, 1.0)),
-            Some(15.0)
-        );
+        let d = Disc { center: Vec2::new(0.0, 20.0), radius: 5.0 };
+        assert_eq!(d.ray_hit(Vec2::new(0.0, 0.0), Vec2::new(0.0, 1.0)), Some(15.0));
         assert_eq!(d.ray_hit(Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0)), None);
-        assert_eq!(
-            d.ray_hit(Vec2::new(0.0, 18.0), Vec2::new(1.0, 0.0)),
-            Some(0.0)
-        );
+        assert_eq!(d.ray_hit(Vec2::new(0.0, 18.0), Vec2::new(1.0, 0.0)), Some(0.0));
     }
 
     #[test]
@@ -218,12 +200,7 @@ mod tests {
         let s = Segment::new(Vec2::new(0.0, 0.0), Vec2::new(10.0, 0.0));
         assert_eq!(s.distance_to(Vec2::new(5.0, 3.0)), 3.0);
         assert_eq!(s.distance_to(Vec2::new(13.0, 4.0)), 5.0);
-        let square = [
-            Vec2::new(0.0, 0.0),
-            Vec2::new(4.0, 0.0),
-            Vec2::new(4.0, 4.0),
-            Vec2::new(0.0, 4.0),
-        ];
+        let square = [Vec2::new(0.0, 0.0), Vec2::new(4.0, 0.0), Vec2::new(4.0, 4.0), Vec2::new(0.0, 4.0)];
         assert!(point_in_polygon(Vec2::new(2.0, 2.0), &square));
         assert!(!point_in_polygon(Vec2::new(5.0, 2.0), &square));
         assert_eq!(polygon_area2(&square), 32.0);

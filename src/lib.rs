@@ -25,18 +25,12 @@ pub use world::World;
 
 /// Parses JSON, reporting (line, column, message) with the path of the
 /// offending field (e.g. `readout[0][3]: invalid type: null`).
-pub(crate) fn parse_json<T: serde::de::DeserializeOwned>(
-    text: &str,
-) -> Result<T, (usize, usize, String)> {
+pub(crate) fn parse_json<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, (usize, usize, String)> {
     let mut de = serde_json::Deserializer::from_str(text);
     serde_path_to_error::deserialize(&mut de).map_err(|e| {
         let path = e.path().to_string();
         let inner = e.into_inner();
-        let msg = if path == "." {
-            inner.to_string()
-        } else {
-            format!("field `{path}`: {inner}")
-        };
+        let msg = if path == "." { inner.to_string() } else { format!("field `{path}`: {inner}") };
         (inner.line(), inner.column(), msg)
     })
 }

@@ -66,26 +66,13 @@ pub enum ModelError {
     #[error("{file}: cannot read model: {err}")]
     Io { file: String, err: std::io::Error },
     #[error("{file}: invalid model JSON at line {line}, column {column}: {msg}")]
-    Parse {
-        file: String,
-        line: usize,
-        column: usize,
-        msg: String,
-    },
+    Parse { file: String, line: usize, column: usize, msg: String },
     #[error("{file}: field `{field}`: {why}")]
-    Field {
-        file: String,
-        field: String,
-        why: String,
-    },
+    Field { file: String, field: String, why: String },
     #[error("{file}: field `reservoir.{}`: {}", .err.field, .err)]
     Param { file: String, err: ParamError },
     #[error("{file}: field `reservoir.checksum`: the file says {stored} but the reservoir rebuilt from its seed is {rebuilt}")]
-    Checksum {
-        file: String,
-        stored: String,
-        rebuilt: String,
-    },
+    Checksum { file: String, stored: String, rebuilt: String },
     #[error("{file}: cannot write model: {err}")]
     Write { file: String, err: std::io::Error },
 }
@@ -122,10 +109,7 @@ impl Model {
             version: VERSION,
             behaviors: vec!["ee".into(), "ts".into()],
             inputs: input_names(),
-            output: OutputInfo {
-                name: "turn".into(),
-                scale_deg: TURN_SCALE_DEG,
-            },
+            output: OutputInfo { name: "turn".into(), scale_deg: TURN_SCALE_DEG },
             reservoir: ReservoirInfo {
                 params: reservoir.params,
                 scale_factor: reservoir.scale_factor,
@@ -144,11 +128,7 @@ impl Model {
                 crate_version: env!("CARGO_PKG_VERSION").into(),
             },
         };
-        Model {
-            file,
-            reservoir,
-            readout,
-        }
+        Model { file, reservoir, readout }
     }
 
     pub fn to_json(&self) -> String {
@@ -157,120 +137,68 @@ impl Model {
 
     /// Parses and validates model JSON; `file` names it in errors.
     pub fn from_json(text: &str, file: &str) -> Result<Model, ModelError> {
-        let mf: ModelFile =
-            crate::parse_json(text).map_err(|(line, column, msg)| ModelError::Parse {
-                file: file.into(),
-                line,
-                column,
-                msg,
-            })?;
-        let field = |field: &str, why: String| ModelError::Field {
+        let mf: ModelFile = crate::parse_json(text).map_err(|(line, column, msg)| ModelError::Parse {
             file: file.into(),
-            field: field.into(),
-            why,
-        };
+            line,
+            column,
+            msg,
+        })?;
+        let field = |field: &str, why: String| ModelError::Field { file: file.into(), field: field.into(), why };
         if mf.format != FORMAT {
-            return Err(field(
-                "format",
-                format!("expected \"{FORMAT}\", found \"{}\"", mf.format),
-            ));
+            return Err(field("format", format!("expected \"{FORMAT}\", found \"{}\"", mf.format)));
         }
         if mf.version != VERSION {
             return Err(field(
                 "version",
-                format!(
-                    "this build reads version {VERSION}, the file is version {}",
-                    mf.version
-                ),
+                format!("this build reads version {VERSION}, the file is version {}", mf.version),
             ));
         }
         if mf.behaviors != ["ee", "ts"] {
-            return Err(field(
-                "behaviors",
-                format!("expected [\"ee\", \"ts\"], found {:?}", mf.behaviors),
-            ));
+            return Err(field("behaviors", format!("expected [\"ee\", \"ts\"], found {:?}", mf.behaviors)));
         }
         if mf.inputs != input_names() {
-            return Err(field(
-                "inputs",
-                format!("expected the {N_INPUTS} inputs d0..d16, c0..c16, behavior"),
-            ));
+            return Err(field("inputs", format!("expected the {N_INPUTS} inputs d0..d16, c0..c16, behavior")));
         }
         if mf.output.name != "turn" || mf.output.scale_deg != TURN_SCALE_DEG {
-            return Err(field(
-                "output",
-                format!("expected turn scaled by {TURN_SCALE_DEG} degrees"),
-            ));
+            return Err(field("output", format!("expected turn scaled by {TURN_SCALE_DEG} degrees")));
         }
         let p = mf.reservoir.params;
-        p.validate().map_err(|err| ModelError::Param {
-            file: file.into(),
-            err,
-        })?;
+        p.validate().map_err(|err| ModelError::Param { file: file.into(), err })?;
         if mf.readout.len() != 1 {
-            return Err(field(
-                "readout",
-                format!("expected 1 output row, found {}", mf.readout.len()),
-            ));
+            return Err(field("readout", format!("expected 1 output row, found {}", mf.readout.len())));
         }
         let row = &mf.readout[0];
         if row.len() != p.size + 1 {
             return Err(field(
                 "readout[0]",
-                format!(
-                    "expected {} weights (n_r + 1 bias), found {}",
-                    p.size + 1,
-                    row.len()
-                ),
+                format!("expected {} weights (n_r + 1 bias), found {}", p.size + 1, row.len()),
             ));
         }
         if let Some(k) = row.iter().position(|v| !v.is_finite()) {
-            return Err(field(
-                &format!("readout[0][{k}]"),
-                "is not a finite number".into(),
-            ));
+            return Err(field(&format!("readout[0][{k}]"), "is not a finite number".into()));
         }
         if !mf.training.nmse.is_finite() {
             return Err(field("training.nmse", "is not a finite number".into()));
         }
-        let reservoir = Reservoir::with_scale(p, mf.reservoir.scale_factor).map_err(|err| {
-            ModelError::Param {
-                file: file.into(),
-                err,
-            }
-        })?;
+        let reservoir = Reservoir::with_scale(p, mf.reservoir.scale_factor)
+            .map_err(|err| ModelError::Param { file: file.into(), err })?;
         let rebuilt = reservoir.checksum();
         if rebuilt != mf.reservoir.checksum {
-            return Err(ModelError::Checksum {
-                file: file.into(),
-                stored: mf.reservoir.checksum.clone(),
-                rebuilt,
-            });
+            return Err(ModelError::Checksum { file: file.into(), stored: mf.reservoir.checksum.clone(), rebuilt });
         }
-        let readout = Readout {
-            weights: row.clone(),
-        };
-        Ok(Model {
-            file: mf,
-            reservoir,
-            readout,
-        })
+        let readout = Readout { weights: row.clone() };
+        Ok(Model { file: mf, reservoir, readout })
     }
 
     pub fn load(path: &Path) -> Result<Model, ModelError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|err| ModelError::Io {
-            file: file.clone(),
-            err,
-        })?;
+        let text = std::fs::read_to_string(path).map_err(|err| ModelError::Io { file: file.clone(), err })?;
         Model::from_json(&text, &file)
     }
 
     pub fn save(&self, path: &Path) -> Result<(), ModelError> {
-        write_atomic(path, self.to_json().as_bytes()).map_err(|err| ModelError::Write {
-            file: path.display().to_string(),
-            err,
-        })
+        write_atomic(path, self.to_json().as_bytes())
+            .map_err(|err| ModelError::Write { file: path.display().to_string(), err })
     }
 }
 
@@ -279,14 +207,8 @@ impl Model {
 /// nothing that was there.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     use std::io::Write as _;
-    let dir = path
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "out".into());
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
     let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;

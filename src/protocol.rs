@@ -125,10 +125,7 @@ pub fn run_protocol<C: Controller>(
             let turn = controller.act(&frame, behavior);
             let out = world.step(turn);
             controller.observe(&out);
-            (
-                turn.clamp(-world.config().max_turn_deg, world.config().max_turn_deg),
-                out,
-            )
+            (turn.clamp(-world.config().max_turn_deg, world.config().max_turn_deg), out)
         };
         rows.push(TrajectoryRow {
             step: t,
@@ -150,33 +147,23 @@ pub fn run_protocol<C: Controller>(
 pub fn evaluate(world: &mut World, recna: &mut Recna, cfg: &ProtocolConfig, seed: u64) -> Run {
     let trajectory = run_protocol(world, recna, cfg, Recna::probe_values);
     let summary = summarise(&trajectory, cfg, &world.arena().name, seed, recna.probes());
-    Run {
-        summary,
-        trajectory,
-    }
+    Run { summary, trajectory }
 }
 
 /// Whether a block of moving positions fits in a box smaller than the limit.
 fn is_stuck(rows: &[TrajectoryRow], cfg: &ProtocolConfig) -> bool {
     let moving: Vec<&TrajectoryRow> = rows.iter().filter(|r| !r.held).collect();
-    moving
-        .chunks(cfg.stuck_window.max(1))
-        .filter(|c| c.len() == cfg.stuck_window)
-        .any(|c| {
-            let (mut lo_x, mut lo_y, mut hi_x, mut hi_y) = (
-                f64::INFINITY,
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-                f64::NEG_INFINITY,
-            );
-            for r in c {
-                lo_x = lo_x.min(r.x);
-                hi_x = hi_x.max(r.x);
-                lo_y = lo_y.min(r.y);
-                hi_y = hi_y.max(r.y);
-            }
-            ((hi_x - lo_x).powi(2) + (hi_y - lo_y).powi(2)).sqrt() < cfg.stuck_diagonal_du
-        })
+    moving.chunks(cfg.stuck_window.max(1)).filter(|c| c.len() == cfg.stuck_window).any(|c| {
+        let (mut lo_x, mut lo_y, mut hi_x, mut hi_y) =
+            (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
+        for r in c {
+            lo_x = lo_x.min(r.x);
+            hi_x = hi_x.max(r.x);
+            lo_y = lo_y.min(r.y);
+            hi_y = hi_y.max(r.y);
+        }
+        ((hi_x - lo_x).powi(2) + (hi_y - lo_y).powi(2)).sqrt() < cfg.stuck_diagonal_du
+    })
 }
 
 /// The per-phase and total figures of a trajectory.

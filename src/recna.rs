@@ -99,8 +99,7 @@ impl Recna {
 
     fn step(&mut self, frame: &SensorFrame, behavior: Behavior) -> f64 {
         let u = input_vector(frame, behavior);
-        self.reservoir
-            .update(&mut self.state, &u, &mut self.scratch);
+        self.reservoir.update(&mut self.state, &u, &mut self.scratch);
         let mut acc = [0.0f32; 8];
         let n = self.reservoir.size();
         for (w, x) in self.readout.chunks(8).zip(self.state[..n].chunks(8)) {
@@ -108,9 +107,7 @@ impl Recna {
                 acc[k] += w[k] * x[k];
             }
         }
-        let y = ((acc[0] + acc[4]) + (acc[1] + acc[5]))
-            + ((acc[2] + acc[6]) + (acc[3] + acc[7]))
-            + self.bias;
+        let y = ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + self.bias;
         self.last_output = f64::from(y);
         f64::from(y).clamp(-1.0, 1.0) * TURN_SCALE_DEG
     }

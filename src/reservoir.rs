@@ -67,11 +67,7 @@ impl ReservoirParams {
     /// RECNA's default: the paper's, with a stronger behaviour column (see
     /// README, "The behaviour input").
     pub fn recna(size: usize, seed: u64) -> Self {
-        Self {
-            behavior_scale: 1.0,
-            behavior_density: 0.2,
-            ..Self::paper(size, seed)
-        }
+        Self { behavior_scale: 1.0, behavior_density: 0.2, ..Self::paper(size, seed) }
     }
 
     pub fn validate(&self) -> Result<(), ParamError> {
@@ -82,54 +78,19 @@ impl ReservoirParams {
                 Err(ParamError { field, value, rule })
             }
         };
-        check(
-            (1..=10_000).contains(&self.size),
-            "size",
-            self.size as f64,
-            "an integer in 1..=10000",
-        )?;
+        check((1..=10_000).contains(&self.size), "size", self.size as f64, "an integer in 1..=10000")?;
         let sr = self.spectral_radius;
-        check(
-            sr.is_finite() && sr > 0.0,
-            "spectral_radius",
-            sr,
-            "positive and finite",
-        )?;
+        check(sr.is_finite() && sr > 0.0, "spectral_radius", sr, "positive and finite")?;
         let v = self.input_value;
-        check(
-            v.is_finite() && v >= 0.0,
-            "input_value",
-            v,
-            "non-negative and finite",
-        )?;
+        check(v.is_finite() && v >= 0.0, "input_value", v, "non-negative and finite")?;
         let p = self.input_probability;
-        check(
-            p.is_finite() && (0.0..=0.5).contains(&p),
-            "input_probability",
-            p,
-            "in [0, 0.5]",
-        )?;
+        check(p.is_finite() && (0.0..=0.5).contains(&p), "input_probability", p, "in [0, 0.5]")?;
         let bs = self.behavior_scale;
-        check(
-            bs.is_finite() && bs >= 0.0,
-            "behavior_scale",
-            bs,
-            "non-negative and finite",
-        )?;
+        check(bs.is_finite() && bs >= 0.0, "behavior_scale", bs, "non-negative and finite")?;
         let bd = self.behavior_density;
-        check(
-            bd.is_finite() && (0.0..=1.0).contains(&bd),
-            "behavior_density",
-            bd,
-            "in [0, 1]",
-        )?;
+        check(bd.is_finite() && (0.0..=1.0).contains(&bd), "behavior_density", bd, "in [0, 1]")?;
         let a = self.leak_rate;
-        check(
-            a.is_finite() && a > 0.0 && a <= 1.0,
-            "leak_rate",
-            a,
-            "in (0, 1]",
-        )?;
+        check(a.is_finite() && a > 0.0 && a <= 1.0, "leak_rate", a, "in (0, 1]")?;
         Ok(())
     }
 }
@@ -181,19 +142,13 @@ fn draw(params: &ReservoirParams) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     for _ in 0..n {
         for k in 0..N_INPUTS {
             w_in.push(if k == BEHAVIOR_INPUT {
-                ternary(
-                    &mut rng,
-                    params.behavior_scale,
-                    params.behavior_density / 2.0,
-                )
+                ternary(&mut rng, params.behavior_scale, params.behavior_density / 2.0)
             } else {
                 ternary(&mut rng, params.input_value, params.input_probability)
             });
         }
     }
-    let bias = (0..n)
-        .map(|_| ternary(&mut rng, params.input_value, params.input_probability))
-        .collect();
+    let bias = (0..n).map(|_| ternary(&mut rng, params.input_value, params.input_probability)).collect();
     (w, w_in, bias)
 }
 
@@ -201,11 +156,7 @@ fn draw(params: &ReservoirParams) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
 pub fn spectral_radius(w: &[f64], n: usize) -> f64 {
     let m = nalgebra::DMatrix::from_row_slice(n, n, w);
     let schur = nalgebra::linalg::Schur::new(m);
-    schur
-        .complex_eigenvalues()
-        .iter()
-        .map(|z| (z.re * z.re + z.im * z.im).sqrt())
-        .fold(0.0, f64::max)
+    schur.complex_eigenvalues().iter().map(|z| (z.re * z.re + z.im * z.im).sqrt()).fold(0.0, f64::max)
 }
 
 impl Reservoir {
@@ -221,36 +172,20 @@ impl Reservoir {
                 rule: "large enough for a non-zero spectral radius",
             });
         }
-        Ok(Self::assemble(
-            params,
-            params.spectral_radius / rho,
-            w,
-            w_in,
-            bias,
-        ))
+        Ok(Self::assemble(params, params.spectral_radius / rho, w, w_in, bias))
     }
 
     /// Rebuilds a reservoir from its parameters and a stored scale factor.
     pub fn with_scale(params: ReservoirParams, scale_factor: f64) -> Result<Reservoir, ParamError> {
         params.validate()?;
         if !(scale_factor.is_finite() && scale_factor > 0.0) {
-            return Err(ParamError {
-                field: "scale_factor",
-                value: scale_factor,
-                rule: "positive and finite",
-            });
+            return Err(ParamError { field: "scale_factor", value: scale_factor, rule: "positive and finite" });
         }
         let (w, w_in, bias) = draw(&params);
         Ok(Self::assemble(params, scale_factor, w, w_in, bias))
     }
 
-    fn assemble(
-        params: ReservoirParams,
-        scale_factor: f64,
-        w: Vec<f64>,
-        w_in: Vec<f64>,
-        bias: Vec<f64>,
-    ) -> Reservoir {
+    fn assemble(params: ReservoirParams, scale_factor: f64, w: Vec<f64>, w_in: Vec<f64>, bias: Vec<f64>) -> Reservoir {
         let n = params.size;
         let stride = n.div_ceil(LANES) * LANES;
         let mut wp = vec![0.0f32; n * stride];
@@ -260,10 +195,8 @@ impl Reservoir {
             }
         }
         let w_in: Vec<f32> = w_in.iter().map(|&v| v as f32).collect();
-        let w_in_cols = (0..N_INPUTS)
-            .flat_map(|k| (0..n).map(move |i| (i, k)))
-            .map(|(i, k)| w_in[i * N_INPUTS + k])
-            .collect();
+        let w_in_cols =
+            (0..N_INPUTS).flat_map(|k| (0..n).map(move |i| (i, k))).map(|(i, k)| w_in[i * N_INPUTS + k]).collect();
         Reservoir {
             params,
             scale_factor,
@@ -294,9 +227,7 @@ impl Reservoir {
     /// W as rows (for export).
     pub fn w_rows(&self) -> Vec<Vec<f32>> {
         let n = self.size();
-        (0..n)
-            .map(|i| self.w[i * self.stride..i * self.stride + n].to_vec())
-            .collect()
+        (0..n).map(|i| self.w[i * self.stride..i * self.stride + n].to_vec()).collect()
     }
 
     /// W_in as rows of `N_INPUTS` (for export).
@@ -392,12 +323,7 @@ const ROW_BLOCK: usize = 4;
 #[allow(clippy::needless_range_loop)]
 fn matvec_avx512(w: &[f32], stride: usize, n: usize, x: &[f32], out: &mut [f32]) {
     use std::arch::x86_64::*;
-    assert!(
-        w.len() >= n * stride
-            && x.len() >= stride
-            && out.len() >= n
-            && stride.is_multiple_of(LANES)
-    );
+    assert!(w.len() >= n * stride && x.len() >= stride && out.len() >= n && stride.is_multiple_of(LANES));
     let mut i = 0;
     while i < n {
         let rows = ROW_BLOCK.min(n - i);
@@ -429,12 +355,7 @@ fn matvec_avx512(w: &[f32], stride: usize, n: usize, x: &[f32], out: &mut [f32])
 #[target_feature(enable = "avx2")]
 fn matvec_avx2(w: &[f32], stride: usize, n: usize, x: &[f32], out: &mut [f32]) {
     use std::arch::x86_64::*;
-    assert!(
-        w.len() >= n * stride
-            && x.len() >= stride
-            && out.len() >= n
-            && stride.is_multiple_of(LANES)
-    );
+    assert!(w.len() >= n * stride && x.len() >= stride && out.len() >= n && stride.is_multiple_of(LANES));
     for (i, o) in out.iter_mut().enumerate().take(n) {
         let row = &w[i * stride..(i + 1) * stride];
         // SAFETY: AVX2 is enabled for this function; each pair of loads reads
@@ -446,10 +367,7 @@ fn matvec_avx2(w: &[f32], stride: usize, n: usize, x: &[f32], out: &mut [f32]) {
                 let r = row.as_ptr().add(c);
                 let v = x.as_ptr().add(c);
                 lo = _mm256_add_ps(lo, _mm256_mul_ps(_mm256_loadu_ps(r), _mm256_loadu_ps(v)));
-                hi = _mm256_add_ps(
-                    hi,
-                    _mm256_mul_ps(_mm256_loadu_ps(r.add(8)), _mm256_loadu_ps(v.add(8))),
-                );
+                hi = _mm256_add_ps(hi, _mm256_mul_ps(_mm256_loadu_ps(r.add(8)), _mm256_loadu_ps(v.add(8))));
             }
             let mut lanes = [0.0f32; LANES];
             _mm256_storeu_ps(lanes.as_mut_ptr(), lo);

@@ -13,10 +13,7 @@ pub struct Rng {
 
 impl Rng {
     pub fn seed_from_u64(seed: u64) -> Self {
-        Self {
-            inner: ChaCha8Rng::seed_from_u64(seed),
-            spare_normal: None,
-        }
+        Self { inner: ChaCha8Rng::seed_from_u64(seed), spare_normal: None }
     }
 
     /// A generator for a named sub-stream of `seed`, so that adding draws to
@@ -24,10 +21,7 @@ impl Rng {
     pub fn stream(seed: u64, stream: u64) -> Self {
         let mut inner = ChaCha8Rng::seed_from_u64(seed);
         inner.set_stream(stream);
-        Self {
-            inner,
-            spare_normal: None,
-        }
+        Self { inner, spare_normal: None }
     }
 
     pub fn next_u64(&mut self) -> u64 {

@@ -59,13 +59,7 @@ pub struct RobotConfig {
 
 impl Default for RobotConfig {
     fn default() -> Self {
-        Self {
-            radius_du: 3.0,
-            speed_du: 0.28,
-            sensor_range_du: 300.0,
-            noise_std: 0.1,
-            max_turn_deg: 15.0,
-        }
+        Self { radius_du: 3.0, speed_du: 0.28, sensor_range_du: 300.0, noise_std: 0.1, max_turn_deg: 15.0 }
     }
 }
 
@@ -87,13 +81,7 @@ impl SensorFrame {
 
 /// Casts one ray from the robot centre and returns the noiseless reading and
 /// what it hit. `targets_present[k]` says whether target `k` is in the arena.
-pub fn cast(
-    arena: &Arena,
-    targets_present: &[bool],
-    origin: Vec2,
-    dir: Vec2,
-    cfg: &RobotConfig,
-) -> (f64, Hit) {
+pub fn cast(arena: &Arena, targets_present: &[bool], origin: Vec2, dir: Vec2, cfg: &RobotConfig) -> (f64, Hit) {
     let mut best = f64::INFINITY;
     let mut hit = Hit::Nothing;
     for s in &arena.segments {
@@ -104,12 +92,7 @@ pub fn cast(
             }
         }
     }
-    for (t, _) in arena
-        .targets
-        .iter()
-        .zip(targets_present)
-        .filter(|(_, &p)| p)
-    {
+    for (t, _) in arena.targets.iter().zip(targets_present).filter(|(_, &p)| p) {
         if let Some(d) = t.ray_hit(origin, dir) {
             if d < best {
                 best = d;

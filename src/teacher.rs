@@ -163,12 +163,7 @@ impl Teacher {
         self.compute_features(frame);
         let decay = self.params.trace_decay;
         let slow = self.params.baseline_decay;
-        for ((t, b), f) in self
-            .trace
-            .iter_mut()
-            .zip(&mut self.baseline)
-            .zip(&self.features)
-        {
+        for ((t, b), f) in self.trace.iter_mut().zip(&mut self.baseline).zip(&self.features) {
             *t = decay * *t + (1.0 - decay) * f;
             *b = slow * *b + (1.0 - slow) * f;
         }
@@ -186,13 +181,10 @@ impl Teacher {
             // Innate approach reflex: turn towards the nearest yellow reading
             // within the proximal range.
             let nearest = (0..N_SENSORS)
-                .filter(|&i| {
-                    frame.hit[i] == Hit::Target && frame.distance[i] < self.params.approach_range
-                })
+                .filter(|&i| frame.hit[i] == Hit::Target && frame.distance[i] < self.params.approach_range)
                 .min_by(|&a, &b| frame.distance[a].total_cmp(&frame.distance[b]));
             if let Some(i) = nearest {
-                return sensor_bearing_deg(i)
-                    .clamp(-self.params.reflex_turn_deg, self.params.reflex_turn_deg);
+                return sensor_bearing_deg(i).clamp(-self.params.reflex_turn_deg, self.params.reflex_turn_deg);
             }
         }
         self.motor_map_turn()
@@ -258,12 +250,9 @@ impl Teacher {
         if outcome.captured {
             match self.drive {
                 Drive::Explore => Self::condition_aversive(&mut self.aversive, &self.trace, eta),
-                Drive::SeekTargets => Self::condition_appetitive(
-                    &mut self.appetitive,
-                    &self.trace,
-                    &self.baseline,
-                    eta,
-                ),
+                Drive::SeekTargets => {
+                    Self::condition_appetitive(&mut self.appetitive, &self.trace, &self.baseline, eta)
+                }
             }
         }
     }
@@ -282,11 +271,7 @@ impl Teacher {
     fn condition_appetitive(w: &mut [f64], trace: &[f64], baseline: &[f64], eta: f64) {
         for ((wk, e), b) in w.iter_mut().zip(trace).zip(baseline) {
             let c = e - b;
-            *wk += if c > 0.0 {
-                eta * c * (1.0 - *wk)
-            } else {
-                eta * c * *wk
-            };
+            *wk += if c > 0.0 { eta * c * (1.0 - *wk) } else { eta * c * *wk };
         }
     }
 }

@@ -33,10 +33,7 @@ pub struct TrainParams {
 
 impl Default for TrainParams {
     fn default() -> Self {
-        Self {
-            ridge: 1e-8,
-            washout: 0,
-        }
+        Self { ridge: 1e-8, washout: 0 }
     }
 }
 
@@ -90,14 +87,7 @@ struct Normal {
 
 impl Normal {
     fn new(n1: usize) -> Self {
-        Self {
-            n1,
-            gram: vec![0.0; n1 * n1],
-            my: vec![0.0; n1],
-            yy: 0.0,
-            y_sum: 0.0,
-            rows: 0,
-        }
+        Self { n1, gram: vec![0.0; n1 * n1], my: vec![0.0; n1], yy: 0.0, y_sum: 0.0, rows: 0 }
     }
 
     /// Adds `rows` rows of `block` (row-major, `n1` columns) with targets `y`.
@@ -152,18 +142,9 @@ impl Normal {
             if let Some(ch) = nalgebra::linalg::Cholesky::new(a) {
                 let w = ch.solve(&nalgebra::DVector::from_column_slice(&self.my));
                 let weights: Vec<f64> = w.iter().copied().collect();
-                return Ok((
-                    Readout {
-                        weights: weights.clone(),
-                    },
-                    self.report(&weights, lambda),
-                ));
+                return Ok((Readout { weights: weights.clone() }, self.report(&weights, lambda)));
             }
-            lambda = if lambda == 0.0 {
-                1e-12 * mean_diag.max(1e-300)
-            } else {
-                lambda * 10.0
-            };
+            lambda = if lambda == 0.0 { 1e-12 * mean_diag.max(1e-300) } else { lambda * 10.0 };
         }
         Err(TrainError::Singular(lambda))
     }
@@ -181,29 +162,18 @@ impl Normal {
         let sse = (self.yy - 2.0 * wmy + wgw).max(0.0);
         let mean = self.y_sum / n;
         let var = self.yy / n - mean * mean;
-        FitReport {
-            samples: self.rows,
-            nmse: (sse / n) / var,
-            ridge_used: lambda,
-        }
+        FitReport { samples: self.rows, nmse: (sse / n) / var, ridge_used: lambda }
     }
 }
 
 /// Drives `reservoir` with the dataset and fits the readout.
-pub fn train(
-    reservoir: &Reservoir,
-    data: &Dataset,
-    params: &TrainParams,
-) -> Result<(Readout, FitReport), TrainError> {
+pub fn train(reservoir: &Reservoir, data: &Dataset, params: &TrainParams) -> Result<(Readout, FitReport), TrainError> {
     if !(params.ridge.is_finite() && params.ridge >= 0.0) {
         return Err(TrainError::BadRidge(params.ridge));
     }
     let samples = data.samples.len();
     if params.washout >= samples {
-        return Err(TrainError::WashoutTooLong {
-            washout: params.washout,
-            samples,
-        });
+        return Err(TrainError::WashoutTooLong { washout: params.washout, samples });
     }
     let n = reservoir.size();
     let n1 = n + 1;
@@ -242,18 +212,8 @@ pub fn train_reference_f64(
 ) -> Result<(Readout, FitReport), TrainError> {
     let n = reservoir.size();
     let n1 = n + 1;
-    let w: Vec<f64> = reservoir
-        .w_rows()
-        .concat()
-        .into_iter()
-        .map(f64::from)
-        .collect();
-    let w_in: Vec<f64> = reservoir
-        .w_in_rows()
-        .concat()
-        .into_iter()
-        .map(f64::from)
-        .collect();
+    let w: Vec<f64> = reservoir.w_rows().concat().into_iter().map(f64::from).collect();
+    let w_in: Vec<f64> = reservoir.w_in_rows().concat().into_iter().map(f64::from).collect();
     let bias: Vec<f64> = reservoir.bias().iter().map(|&b| f64::from(b)).collect();
     let mut normal = Normal::new(n1);
     let mut x = vec![0.0f64; n];

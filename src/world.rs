@@ -123,10 +123,7 @@ impl World {
 
     /// Noiseless readings at the current pose.
     pub fn sense_exact(&self) -> SensorFrame {
-        let mut frame = SensorFrame {
-            distance: [1.0; N_SENSORS],
-            hit: [Hit::Nothing; N_SENSORS],
-        };
+        let mut frame = SensorFrame { distance: [1.0; N_SENSORS], hit: [Hit::Nothing; N_SENSORS] };
         for i in 0..N_SENSORS {
             let (o, d) = self.sensor_ray(i);
             let (r, h) = cast(&self.arena, &self.targets_present, o, d, &self.config);
@@ -151,16 +148,9 @@ impl World {
     /// non-finite command counts as 0), then move forward if free.
     pub fn step(&mut self, turn_deg: f64) -> StepOutcome {
         let max = self.config.max_turn_deg;
-        let turn = if turn_deg.is_finite() {
-            turn_deg.clamp(-max, max)
-        } else {
-            0.0
-        };
+        let turn = if turn_deg.is_finite() { turn_deg.clamp(-max, max) } else { 0.0 };
         self.pose.heading_rad = wrap_angle(self.pose.heading_rad + turn.to_radians());
-        let ahead = self
-            .pose
-            .position
-            .plus(Vec2::from_angle(self.pose.heading_rad).scale(self.config.speed_du));
+        let ahead = self.pose.position.plus(Vec2::from_angle(self.pose.heading_rad).scale(self.config.speed_du));
         let mut out = StepOutcome::default();
         if self.clearance(ahead) < self.config.radius_du {
             out.blocked = true;
@@ -174,8 +164,7 @@ impl World {
             self.pose.position = ahead;
             // A contact lasts until the body is more than one step clear, so
             // grazing along a wall is one collision, not one per step.
-            self.in_contact = self.in_contact
-                && self.clearance(ahead) < self.config.radius_du + self.config.speed_du;
+            self.in_contact = self.in_contact && self.clearance(ahead) < self.config.radius_du + self.config.speed_du;
         }
         self.steps += 1;
         self.check_capture(&mut out);

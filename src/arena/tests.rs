@@ -30,11 +30,9 @@ fn a_valid_arena_loads_with_its_bounds() {
 #[test]
 fn shipped_arenas_load() {
     for name in ["e1", "e2", "e3"] {
-        let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-            .join(format!("assets/arenas/{name}.json"));
+        let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("assets/arenas/{name}.json"));
         let a = Arena::load(&path).unwrap_or_else(|e| panic!("{e}"));
-        a.check_start_clearance(crate::robot::RobotConfig::default().radius_du)
-            .unwrap();
+        a.check_start_clearance(crate::robot::RobotConfig::default().radius_du).unwrap();
         assert_eq!(a.targets.len(), 2, "{name}");
     }
 }
@@ -46,10 +44,7 @@ fn err(text: &str) -> String {
 #[test]
 fn unknown_field_is_named() {
     let e = err(&with(|v| v["colour"] = "red".into()));
-    assert!(
-        e.contains("bad.json") && e.contains("unknown field `colour`"),
-        "{e}"
-    );
+    assert!(e.contains("bad.json") && e.contains("unknown field `colour`"), "{e}");
 }
 
 #[test]
@@ -68,9 +63,7 @@ fn no_targets_is_refused() {
 
 #[test]
 fn start_inside_an_obstacle_is_refused() {
-    let e = err(&with(|v| {
-        v["start"] = serde_json::json!({"x": 102, "y": 50, "heading_deg": 0})
-    }));
+    let e = err(&with(|v| v["start"] = serde_json::json!({"x": 102, "y": 50, "heading_deg": 0})));
     assert!(e.contains("obstacles[3]"), "{e}");
 }
 
@@ -84,25 +77,13 @@ fn start_touching_a_wall_is_refused() {
 
 #[test]
 fn degenerate_and_non_finite_geometry_is_named() {
-    let e = err(&with(|v| {
-        v["obstacles"][1] = serde_json::json!({"box": {"min": [5, 5], "max": [5, 9]}})
-    }));
-    assert!(
-        e.contains("obstacles[1].box") && e.contains("degenerate"),
-        "{e}"
-    );
-    let e = err(&with(|v| {
-        v["obstacles"][0] = serde_json::json!({"segment": [[1, 1], [1, 1]]})
-    }));
+    let e = err(&with(|v| v["obstacles"][1] = serde_json::json!({"box": {"min": [5, 5], "max": [5, 9]}})));
+    assert!(e.contains("obstacles[1].box") && e.contains("degenerate"), "{e}");
+    let e = err(&with(|v| v["obstacles"][0] = serde_json::json!({"segment": [[1, 1], [1, 1]]})));
     assert!(e.contains("obstacles[0].segment"), "{e}");
-    let e = err(&with(|v| {
-        v["obstacles"][0] = serde_json::json!({"polygon": [[0, 0], [1, 1], [2, 2]]})
-    }));
+    let e = err(&with(|v| v["obstacles"][0] = serde_json::json!({"polygon": [[0, 0], [1, 1], [2, 2]]})));
     assert!(e.contains("no area"), "{e}");
-    let e =
-        err(&with(
-            |v| v["targets"][0] = serde_json::json!({"disc": {"center": [10, 10], "radius": -1}}),
-        ));
+    let e = err(&with(|v| v["targets"][0] = serde_json::json!({"disc": {"center": [10, 10], "radius": -1}})));
     assert!(e.contains("targets[0].disc.radius"), "{e}");
     // JSON has no NaN, but a huge literal overflows to infinity.
     let e = err(&SQUARE.replace("\"x\": 50", "\"x\": 1e999"));

@@ -13,32 +13,13 @@ fn arena(name: &str) -> Arc<Arena> {
 fn teachers_meet_the_quality_bars_in_e1() {
     let e1 = arena("e1");
     for seed in [1u64] {
-        let c = collect(
-            &e1,
-            &CollectConfig {
-                seed,
-                ..Default::default()
-            },
-        )
-        .unwrap();
+        let c = collect(&e1, &CollectConfig { seed, ..Default::default() }).unwrap();
         let (ee, ts) = (c.ee_stats, c.ts_stats);
         eprintln!("seed {seed}: EE {ee:?} TS {ts:?}");
         assert_eq!(ee.captures, 0, "seed {seed}: EE captured");
-        assert!(
-            ee.collisions <= 5,
-            "seed {seed}: EE collisions {}",
-            ee.collisions
-        );
-        assert!(
-            ts.captures as f64 >= ts.steps as f64 / 1000.0,
-            "seed {seed}: TS captures {}",
-            ts.captures
-        );
-        assert!(
-            ts.collisions <= 5,
-            "seed {seed}: TS collisions {}",
-            ts.collisions
-        );
+        assert!(ee.collisions <= 5, "seed {seed}: EE collisions {}", ee.collisions);
+        assert!(ts.captures as f64 >= ts.steps as f64 / 1000.0, "seed {seed}: TS captures {}", ts.captures);
+        assert!(ts.collisions <= 5, "seed {seed}: TS collisions {}", ts.collisions);
         // The conditioning phase learned something: the first 1,000 steps of
         // a naive robot collide more than the last 1,000.
         let first = c.ee_curve.collisions[0] + c.ts_curve.collisions[0];
@@ -62,11 +43,7 @@ fn e1_teachers_behave_in_e2() {
     record(&e2, &mut ts, Behavior::Ts, 20_000, 0, &cfg, &mut rows).unwrap();
     for (k, chunk) in rows.chunks(5000).enumerate() {
         let n = chunk.iter().filter(|s| s.captured).count();
-        eprintln!(
-            "TS in E2, steps {}..{}: {n} captures",
-            k * 5000,
-            (k + 1) * 5000
-        );
+        eprintln!("TS in E2, steps {}..{}: {n} captures", k * 5000, (k + 1) * 5000);
         assert!(n >= 1, "no capture in stretch {k}");
     }
 }
@@ -74,19 +51,11 @@ fn e1_teachers_behave_in_e2() {
 #[test]
 fn same_seed_same_bytes() {
     let e1 = arena("e1");
-    let cfg = CollectConfig {
-        steps_per_stage: 3000,
-        conditioning_steps: 5000,
-        seed: 7,
-        ..Default::default()
-    };
+    let cfg = CollectConfig { steps_per_stage: 3000, conditioning_steps: 5000, seed: 7, ..Default::default() };
     let a = collect(&e1, &cfg).unwrap().dataset.to_csv();
     let b = collect(&e1, &cfg).unwrap().dataset.to_csv();
     assert_eq!(a, b);
-    let c = collect(&e1, &CollectConfig { seed: 8, ..cfg })
-        .unwrap()
-        .dataset
-        .to_csv();
+    let c = collect(&e1, &CollectConfig { seed: 8, ..cfg }).unwrap().dataset.to_csv();
     assert_ne!(a, c);
     // And the CSV reads back to the same text.
     let back = crate::dataset::Dataset::from_csv(&a, "a.csv").unwrap();

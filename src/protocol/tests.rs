@@ -38,41 +38,23 @@ fn behaviour_switches_every_phase_with_a_held_pause() {
     let mut spy = Spy::default();
     let rows = run_protocol(&mut world, &mut spy, &cfg, |_| [0.0; N_PROBES]);
     assert_eq!(rows.len(), 20_000);
-    assert_eq!(
-        spy.holds.len(),
-        3 * 15,
-        "three switches, 15 held steps each"
-    );
+    assert_eq!(spy.holds.len(), 3 * 15, "three switches, 15 held steps each");
     for (k, start) in [5000usize, 10000, 15000].iter().enumerate() {
-        let expect = if k % 2 == 0 {
-            Behavior::Ts
-        } else {
-            Behavior::Ee
-        };
+        let expect = if k % 2 == 0 { Behavior::Ts } else { Behavior::Ee };
         for t in *start..start + 15 {
             assert!(rows[t].held, "step {t} held");
             assert_eq!(rows[t].behavior, expect);
-            assert_eq!(
-                (rows[t].x, rows[t].y),
-                (rows[*start].x, rows[*start].y),
-                "robot still at {t}"
-            );
+            assert_eq!((rows[t].x, rows[t].y), (rows[*start].x, rows[*start].y), "robot still at {t}");
         }
         assert!(!rows[start + 15].held);
-        assert!(
-            spy.holds.contains(&(*start, expect)),
-            "the controller ran on the new input at {start}"
-        );
+        assert!(spy.holds.contains(&(*start, expect)), "the controller ran on the new input at {start}");
     }
     assert_eq!(rows[4999].behavior, Behavior::Ee);
     assert_eq!(rows[19_999].behavior, Behavior::Ts);
     let summary = summarise(&rows, &cfg, "E1", 1, [0; N_PROBES]);
     assert_eq!(summary.phases.len(), 4);
     // A constant 0.5 degree turn circles through the corridor; it is not stuck.
-    assert_eq!(
-        summary.phases.iter().map(|p| p.steps).sum::<usize>(),
-        20_000
-    );
+    assert_eq!(summary.phases.iter().map(|p| p.steps).sum::<usize>(), 20_000);
 }
 
 #[test]
@@ -83,10 +65,7 @@ fn a_robot_spinning_on_the_spot_is_stuck() {
             15.0
         }
     }
-    let cfg = ProtocolConfig {
-        steps: 5000,
-        ..Default::default()
-    };
+    let cfg = ProtocolConfig { steps: 5000, ..Default::default() };
     let mut world = World::new(e1(), Default::default(), 1).unwrap();
     let rows = run_protocol(&mut world, &mut Spin, &cfg, |_| [0.0; N_PROBES]);
     let s = summarise(&rows, &cfg, "E1", 1, [0; N_PROBES]);
@@ -97,30 +76,13 @@ fn a_robot_spinning_on_the_spot_is_stuck() {
 #[test]
 fn model_round_trips_and_evaluation_is_deterministic() {
     let reservoir = Reservoir::generate(ReservoirParams::recna(30, 3)).unwrap();
-    let weights: Vec<f64> = (0..31)
-        .map(|k| ((k * 37) % 11) as f64 / 100.0 - 0.05)
-        .collect();
-    let fit = FitReport {
-        samples: 10,
-        nmse: 0.5,
-        ridge_used: 0.0,
-    };
-    let model = Model::new(
-        reservoir,
-        Readout { weights },
-        &fit,
-        &TrainParams::default(),
-        "E1",
-        0.1,
-        "00".into(),
-    );
+    let weights: Vec<f64> = (0..31).map(|k| ((k * 37) % 11) as f64 / 100.0 - 0.05).collect();
+    let fit = FitReport { samples: 10, nmse: 0.5, ridge_used: 0.0 };
+    let model = Model::new(reservoir, Readout { weights }, &fit, &TrainParams::default(), "E1", 0.1, "00".into());
     let back = Model::from_json(&model.to_json(), "m.json").unwrap();
     assert_eq!(back.file, model.file);
     assert_eq!(back.reservoir.checksum(), model.reservoir.checksum());
-    let cfg = ProtocolConfig {
-        steps: 6000,
-        ..Default::default()
-    };
+    let cfg = ProtocolConfig { steps: 6000, ..Default::default() };
     let run = |m: &Model| {
         let mut world = World::new(e1(), Default::default(), 4).unwrap();
         let mut recna = Recna::new(m.reservoir.clone(), &m.readout);

@@ -23,36 +23,20 @@ fn spectral_radius_of_known_matrices() {
 #[test]
 fn input_weights_follow_the_ternary_distribution() {
     let r = Reservoir::generate(ReservoirParams::paper(400, 5)).unwrap();
-    let all: Vec<f32> = r
-        .w_in_rows()
-        .concat()
-        .into_iter()
-        .chain(r.bias().iter().copied())
-        .collect();
+    let all: Vec<f32> = r.w_in_rows().concat().into_iter().chain(r.bias().iter().copied()).collect();
     let n = all.len() as f64;
     let neg = all.iter().filter(|&&v| v == -0.2).count() as f64 / n;
     let pos = all.iter().filter(|&&v| v == 0.2).count() as f64 / n;
     let zero = all.iter().filter(|&&v| v == 0.0).count() as f64 / n;
     assert_eq!(neg + pos + zero, 1.0, "only -0.2, 0 and 0.2 occur");
-    assert!(
-        (neg - 0.1).abs() < 0.01 && (pos - 0.1).abs() < 0.01,
-        "neg {neg} pos {pos}"
-    );
+    assert!((neg - 0.1).abs() < 0.01 && (pos - 0.1).abs() < 0.01, "neg {neg} pos {pos}");
 }
 
 #[test]
 fn behavior_column_has_its_own_scale_and_density() {
-    let p = ReservoirParams {
-        behavior_scale: 1.0,
-        behavior_density: 1.0,
-        ..ReservoirParams::paper(300, 9)
-    };
+    let p = ReservoirParams { behavior_scale: 1.0, behavior_density: 1.0, ..ReservoirParams::paper(300, 9) };
     let r = Reservoir::generate(p).unwrap();
-    let col: Vec<f32> = r
-        .w_in_rows()
-        .iter()
-        .map(|row| row[BEHAVIOR_INPUT])
-        .collect();
+    let col: Vec<f32> = r.w_in_rows().iter().map(|row| row[BEHAVIOR_INPUT]).collect();
     assert!(col.iter().all(|&v| v == 1.0 || v == -1.0));
     let pos = col.iter().filter(|&&v| v > 0.0).count();
     assert!((120..180).contains(&pos), "{pos} positive of 300");
@@ -86,12 +70,8 @@ fn state_update_is_deterministic_and_matches_a_scalar_reference() {
         r.update(&mut x, &u, &mut scratch);
         let next: Vec<f64> = (0..37)
             .map(|i| {
-                let s: f64 = (0..37)
-                    .map(|j| f64::from(w[i][j]) * reference[j])
-                    .sum::<f64>()
-                    + (0..N_INPUTS)
-                        .map(|k| f64::from(w_in[i][k]) * f64::from(u[k]))
-                        .sum::<f64>()
+                let s: f64 = (0..37).map(|j| f64::from(w[i][j]) * reference[j]).sum::<f64>()
+                    + (0..N_INPUTS).map(|k| f64::from(w_in[i][k]) * f64::from(u[k])).sum::<f64>()
                     + f64::from(r.bias()[i]);
                 libm::tanh(s)
             })
@@ -106,33 +86,13 @@ fn state_update_is_deterministic_and_matches_a_scalar_reference() {
 
 #[test]
 fn bad_parameters_are_named() {
-    let e = ReservoirParams {
-        spectral_radius: f64::NAN,
-        ..ReservoirParams::paper(10, 1)
-    }
-    .validate()
-    .unwrap_err();
+    let e = ReservoirParams { spectral_radius: f64::NAN, ..ReservoirParams::paper(10, 1) }.validate().unwrap_err();
     assert_eq!(e.field, "spectral_radius");
-    let e = ReservoirParams {
-        leak_rate: 0.0,
-        ..ReservoirParams::paper(10, 1)
-    }
-    .validate()
-    .unwrap_err();
+    let e = ReservoirParams { leak_rate: 0.0, ..ReservoirParams::paper(10, 1) }.validate().unwrap_err();
     assert_eq!(e.field, "leak_rate");
-    let e = ReservoirParams {
-        size: 0,
-        ..ReservoirParams::paper(10, 1)
-    }
-    .validate()
-    .unwrap_err();
+    let e = ReservoirParams { size: 0, ..ReservoirParams::paper(10, 1) }.validate().unwrap_err();
     assert_eq!(e.field, "size");
-    let e = ReservoirParams {
-        input_probability: 0.7,
-        ..ReservoirParams::paper(10, 1)
-    }
-    .validate()
-    .unwrap_err();
+    let e = ReservoirParams { input_probability: 0.7, ..ReservoirParams::paper(10, 1) }.validate().unwrap_err();
     assert_eq!(e.field, "input_probability");
 }
 
@@ -157,9 +117,6 @@ fn simd_and_portable_matvec_agree_bit_for_bit() {
         let mut avx2 = vec![0.0f32; 203];
         // SAFETY: AVX2 is present, checked just above.
         unsafe { matvec_avx2(&r.w, r.stride, 203, &x, &mut avx2) };
-        assert!(avx2
-            .iter()
-            .zip(&portable)
-            .all(|(a, b)| a.to_bits() == b.to_bits()));
+        assert!(avx2.iter().zip(&portable).all(|(a, b)| a.to_bits() == b.to_bits()));
     }
 }

@@ -51,40 +51,19 @@ fn qr_least_squares(reservoir: &Reservoir, data: &Dataset) -> Vec<f64> {
     let qr = m.qr();
     let qty = qr.q().transpose() * y;
     let r = qr.r();
-    r.solve_upper_triangular(&qty)
-        .unwrap()
-        .iter()
-        .copied()
-        .collect()
+    r.solve_upper_triangular(&qty).unwrap().iter().copied().collect()
 }
 
 #[test]
 fn readout_matches_an_independent_qr_solve() {
     let r = Reservoir::generate(ReservoirParams::recna(40, 11)).unwrap();
     let data = synthetic(3000, 5);
-    let (fit, report) = train(
-        &r,
-        &data,
-        &TrainParams {
-            ridge: 0.0,
-            washout: 0,
-        },
-    )
-    .unwrap();
+    let (fit, report) = train(&r, &data, &TrainParams { ridge: 0.0, washout: 0 }).unwrap();
     let reference = qr_least_squares(&r, &data);
-    let worst = fit
-        .weights
-        .iter()
-        .zip(&reference)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, f64::max);
+    let worst = fit.weights.iter().zip(&reference).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
     let scale = reference.iter().map(|v| v.abs()).fold(0.0, f64::max);
     assert!(worst < 1e-3 * scale.max(1.0), "worst {worst} scale {scale}");
-    assert!(
-        report.nmse > 0.0 && report.nmse < 1.0,
-        "nmse {}",
-        report.nmse
-    );
+    assert!(report.nmse > 0.0 && report.nmse < 1.0, "nmse {}", report.nmse);
 }
 
 #[test]
@@ -97,10 +76,7 @@ fn nmse_from_normal_equations_equals_direct_residuals() {
     let (mut sse, mut ys) = (0.0, Vec::new());
     for s in &data.samples {
         r.update(&mut x, &input_of(s), &mut scratch);
-        let pred: f64 = (0..30)
-            .map(|j| fit.weights[j] * f64::from(x[j]))
-            .sum::<f64>()
-            + fit.weights[30];
+        let pred: f64 = (0..30).map(|j| fit.weights[j] * f64::from(x[j])).sum::<f64>() + fit.weights[30];
         let y = s.turn_deg / TURN_SCALE_DEG;
         sse += (y - pred) * (y - pred);
         ys.push(y);
@@ -108,11 +84,7 @@ fn nmse_from_normal_equations_equals_direct_residuals() {
     let mean = ys.iter().sum::<f64>() / ys.len() as f64;
     let var = ys.iter().map(|y| (y - mean) * (y - mean)).sum::<f64>() / ys.len() as f64;
     let direct = sse / ys.len() as f64 / var;
-    assert!(
-        (direct - report.nmse).abs() < 1e-6,
-        "direct {direct} vs {}",
-        report.nmse
-    );
+    assert!((direct - report.nmse).abs() < 1e-6, "direct {direct} vs {}", report.nmse);
 }
 
 #[test]
@@ -121,38 +93,16 @@ fn fast_fit_agrees_with_the_f64_reference() {
     let data = synthetic(4000, 8);
     let (_, fast) = train(&r, &data, &TrainParams::default()).unwrap();
     let (_, slow) = train_reference_f64(&r, &data, &TrainParams::default()).unwrap();
-    assert!(
-        (fast.nmse - slow.nmse).abs() < 1e-3,
-        "fast {} slow {}",
-        fast.nmse,
-        slow.nmse
-    );
+    assert!((fast.nmse - slow.nmse).abs() < 1e-3, "fast {} slow {}", fast.nmse, slow.nmse);
 }
 
 #[test]
 fn bad_training_parameters_are_refused() {
     let r = Reservoir::generate(ReservoirParams::recna(10, 1)).unwrap();
     let data = synthetic(50, 1);
+    assert!(matches!(train(&r, &data, &TrainParams { ridge: -1.0, washout: 0 }), Err(TrainError::BadRidge(_))));
     assert!(matches!(
-        train(
-            &r,
-            &data,
-            &TrainParams {
-                ridge: -1.0,
-                washout: 0
-            }
-        ),
-        Err(TrainError::BadRidge(_))
-    ));
-    assert!(matches!(
-        train(
-            &r,
-            &data,
-            &TrainParams {
-                ridge: 0.0,
-                washout: 50
-            }
-        ),
+        train(&r, &data, &TrainParams { ridge: 0.0, washout: 50 }),
         Err(TrainError::WashoutTooLong { .. })
     ));
 }

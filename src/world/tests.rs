@@ -17,10 +17,7 @@ fn square() -> Arc<Arena> {
 }
 
 fn noiseless() -> RobotConfig {
-    RobotConfig {
-        noise_std: 0.0,
-        ..Default::default()
-    }
+    RobotConfig { noise_std: 0.0, ..Default::default() }
 }
 
 #[test]
@@ -34,9 +31,7 @@ fn readings_are_exact_distances_from_the_body() {
     assert!((f.distance[16] - 47.0 / 300.0).abs() < 1e-12);
     assert!((f.distance[0] - 47.0 / 300.0).abs() < 1e-12);
     // 45 degrees to the right hits the target at (80, 20): the ray passes its centre.
-    let i = (0..N_SENSORS)
-        .find(|&i| sensor_bearing_deg(i) == -45.0)
-        .unwrap();
+    let i = (0..N_SENSORS).find(|&i| sensor_bearing_deg(i) == -45.0).unwrap();
     let centre = (30.0f64 * 30.0 * 2.0).sqrt();
     assert_eq!(f.hit[i], Hit::Target);
     assert!((f.distance[i] - (centre - 5.0 - 3.0) / 300.0).abs() < 1e-12);
@@ -44,11 +39,7 @@ fn readings_are_exact_distances_from_the_body() {
 
 #[test]
 fn readings_saturate_beyond_range() {
-    let cfg = RobotConfig {
-        sensor_range_du: 20.0,
-        noise_std: 0.0,
-        ..Default::default()
-    };
+    let cfg = RobotConfig { sensor_range_du: 20.0, noise_std: 0.0, ..Default::default() };
     let w = World::new(square(), cfg, 1).unwrap();
     let f = w.sense_exact();
     assert!(f.distance.iter().all(|&d| d == 1.0));
@@ -65,12 +56,7 @@ fn mirrored_arena_gives_mirrored_readings() {
     for i in 0..N_SENSORS {
         // Mirroring in x = 50 turns heading 0 into 180 and swaps left and right.
         let j = N_SENSORS - 1 - i;
-        assert!(
-            (f.distance[i] - fm.distance[j]).abs() < 1e-9,
-            "sensor {i}: {} vs {}",
-            f.distance[i],
-            fm.distance[j]
-        );
+        assert!((f.distance[i] - fm.distance[j]).abs() < 1e-9, "sensor {i}: {} vs {}", f.distance[i], fm.distance[j]);
         assert_eq!(f.hit[i], fm.hit[j]);
     }
 }
@@ -84,10 +70,7 @@ fn random_controller_never_leaves_the_free_space() {
         assert!(f.distance.iter().all(|d| (0.0..=1.0).contains(d)));
         w.step(30.0 * (rng.uniform() - 0.5) + 10.0);
         let p = w.pose().position;
-        assert!(
-            w.arena().obstacle_distance(p) >= w.config().radius_du,
-            "body overlaps at {p:?}"
-        );
+        assert!(w.arena().obstacle_distance(p) >= w.config().radius_du, "body overlaps at {p:?}");
         assert!(!w.arena().inside_obstacle(p));
     }
     assert!(w.collisions() > 0, "the random walk should have hit walls");
@@ -130,14 +113,8 @@ fn a_collision_is_counted_once_per_contact() {
 #[test]
 fn capture_removes_the_target_and_puts_the_other_back() {
     let a = square();
-    let pose = Pose {
-        position: Vec2::new(60.0, 20.0),
-        heading_rad: 0.0,
-    };
-    let mut w = World::new(a, noiseless(), 1)
-        .unwrap()
-        .with_pose(pose)
-        .unwrap();
+    let pose = Pose { position: Vec2::new(60.0, 20.0), heading_rad: 0.0 };
+    let mut w = World::new(a, noiseless(), 1).unwrap().with_pose(pose).unwrap();
     let mut captured_at = None;
     for t in 0..100 {
         if w.step(0.0).captured {
@@ -150,12 +127,8 @@ fn capture_removes_the_target_and_puts_the_other_back() {
     assert_eq!(w.targets_present(), &[false, true]);
     assert_eq!(w.captures(), 1);
     // Teleport next to the second target: capturing it restores the first.
-    let mut w = w
-        .with_pose(Pose {
-            position: Vec2::new(20.0, 70.0),
-            heading_rad: std::f64::consts::FRAC_PI_2,
-        })
-        .unwrap();
+    let mut w =
+        w.with_pose(Pose { position: Vec2::new(20.0, 70.0), heading_rad: std::f64::consts::FRAC_PI_2 }).unwrap();
     while !w.step(0.0).captured {}
     assert_eq!(w.targets_present(), &[true, false]);
     assert_eq!(w.captures(), 2);

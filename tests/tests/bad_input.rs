@@ -9,10 +9,7 @@ fn fails_with(args: &[&str], needle: &str) {
     let t = text(&o);
     assert!(!o.status.success(), "expected failure for {args:?}: {t}");
     assert!(!t.contains("panicked"), "panic for {args:?}: {t}");
-    assert!(
-        t.contains(needle),
-        "expected `{needle}` for {args:?}, got: {t}"
-    );
+    assert!(t.contains(needle), "expected `{needle}` for {args:?}, got: {t}");
 }
 
 #[test]
@@ -20,16 +17,14 @@ fn missing_and_malformed_arenas() {
     let d = scratch("bad-arena");
     let out = d.join("x.csv");
     let o = out.to_str().unwrap();
-    fails_with(
-        &["collect", "--arena", "no/such/arena.json", "--out", o],
-        "no/such/arena.json",
-    );
+    fails_with(&["collect", "--arena", "no/such/arena.json", "--out", o], "no/such/arena.json");
     let bad = d.join("bad.json");
-    std::fs::write(&bad, r#"{"name": "x", "start": {"x": 1, "y": 1, "heading_deg": 0}, "obstacles": [], "targets": [], "extra": 1}"#).unwrap();
-    fails_with(
-        &["collect", "--arena", bad.to_str().unwrap(), "--out", o],
-        "unknown field `extra`",
-    );
+    std::fs::write(
+        &bad,
+        r#"{"name": "x", "start": {"x": 1, "y": 1, "heading_deg": 0}, "obstacles": [], "targets": [], "extra": 1}"#,
+    )
+    .unwrap();
+    fails_with(&["collect", "--arena", bad.to_str().unwrap(), "--out", o], "unknown field `extra`");
     assert!(!out.exists(), "nothing written on failure");
 }
 
@@ -54,41 +49,18 @@ fn bad_models_are_refused_by_field() {
     ])
     .status
     .success());
-    assert!(recna(&[
-        "train",
-        "--data",
-        data.to_str().unwrap(),
-        "--reservoir",
-        "16",
-        "--out",
-        model.to_str().unwrap()
-    ])
-    .status
-    .success());
+    assert!(recna(&["train", "--data", data.to_str().unwrap(), "--reservoir", "16", "--out", model.to_str().unwrap()])
+        .status
+        .success());
     let good = std::fs::read_to_string(&model).unwrap();
     let v: serde_json::Value = serde_json::from_str(&good).unwrap();
     let cases: Vec<(Edit, &str)> = vec![
         (Box::new(|v| v["version"] = 99.into()), "version"),
-        (
-            Box::new(|v| v["reservoir"]["checksum"] = "0000000000000000".into()),
-            "checksum",
-        ),
-        (
-            Box::new(|v| v["reservoir"]["params"]["size"] = 17.into()),
-            "readout[0]",
-        ),
-        (
-            Box::new(|v| v["readout"][0][3] = serde_json::Value::Null),
-            "readout",
-        ),
-        (
-            Box::new(|v| v["reservoir"]["params"]["leak_rate"] = 2.0.into()),
-            "leak_rate",
-        ),
-        (
-            Box::new(|v| v["format"] = "something-else".into()),
-            "format",
-        ),
+        (Box::new(|v| v["reservoir"]["checksum"] = "0000000000000000".into()), "checksum"),
+        (Box::new(|v| v["reservoir"]["params"]["size"] = 17.into()), "readout[0]"),
+        (Box::new(|v| v["readout"][0][3] = serde_json::Value::Null), "readout"),
+        (Box::new(|v| v["reservoir"]["params"]["leak_rate"] = 2.0.into()), "leak_rate"),
+        (Box::new(|v| v["format"] = "something-else".into()), "format"),
     ];
     let out = d.join("run");
     for (k, (edit, needle)) in cases.iter().enumerate() {
@@ -135,15 +107,7 @@ fn bad_models_are_refused_by_field() {
         "line",
     );
     fails_with(
-        &[
-            "eval",
-            "--model",
-            "missing.json",
-            "--arena",
-            "assets/arenas/e1.json",
-            "--out",
-            out.to_str().unwrap(),
-        ],
+        &["eval", "--model", "missing.json", "--arena", "assets/arenas/e1.json", "--out", out.to_str().unwrap()],
         "missing.json",
     );
 }
@@ -156,45 +120,11 @@ fn malformed_data_and_flags() {
     std::fs::write(&model, "keep me").unwrap();
     std::fs::write(&data, "step,behavior\n1,0\n").unwrap();
     fails_with(
-        &[
-            "train",
-            "--data",
-            data.to_str().unwrap(),
-            "--reservoir",
-            "10",
-            "--out",
-            model.to_str().unwrap(),
-        ],
+        &["train", "--data", data.to_str().unwrap(), "--reservoir", "10", "--out", model.to_str().unwrap()],
         "header",
     );
-    assert_eq!(
-        std::fs::read_to_string(&model).unwrap(),
-        "keep me",
-        "a failed run leaves existing files alone"
-    );
-    fails_with(
-        &[
-            "train",
-            "--data",
-            data.to_str().unwrap(),
-            "--reservoir",
-            "ten",
-            "--out",
-            "m.json",
-        ],
-        "invalid value",
-    );
-    fails_with(
-        &[
-            "train",
-            "--data",
-            data.to_str().unwrap(),
-            "--reservoir",
-            "0",
-            "--out",
-            "m.json",
-        ],
-        "",
-    );
+    assert_eq!(std::fs::read_to_string(&model).unwrap(), "keep me", "a failed run leaves existing files alone");
+    fails_with(&["train", "--data", data.to_str().unwrap(), "--reservoir", "ten", "--out", "m.json"], "invalid value");
+    fails_with(&["train", "--data", data.to_str().unwrap(), "--reservoir", "0", "--out", "m.json"], "");
     fails_with(&["frobnicate"], "unrecognized subcommand");
 }

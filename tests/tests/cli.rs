@@ -43,27 +43,13 @@ fn collect_train_eval_export_end_to_end() {
         again.to_str().unwrap(),
     ]);
     assert!(o.status.success());
-    assert_eq!(
-        std::fs::read(&data).unwrap(),
-        std::fs::read(&again).unwrap()
-    );
+    assert_eq!(std::fs::read(&data).unwrap(), std::fs::read(&again).unwrap());
 
     let model = d.join("model.json");
     let ms = model.to_str().unwrap();
-    let o = recna(&[
-        "train",
-        "--data",
-        ds,
-        "--reservoir",
-        "50",
-        "--seed",
-        "2",
-        "--out",
-        ms,
-    ]);
+    let o = recna(&["train", "--data", ds, "--reservoir", "50", "--seed", "2", "--out", ms]);
     assert!(o.status.success(), "{}", text(&o));
-    let m: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
     assert_eq!(m["format"], "recna-model");
     assert_eq!(m["readout"][0].as_array().unwrap().len(), 51);
     assert_eq!(m["training"]["samples"], 4000);
@@ -91,16 +77,9 @@ fn collect_train_eval_export_end_to_end() {
     assert_eq!(traj.lines().count(), 2401);
 
     let full = d.join("full.json");
-    let o = recna(&[
-        "export-reservoir",
-        "--model",
-        ms,
-        "--out",
-        full.to_str().unwrap(),
-    ]);
+    let o = recna(&["export-reservoir", "--model", ms, "--out", full.to_str().unwrap()]);
     assert!(o.status.success(), "{}", text(&o));
-    let f: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&full).unwrap()).unwrap();
+    let f: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&full).unwrap()).unwrap();
     assert_eq!(f["w"].as_array().unwrap().len(), 50);
     assert_eq!(f["w"][0].as_array().unwrap().len(), 50);
     assert_eq!(f["w_in"][0].as_array().unwrap().len(), 35);

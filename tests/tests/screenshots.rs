@@ -27,9 +27,7 @@ const PIXEL_BUDGET: f64 = 0.002;
 
 fn offscreen() -> &'static Mutex<Offscreen> {
     static OFF: OnceLock<Mutex<Offscreen>> = OnceLock::new();
-    OFF.get_or_init(|| {
-        Mutex::new(Offscreen::new().expect("an adapter (install mesa-vulkan-drivers)"))
-    })
+    OFF.get_or_init(|| Mutex::new(Offscreen::new().expect("an adapter (install mesa-vulkan-drivers)")))
 }
 
 fn app(arena: &str) -> App {
@@ -51,9 +49,7 @@ fn pixel(rgba: &[u8], p: [f32; 2]) -> [u8; 4] {
 }
 
 fn close(a: [u8; 4], b: scene::Rgba) -> bool {
-    a.iter()
-        .zip(b.0)
-        .all(|(x, y)| x.abs_diff(y) <= CHANNEL_TOLERANCE)
+    a.iter().zip(b.0).all(|(x, y)| x.abs_diff(y) <= CHANNEL_TOLERANCE)
 }
 
 /// Compares with the golden `name`, or blesses it under UPDATE_SNAPSHOTS=1.
@@ -72,20 +68,14 @@ fn check_golden(name: &str, rgba: &[u8]) {
     }
     let fail = |why: String| -> ! {
         write_png(&actual, SIZE, rgba).unwrap();
-        panic!(
-            "{name}: {why}; wrote {} (UPDATE_SNAPSHOTS=1 re-blesses on purpose)",
-            actual.display()
-        );
+        panic!("{name}: {why}; wrote {} (UPDATE_SNAPSHOTS=1 re-blesses on purpose)", actual.display());
     };
     if !golden.exists() {
         fail(format!("golden {} is missing", golden.display()));
     }
     let (size, want) = read_png(&golden).unwrap();
     if size != SIZE {
-        fail(format!(
-            "golden is {}x{}, the render {}x{}",
-            size.0, size.1, SIZE.0, SIZE.1
-        ));
+        fail(format!("golden is {}x{}, the render {}x{}", size.0, size.1, SIZE.0, SIZE.1));
     }
     let mut diff = vec![0u8; rgba.len()];
     let (mut failed, mut worst) = (0usize, 0u8);
@@ -94,17 +84,17 @@ fn check_golden(name: &str, rgba: &[u8]) {
         worst = worst.max(d);
         let bad = d > CHANNEL_TOLERANCE;
         failed += usize::from(bad);
-        let shown: [u8; 4] = if bad {
-            [255, 0, 255, 255]
-        } else {
-            [a[0] / 3, a[1] / 3, a[2] / 3, 255]
-        };
+        let shown: [u8; 4] = if bad { [255, 0, 255, 255] } else { [a[0] / 3, a[1] / 3, a[2] / 3, 255] };
         diff[4 * k..4 * k + 4].copy_from_slice(&shown);
     }
     let share = failed as f64 / (SIZE.0 * SIZE.1) as f64;
     if share > PIXEL_BUDGET {
         write_png(&diff_path, SIZE, &diff).unwrap();
-        fail(format!("{failed} pixels ({:.3} %) differ by more than {CHANNEL_TOLERANCE} (worst {worst}); diff in {}", 100.0 * share, diff_path.display()));
+        fail(format!(
+            "{failed} pixels ({:.3} %) differ by more than {CHANNEL_TOLERANCE} (worst {worst}); diff in {}",
+            100.0 * share,
+            diff_path.display()
+        ));
     }
     eprintln!("{name}: {failed} pixels beyond tolerance, worst channel difference {worst}");
 }
@@ -116,11 +106,7 @@ fn robot_at(app: &App, scene: &Scene) -> [f32; 2] {
         .arena
         .iter()
         .find_map(|p| match p {
-            Primitive::Disc {
-                center,
-                radius,
-                colour,
-            } if *colour == scene::ROBOT => Some((*center, *radius)),
+            Primitive::Disc { center, radius, colour } if *colour == scene::ROBOT => Some((*center, *radius)),
             _ => None,
         })
         .expect("a robot");
@@ -136,10 +122,7 @@ fn e1_at_start() {
     let robot = pixel(&px, s.to_pixels(robot_at(&a, &s)));
     assert!(close(robot, scene::ROBOT), "robot pixel {robot:?}");
     // The central block is blue.
-    assert!(close(
-        pixel(&px, s.to_pixels([90.0, 60.0])),
-        scene::OBSTACLE
-    ));
+    assert!(close(pixel(&px, s.to_pixels([90.0, 60.0])), scene::OBSTACLE));
     // Both targets are drawn, yellow (rays may cross them: most of the disc).
     for centre in [[90.0, 22.5], [90.0, 97.5]] {
         let c = s.to_pixels(centre);
@@ -149,17 +132,11 @@ fn e1_at_start() {
             for dx in -r as i32..=r as i32 {
                 if (dx * dx + dy * dy) as f32 <= r * r {
                     all += 1;
-                    yellow += usize::from(close(
-                        pixel(&px, [c[0] + dx as f32, c[1] + dy as f32]),
-                        scene::TARGET,
-                    ));
+                    yellow += usize::from(close(pixel(&px, [c[0] + dx as f32, c[1] + dy as f32]), scene::TARGET));
                 }
             }
         }
-        assert!(
-            yellow * 2 > all,
-            "target at {centre:?}: {yellow} of {all} pixels yellow"
-        );
+        assert!(yellow * 2 > all, "target at {centre:?}: {yellow} of {all} pixels yellow");
     }
     check_golden("e1-start", &px);
 }
@@ -173,21 +150,12 @@ fn e1_after_3000_ts_steps_with_trail_and_rays() {
     }
     let s = build(&a, SIZE);
     let px = render(&s);
-    assert!(close(
-        pixel(&px, s.to_pixels(robot_at(&a, &s))),
-        scene::ROBOT
-    ));
+    assert!(close(pixel(&px, s.to_pixels(robot_at(&a, &s))), scene::ROBOT));
     // The plot panel is not blank: the first state plot has coloured pixels.
     let first_plot = s
         .overlay
         .iter()
-        .find_map(|p| {
-            if let Primitive::Rect { min, max, .. } = p {
-                Some((*min, *max))
-            } else {
-                None
-            }
-        })
+        .find_map(|p| if let Primitive::Rect { min, max, .. } = p { Some((*min, *max)) } else { None })
         .unwrap();
     let mut coloured = 0;
     for y in first_plot.0[1] as usize..first_plot.1[1] as usize {
@@ -197,10 +165,7 @@ fn e1_after_3000_ts_steps_with_trail_and_rays() {
             }
         }
     }
-    assert!(
-        coloured > 200,
-        "only {coloured} plotted pixels in the first state plot"
-    );
+    assert!(coloured > 200, "only {coloured} plotted pixels in the first state plot");
     check_golden("e1-ts-3000", &px);
 }
 
@@ -209,9 +174,7 @@ fn trail_hits(s: &Scene, px: &[u8], colour: scene::Rgba) -> usize {
     s.arena
         .iter()
         .filter_map(|p| match p {
-            Primitive::Polyline {
-                points, colour: c, ..
-            } if *c == colour => Some(points),
+            Primitive::Polyline { points, colour: c, .. } if *c == colour => Some(points),
             _ => None,
         })
         .flat_map(|pts| pts.iter().step_by(25))
@@ -230,14 +193,8 @@ fn switch_shows_in_trail_colour_and_plots() {
     }
     let s = build(&a, SIZE);
     let px = render(&s);
-    assert!(
-        trail_hits(&s, &px, scene::EE_TRAIL) > 10,
-        "EE part of the trail is drawn dark"
-    );
-    assert!(
-        trail_hits(&s, &px, scene::TS_TRAIL) > 10,
-        "TS part of the trail is drawn orange"
-    );
+    assert!(trail_hits(&s, &px, scene::EE_TRAIL) > 10, "EE part of the trail is drawn dark");
+    assert!(trail_hits(&s, &px, scene::TS_TRAIL) > 10, "TS part of the trail is drawn orange");
     let switch_lines = s
         .overlay
         .iter()
@@ -255,19 +212,13 @@ fn e2_after_500_steps() {
     }
     let s = build(&a, SIZE);
     let px = render(&s);
-    assert!(close(
-        pixel(&px, s.to_pixels(robot_at(&a, &s))),
-        scene::ROBOT
-    ));
+    assert!(close(pixel(&px, s.to_pixels(robot_at(&a, &s))), scene::ROBOT));
     check_golden("e2-500", &px);
 }
 
 #[test]
 fn offscreen_uses_the_cpu_adapter() {
     let info = offscreen().lock().unwrap().adapter.clone();
-    eprintln!(
-        "adapter: {} ({:?}, {:?})",
-        info.name, info.device_type, info.backend
-    );
+    eprintln!("adapter: {} ({:?}, {:?})", info.name, info.device_type, info.backend);
     let _ = PathBuf::new();
 }

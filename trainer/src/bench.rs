@@ -32,15 +32,9 @@ pub fn run(quick: bool) -> Result<()> {
     let cfg = CollectConfig::default();
     let (t, c) = best_of(reps, || collect(&arena, &cfg));
     let c = c?;
-    println!(
-        "| collect E1 (2 x 30,000 conditioning + 45,000 recorded steps) | {t:.3} | target < 2 s |"
-    );
+    println!("| collect E1 (2 x 30,000 conditioning + 45,000 recorded steps) | {t:.3} | target < 2 s |");
     let data = Dataset::from_csv(&c.dataset.to_csv(), "bench")?;
-    let sizes: &[usize] = if quick {
-        &[100, 600]
-    } else {
-        &[100, 200, 400, 600, 1000, 2000]
-    };
+    let sizes: &[usize] = if quick { &[100, 600] } else { &[100, 200, 400, 600, 1000, 2000] };
     for &n in sizes {
         let res = Reservoir::generate(ReservoirParams::recna(n, 1))?;
         let (t, fit) = best_of(reps, || train(&res, &data, &TrainParams::default()));
@@ -64,14 +58,9 @@ pub fn run(quick: bool) -> Result<()> {
     }
     let res = Reservoir::generate(ReservoirParams::recna(600, 1))?;
     for frac in [4usize, 2] {
-        let part = Dataset {
-            samples: data.samples[..data.samples.len() / frac].to_vec(),
-        };
+        let part = Dataset { samples: data.samples[..data.samples.len() / frac].to_vec() };
         let (t, _) = best_of(reps, || train(&res, &part, &TrainParams::default()));
-        println!(
-            "| train n_r = 600, {} samples | {t:.3} | |",
-            part.samples.len()
-        );
+        println!("| train n_r = 600, {} samples | {t:.3} | |", part.samples.len());
     }
     let (readout, _) = train(&res, &data, &TrainParams::default())?;
     let (t, _) = best_of(reps, || {
@@ -82,6 +71,9 @@ pub fn run(quick: bool) -> Result<()> {
     println!("| eval n_r = 600, 20,000 closed-loop steps | {t:.3} | target <= 0.5 s |");
     let t0 = Instant::now();
     let _ = Reservoir::generate(ReservoirParams::recna(600, 1))?;
-    println!("| generate n_r = 600 (draw + Schur spectral radius) | {:.3} | once per model, not training |", t0.elapsed().as_secs_f64());
+    println!(
+        "| generate n_r = 600 (draw + Schur spectral radius) | {:.3} | once per model, not training |",
+        t0.elapsed().as_secs_f64()
+    );
     Ok(())
 }

@@ -66,10 +66,7 @@ impl ReservoirArgs {
     }
 
     pub fn train_params(&self) -> TrainParams {
-        TrainParams {
-            ridge: self.ridge,
-            washout: self.washout,
-        }
+        TrainParams { ridge: self.ridge, washout: self.washout }
     }
 }
 
@@ -87,24 +84,15 @@ pub fn collect(
 ) -> Result<()> {
     anyhow::ensure!(steps > 0, "--steps must be at least 1");
     let arena = load_arena(arena)?;
-    let cfg = CollectConfig {
-        steps_per_stage: steps,
-        conditioning_steps: conditioning,
-        seed,
-        ..Default::default()
-    };
+    let cfg = CollectConfig { steps_per_stage: steps, conditioning_steps: conditioning, seed, ..Default::default() };
     let c = run_collect(&arena, &cfg)?;
-    write_atomic(out, c.dataset.to_csv().as_bytes())
-        .with_context(|| format!("writing {}", out.display()))?;
+    write_atomic(out, c.dataset.to_csv().as_bytes()).with_context(|| format!("writing {}", out.display()))?;
     if let Some(path) = curves {
         let json = serde_json::json!({ "ee": c.ee_curve, "ts": c.ts_curve });
         write_atomic(path, serde_json::to_string_pretty(&json)?.as_bytes())
             .with_context(|| format!("writing {}", path.display()))?;
     }
-    println!(
-        "arena {} seed {seed}: conditioning {conditioning} steps per teacher",
-        arena.name
-    );
+    println!("arena {} seed {seed}: conditioning {conditioning} steps per teacher", arena.name);
     println!(
         "stage 1 (EE, behavior 0): {} steps, {} captures, {} collisions",
         c.ee_stats.steps, c.ee_stats.captures, c.ee_stats.collisions
@@ -113,45 +101,22 @@ pub fn collect(
         "stage 2 (TS, behavior 1): {} steps, {} captures, {} collisions",
         c.ts_stats.steps, c.ts_stats.captures, c.ts_stats.collisions
     );
-    println!(
-        "wrote {} ({} samples, data hash {})",
-        out.display(),
-        c.dataset.samples.len(),
-        c.dataset.hash_hex()
-    );
+    println!("wrote {} ({} samples, data hash {})", out.display(), c.dataset.samples.len(), c.dataset.hash_hex());
     Ok(())
 }
 
 /// Trains one model; returns it with the training seconds (harvest + solve).
-pub fn train_model(
-    data: &Dataset,
-    arena_name: &str,
-    params: ReservoirParams,
-    train: &TrainParams,
-) -> Result<Model> {
+pub fn train_model(data: &Dataset, arena_name: &str, params: ReservoirParams, train: &TrainParams) -> Result<Model> {
     let reservoir = Reservoir::generate(params)?;
     let t0 = Instant::now();
     let (readout, report) = fit(&reservoir, data, train)?;
     let seconds = t0.elapsed().as_secs_f64();
-    Ok(Model::new(
-        reservoir,
-        readout,
-        &report,
-        train,
-        arena_name,
-        seconds,
-        data.hash_hex(),
-    ))
+    Ok(Model::new(reservoir, readout, &report, train, arena_name, seconds, data.hash_hex()))
 }
 
 pub fn train(data: &Path, size: usize, seed: u64, args: &ReservoirArgs, out: &Path) -> Result<()> {
     let dataset = Dataset::load(data)?;
-    let model = train_model(
-        &dataset,
-        &data.display().to_string(),
-        args.params(size, seed),
-        &args.train_params(),
-    )?;
+    let model = train_model(&dataset, &data.display().to_string(), args.params(size, seed), &args.train_params())?;
     model.save(out)?;
     let t = &model.file.training;
     println!(
@@ -168,18 +133,12 @@ pub fn eval(model: &Path, arena: &Path, seed: u64, steps: usize, out: &Path) -> 
     let arena = load_arena(arena)?;
     let mut world = World::new(arena, Default::default(), seed)?;
     let mut recna = Recna::new(model.reservoir.clone(), &model.readout);
-    let cfg = ProtocolConfig {
-        steps,
-        ..Default::default()
-    };
+    let cfg = ProtocolConfig { steps, ..Default::default() };
     let run = evaluate(&mut world, &mut recna, &cfg, seed);
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let summary = out.join("summary.json");
-    write_atomic(
-        &summary,
-        serde_json::to_string_pretty(&run.summary)?.as_bytes(),
-    )
-    .with_context(|| format!("writing {}", summary.display()))?;
+    write_atomic(&summary, serde_json::to_string_pretty(&run.summary)?.as_bytes())
+        .with_context(|| format!("writing {}", summary.display()))?;
     let traj = out.join("trajectory.csv");
     write_atomic(&traj, trajectory_csv(&run.trajectory).as_bytes())
         .with_context(|| format!("writing {}", traj.display()))?;
@@ -195,10 +154,7 @@ pub fn eval(model: &Path, arena: &Path, seed: u64, steps: usize, out: &Path) -> 
     }
     println!(
         "total: {} captures, {} collisions, correct: {}, trajectory hash {}",
-        run.summary.captures,
-        run.summary.collisions,
-        run.summary.correct,
-        run.summary.trajectory_hash
+        run.summary.captures, run.summary.collisions, run.summary.correct, run.summary.trajectory_hash
     );
     println!("wrote {} and {}", summary.display(), traj.display());
     Ok(())

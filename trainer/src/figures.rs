@@ -35,21 +35,11 @@ fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
 /// What to draw.
 pub enum Figure<'a> {
     /// Fig. 5 (E1) or Fig. 7 (E2): coordinates against time, and the map.
-    Trajectory {
-        title: &'a str,
-        arena: &'a Arena,
-        rows: &'a [TrajectoryRow],
-    },
+    Trajectory { title: &'a str, arena: &'a Arena, rows: &'a [TrajectoryRow] },
     /// Fig. 6: six reservoir states with the switching moments.
-    States {
-        rows: &'a [TrajectoryRow],
-        probes: [usize; 6],
-    },
+    States { rows: &'a [TrajectoryRow], probes: [usize; 6] },
     /// Fig. 8: teacher vs RECNA turning output over EE steps.
-    Outputs {
-        teacher: &'a [f64],
-        recna: &'a [f64],
-    },
+    Outputs { teacher: &'a [f64], recna: &'a [f64] },
     /// The teachers' conditioning curves.
     Curves { ee: &'a Curve, ts: &'a Curve },
 }
@@ -102,18 +92,8 @@ fn render<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Re
             for (k, p) in root.split_evenly((6, 1)).iter().enumerate() {
                 let v: Vec<f64> = rows.iter().map(|r| f64::from(r.probes[k])).collect();
                 let label = format!("unit {}", probes[k]);
-                let title = if k == 0 {
-                    "Fig. 6: six reservoir states (600 units, E1)"
-                } else {
-                    ""
-                };
-                time_series(
-                    p,
-                    title,
-                    &label,
-                    rows,
-                    &[(label.as_str(), v, PALETTE[k], false)],
-                )?;
+                let title = if k == 0 { "Fig. 6: six reservoir states (600 units, E1)" } else { "" };
+                time_series(p, title, &label, rows, &[(label.as_str(), v, PALETTE[k], false)])?;
             }
             Ok(())
         }
@@ -121,19 +101,13 @@ fn render<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Re
             let (a, b) = root.split_vertically(310);
             turn_panel(
                 &a,
-                &format!(
-                    "Fig. 8 (a) INASY EE teacher: mean |step change| {:.2} deg",
-                    roughness(teacher)
-                ),
+                &format!("Fig. 8 (a) INASY EE teacher: mean |step change| {:.2} deg", roughness(teacher)),
                 teacher,
                 EE_COLOUR,
             )?;
             turn_panel(
                 &b,
-                &format!(
-                    "Fig. 8 (b) RECNA, EE selected: mean |step change| {:.2} deg",
-                    roughness(recna)
-                ),
+                &format!("Fig. 8 (b) RECNA, EE selected: mean |step change| {:.2} deg", roughness(recna)),
                 recna,
                 TS_COLOUR,
             )
@@ -153,10 +127,7 @@ const PALETTE: [RGBColor; 6] = [
 
 /// Steps at which the behaviour changes.
 fn switches(rows: &[TrajectoryRow]) -> Vec<usize> {
-    rows.windows(2)
-        .filter(|w| w[0].behavior != w[1].behavior)
-        .map(|w| w[1].step)
-        .collect()
+    rows.windows(2).filter(|w| w[0].behavior != w[1].behavior).map(|w| w[1].step).collect()
 }
 
 fn time_series<DB: DrawingBackend>(
@@ -166,16 +137,8 @@ fn time_series<DB: DrawingBackend>(
     rows: &[TrajectoryRow],
     series: &[(&str, Vec<f64>, RGBColor, bool)],
 ) -> Result<()> {
-    let lo = series
-        .iter()
-        .flat_map(|s| s.1.iter())
-        .copied()
-        .fold(f64::INFINITY, f64::min);
-    let hi = series
-        .iter()
-        .flat_map(|s| s.1.iter())
-        .copied()
-        .fold(f64::NEG_INFINITY, f64::max);
+    let lo = series.iter().flat_map(|s| s.1.iter()).copied().fold(f64::INFINITY, f64::min);
+    let hi = series.iter().flat_map(|s| s.1.iter()).copied().fold(f64::NEG_INFINITY, f64::max);
     let pad = ((hi - lo) * 0.05).max(1e-3);
     let (lo, hi) = (lo - pad, hi + pad);
     let n = rows.len() as f64;
@@ -186,46 +149,24 @@ fn time_series<DB: DrawingBackend>(
         .y_label_area_size(50)
         .build_cartesian_2d(0f64..n, lo..hi)
         .map_err(err)?;
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .x_desc("timestep")
-        .y_desc(ylabel)
-        .draw()
-        .map_err(err)?;
+    chart.configure_mesh().disable_mesh().x_desc("timestep").y_desc(ylabel).draw().map_err(err)?;
     for s in switches(rows) {
         chart
-            .draw_series(LineSeries::new(
-                vec![(s as f64, lo), (s as f64, hi)],
-                SWITCH_COLOUR.stroke_width(2),
-            ))
+            .draw_series(LineSeries::new(vec![(s as f64, lo), (s as f64, hi)], SWITCH_COLOUR.stroke_width(2)))
             .map_err(err)?;
     }
     for (label, values, colour, dashed) in series {
-        let pts: Vec<(f64, f64)> = values
-            .iter()
-            .enumerate()
-            .map(|(t, v)| (t as f64, *v))
-            .collect();
+        let pts: Vec<(f64, f64)> = values.iter().enumerate().map(|(t, v)| (t as f64, *v)).collect();
         let c = *colour;
         if *dashed {
-            chart
-                .draw_series(DashedLineSeries::new(pts, 6, 4, c.stroke_width(1)))
-                .map_err(err)?
+            chart.draw_series(DashedLineSeries::new(pts, 6, 4, c.stroke_width(1))).map_err(err)?
         } else {
-            chart
-                .draw_series(LineSeries::new(pts, c.stroke_width(1)))
-                .map_err(err)?
+            chart.draw_series(LineSeries::new(pts, c.stroke_width(1))).map_err(err)?
         }
         .label(*label)
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(err)?;
+    chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).draw().map_err(err)?;
     Ok(())
 }
 
@@ -243,13 +184,7 @@ fn arena_panel<DB: DrawingBackend>(
         .y_label_area_size(40)
         .build_cartesian_2d(lo.x..hi.x, lo.y..hi.y)
         .map_err(err)?;
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .x_desc("x (d.u.)")
-        .y_desc("y (d.u.)")
-        .draw()
-        .map_err(err)?;
+    chart.configure_mesh().disable_mesh().x_desc("x (d.u.)").y_desc("y (d.u.)").draw().map_err(err)?;
     for o in &arena.obstacles {
         if o.polygon.len() >= 3 {
             chart
@@ -261,10 +196,7 @@ fn arena_panel<DB: DrawingBackend>(
         } else {
             for e in &o.edges {
                 chart
-                    .draw_series(LineSeries::new(
-                        vec![(e.a.x, e.a.y), (e.b.x, e.b.y)],
-                        BLUE_WALL.stroke_width(3),
-                    ))
+                    .draw_series(LineSeries::new(vec![(e.a.x, e.a.y), (e.b.x, e.b.y)], BLUE_WALL.stroke_width(3)))
                     .map_err(err)?;
             }
         }
@@ -274,22 +206,12 @@ fn arena_panel<DB: DrawingBackend>(
             TargetShape::Disc(d) => (0..32)
                 .map(|k| {
                     let a = k as f64 / 32.0 * std::f64::consts::TAU;
-                    (
-                        d.center.x + d.radius * a.cos(),
-                        d.center.y + d.radius * a.sin(),
-                    )
+                    (d.center.x + d.radius * a.cos(), d.center.y + d.radius * a.sin())
                 })
                 .collect(),
-            TargetShape::Rect { min, max } => vec![
-                (min.x, min.y),
-                (max.x, min.y),
-                (max.x, max.y),
-                (min.x, max.y),
-            ],
+            TargetShape::Rect { min, max } => vec![(min.x, min.y), (max.x, min.y), (max.x, max.y), (min.x, max.y)],
         };
-        chart
-            .draw_series(std::iter::once(Polygon::new(pts, YELLOW.filled())))
-            .map_err(err)?;
+        chart.draw_series(std::iter::once(Polygon::new(pts, YELLOW.filled()))).map_err(err)?;
     }
     let mut start = 0;
     while start < rows.len() {
@@ -298,18 +220,9 @@ fn arena_panel<DB: DrawingBackend>(
         while end < rows.len() && rows[end].behavior == b {
             end += 1;
         }
-        let pts: Vec<(f64, f64)> = rows[start..(end + 1).min(rows.len())]
-            .iter()
-            .map(|r| (r.x, r.y))
-            .collect();
-        let colour = if b == Behavior::Ee {
-            EE_COLOUR
-        } else {
-            TS_COLOUR
-        };
-        chart
-            .draw_series(LineSeries::new(pts, colour.stroke_width(1)))
-            .map_err(err)?;
+        let pts: Vec<(f64, f64)> = rows[start..(end + 1).min(rows.len())].iter().map(|r| (r.x, r.y)).collect();
+        let colour = if b == Behavior::Ee { EE_COLOUR } else { TS_COLOUR };
+        chart.draw_series(LineSeries::new(pts, colour.stroke_width(1))).map_err(err)?;
         start = end;
     }
     for (label, c) in [("EE selected", EE_COLOUR), ("TS selected", TS_COLOUR)] {
@@ -319,12 +232,7 @@ fn arena_panel<DB: DrawingBackend>(
             .label(label)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(err)?;
+    chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).draw().map_err(err)?;
     Ok(())
 }
 
@@ -336,12 +244,7 @@ pub fn roughness(v: &[f64]) -> f64 {
     v.windows(2).map(|w| (w[1] - w[0]).abs()).sum::<f64>() / (v.len() - 1) as f64
 }
 
-fn turn_panel<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    title: &str,
-    v: &[f64],
-    c: RGBColor,
-) -> Result<()> {
+fn turn_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, v: &[f64], c: RGBColor) -> Result<()> {
     let mut chart = ChartBuilder::on(area)
         .caption(title, ("sans-serif", 18))
         .margin(8)
@@ -349,27 +252,14 @@ fn turn_panel<DB: DrawingBackend>(
         .y_label_area_size(50)
         .build_cartesian_2d(0f64..v.len() as f64, -16f64..16f64)
         .map_err(err)?;
+    chart.configure_mesh().disable_mesh().x_desc("timestep").y_desc("turn (deg)").draw().map_err(err)?;
     chart
-        .configure_mesh()
-        .disable_mesh()
-        .x_desc("timestep")
-        .y_desc("turn (deg)")
-        .draw()
-        .map_err(err)?;
-    chart
-        .draw_series(LineSeries::new(
-            v.iter().enumerate().map(|(t, y)| (t as f64, *y)),
-            c.stroke_width(1),
-        ))
+        .draw_series(LineSeries::new(v.iter().enumerate().map(|(t, y)| (t as f64, *y)), c.stroke_width(1)))
         .map_err(err)?;
     Ok(())
 }
 
-fn curves_panel<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    ee: &Curve,
-    ts: &Curve,
-) -> Result<()> {
+fn curves_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, ee: &Curve, ts: &Curve) -> Result<()> {
     let blocks = ee.collisions.len().max(ts.collisions.len());
     let top = ee
         .collisions
@@ -382,13 +272,7 @@ fn curves_panel<DB: DrawingBackend>(
         .unwrap_or(1)
         .max(1) as f64;
     let mut chart = ChartBuilder::on(area)
-        .caption(
-            format!(
-                "Teacher conditioning in E1: events per {} steps",
-                ee.block_steps
-            ),
-            ("sans-serif", 18),
-        )
+        .caption(format!("Teacher conditioning in E1: events per {} steps", ee.block_steps), ("sans-serif", 18))
         .margin(8)
         .x_label_area_size(30)
         .y_label_area_size(40)
@@ -408,28 +292,15 @@ fn curves_panel<DB: DrawingBackend>(
         ("TS captures", &ts.captures, TS_COLOUR, true),
     ];
     for (label, v, c, dashed) in lines {
-        let pts: Vec<(f64, f64)> = v
-            .iter()
-            .enumerate()
-            .map(|(k, &n)| (k as f64 + 0.5, n as f64))
-            .collect();
+        let pts: Vec<(f64, f64)> = v.iter().enumerate().map(|(k, &n)| (k as f64 + 0.5, n as f64)).collect();
         if dashed {
-            chart
-                .draw_series(DashedLineSeries::new(pts, 6, 4, c.stroke_width(2)))
-                .map_err(err)?
+            chart.draw_series(DashedLineSeries::new(pts, 6, 4, c.stroke_width(2))).map_err(err)?
         } else {
-            chart
-                .draw_series(LineSeries::new(pts, c.stroke_width(2)))
-                .map_err(err)?
+            chart.draw_series(LineSeries::new(pts, c.stroke_width(2))).map_err(err)?
         }
         .label(label)
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(err)?;
+    chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).draw().map_err(err)?;
     Ok(())
 }

@@ -12,11 +12,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(
-    name = "recna",
-    version,
-    about = "RECNA: one echo state network, two robot behaviours (headless trainer)"
-)]
+#[command(name = "recna", version, about = "RECNA: one echo state network, two robot behaviours (headless trainer)")]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -94,35 +90,11 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Collect {
-            arena,
-            seed,
-            steps,
-            conditioning_steps,
-            out,
-            curves,
-        } => commands::collect(
-            &arena,
-            seed,
-            steps,
-            conditioning_steps,
-            &out,
-            curves.as_deref(),
-        ),
-        Command::Train {
-            data,
-            reservoir,
-            seed,
-            out,
-            params,
-        } => commands::train(&data, reservoir, seed, &params, &out),
-        Command::Eval {
-            model,
-            arena,
-            seed,
-            steps,
-            out,
-        } => commands::eval(&model, &arena, seed, steps, &out),
+        Command::Collect { arena, seed, steps, conditioning_steps, out, curves } => {
+            commands::collect(&arena, seed, steps, conditioning_steps, &out, curves.as_deref())
+        }
+        Command::Train { data, reservoir, seed, out, params } => commands::train(&data, reservoir, seed, &params, &out),
+        Command::Eval { model, arena, seed, steps, out } => commands::eval(&model, &arena, seed, steps, &out),
         Command::ExportReservoir { model, out } => commands::export(&model, &out),
         Command::Reproduce { out, opts } => reproduce::run(&out, &opts),
         Command::Bench { quick } => bench::run(quick),

@@ -43,11 +43,7 @@ pub struct ReproduceArgs {
     #[arg(long, default_value = "assets/arenas/e1.json")]
     pub train_arena: PathBuf,
     /// Arenas for the generalization runs of the largest size.
-    #[arg(
-        long,
-        value_delimiter = ',',
-        default_value = "assets/arenas/e2.json,assets/arenas/e3.json"
-    )]
+    #[arg(long, value_delimiter = ',', default_value = "assets/arenas/e2.json,assets/arenas/e3.json")]
     pub general_arenas: Vec<PathBuf>,
     /// Skip the rows with the paper's behaviour column.
     #[arg(long)]
@@ -93,37 +89,25 @@ struct Job {
 }
 
 pub fn run(out: &Path, a: &ReproduceArgs) -> Result<()> {
-    anyhow::ensure!(
-        a.runs > 0 && !a.sizes.is_empty(),
-        "--runs and --sizes must not be empty"
-    );
+    anyhow::ensure!(a.runs > 0 && !a.sizes.is_empty(), "--runs and --sizes must not be empty");
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let train_arena = load_arena(&a.train_arena)?;
-    let general: Vec<_> = a
-        .general_arenas
-        .iter()
-        .map(|p| load_arena(p))
-        .collect::<Result<_>>()?;
+    let general: Vec<_> = a.general_arenas.iter().map(|p| load_arena(p)).collect::<Result<_>>()?;
     let cfg = CollectConfig {
         steps_per_stage: a.stage_steps,
         conditioning_steps: a.conditioning_steps,
         seed: a.data_seed,
         ..Default::default()
     };
-    println!(
-        "collecting teacher data in {} (seed {})",
-        train_arena.name, a.data_seed
-    );
+    println!("collecting teacher data in {} (seed {})", train_arena.name, a.data_seed);
     let c = collect(&train_arena, &cfg)?;
     let csv = c.dataset.to_csv();
     // Train on exactly what a CSV round trip gives, as `recna train` would.
     let data = Dataset::from_csv(&csv, "teacher data")?;
     write_atomic(&out.join("data.csv"), csv.as_bytes())?;
-    let curves = serde_json::json!({ "ee": c.ee_curve, "ts": c.ts_curve, "ee_stage": c.ee_stats, "ts_stage": c.ts_stats });
-    write_atomic(
-        &out.join("teacher_curves.json"),
-        serde_json::to_string_pretty(&curves)?.as_bytes(),
-    )?;
+    let curves =
+        serde_json::json!({ "ee": c.ee_curve, "ts": c.ts_curve, "ee_stage": c.ee_stats, "ts_stage": c.ts_stats });
+    write_atomic(&out.join("teacher_curves.json"), serde_json::to_string_pretty(&curves)?.as_bytes())?;
     println!(
         "  EE stage: {} captures, {} collisions; TS stage: {} captures, {} collisions",
         c.ee_stats.captures, c.ee_stats.collisions, c.ts_stats.captures, c.ts_stats.collisions
@@ -133,22 +117,12 @@ pub fn run(out: &Path, a: &ReproduceArgs) -> Result<()> {
     let mut jobs: Vec<Job> = Vec::new();
     for &size in &a.sizes {
         for k in 1..=a.runs as u64 {
-            jobs.push(Job {
-                setting: "recna",
-                size,
-                seed: k,
-                paper: false,
-            });
+            jobs.push(Job { setting: "recna", size, seed: k, paper: false });
         }
     }
     if !a.no_paper_rows {
         for k in 1..=a.runs as u64 {
-            jobs.push(Job {
-                setting: "paper",
-                size: largest,
-                seed: k,
-                paper: true,
-            });
+            jobs.push(Job { setting: "paper", size: largest, seed: k, paper: true });
         }
     }
     let evals_per_job = |j: &Job| {
@@ -160,25 +134,14 @@ pub fn run(out: &Path, a: &ReproduceArgs) -> Result<()> {
     };
     let total: usize = jobs.iter().map(evals_per_job).sum();
     let bar = ProgressBar::new(total as u64);
-    bar.set_style(
-        ProgressStyle::with_template("{bar:40} {pos}/{len} runs  {elapsed} {msg}")
-            .expect("template"),
-    );
-    let protocol = ProtocolConfig {
-        steps: a.eval_steps,
-        ..Default::default()
-    };
+    bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} runs  {elapsed} {msg}").expect("template"));
+    let protocol = ProtocolConfig { steps: a.eval_steps, ..Default::default() };
     let results: Vec<Result<JobOutput>> = jobs
         .par_iter()
         .map(|job| {
             let mut args = a.reservoir.clone();
             args.paper_behavior_column = job.paper;
-            let model = train_model(
-                &data,
-                &train_arena.name,
-                args.params(job.size, job.seed),
-                &args.train_params(),
-            )?;
+            let model = train_model(&data, &train_arena.name, args.params(job.size, job.seed), &args.train_params())?;
             let mut arenas = vec![train_arena.clone()];
             if job.size == largest {
                 arenas.extend(general.iter().cloned());
@@ -215,20 +178,9 @@ pub fn run(out: &Path, a: &ReproduceArgs) -> Result<()> {
     for r in results {
         for (rec, traj) in r? {
             if let Some(t) = traj {
-                let name = format!(
-                    "trajectory-{}-{}-{}.csv",
-                    rec.setting,
-                    rec.size,
-                    rec.arena.to_lowercase()
-                );
+                let name = format!("trajectory-{}-{}-{}.csv", rec.setting, rec.size, rec.arena.to_lowercase());
                 write_atomic(&out.join(name), trajectory_csv(&t).as_bytes())?;
-                kept.push((
-                    rec.setting.clone(),
-                    rec.size,
-                    rec.arena.clone(),
-                    rec.summary.probe_units,
-                    t,
-                ));
+                kept.push((rec.setting.clone(), rec.size, rec.arena.clone(), rec.summary.probe_units, t));
             }
             records.push(rec);
         }
@@ -236,60 +188,18 @@ pub fn run(out: &Path, a: &ReproduceArgs) -> Result<()> {
     let rows = table(&records);
     let mut md = markdown(&rows, &c.ee_stats, &c.ts_stats);
     let figures_dir = out.join("figures");
-    std::fs::create_dir_all(&figures_dir)
-        .with_context(|| format!("creating {}", figures_dir.display()))?;
-    let find = |arena: &str| {
-        kept.iter()
-            .find(|k| k.0 == "recna" && k.1 == largest && k.2 == arena)
-    };
-    save(
-        &figures_dir,
-        "teacher-curves",
-        &Figure::Curves {
-            ee: &c.ee_curve,
-            ts: &c.ts_curve,
-        },
-    )?;
+    std::fs::create_dir_all(&figures_dir).with_context(|| format!("creating {}", figures_dir.display()))?;
+    let find = |arena: &str| kept.iter().find(|k| k.0 == "recna" && k.1 == largest && k.2 == arena);
+    save(&figures_dir, "teacher-curves", &Figure::Curves { ee: &c.ee_curve, ts: &c.ts_curve })?;
     if let Some((_, _, _, probes, t)) = find(&train_arena.name) {
         let title = format!("Fig. 5: RECNA {largest} units in {}", train_arena.name);
-        save(
-            &figures_dir,
-            "fig5-e1",
-            &Figure::Trajectory {
-                title: &title,
-                arena: &train_arena,
-                rows: t,
-            },
-        )?;
-        save(
-            &figures_dir,
-            "fig6-states",
-            &Figure::States {
-                rows: t,
-                probes: *probes,
-            },
-        )?;
-        let teacher: Vec<f64> = data
-            .samples
-            .iter()
-            .filter(|s| s.behavior == 0)
-            .take(3000)
-            .map(|s| s.turn_deg)
-            .collect();
-        let recna: Vec<f64> = t
-            .iter()
-            .filter(|r| r.behavior == Behavior::Ee && !r.held)
-            .take(3000)
-            .map(|r| r.turn_deg)
-            .collect();
-        save(
-            &figures_dir,
-            "fig8-outputs",
-            &Figure::Outputs {
-                teacher: &teacher,
-                recna: &recna,
-            },
-        )?;
+        save(&figures_dir, "fig5-e1", &Figure::Trajectory { title: &title, arena: &train_arena, rows: t })?;
+        save(&figures_dir, "fig6-states", &Figure::States { rows: t, probes: *probes })?;
+        let teacher: Vec<f64> =
+            data.samples.iter().filter(|s| s.behavior == 0).take(3000).map(|s| s.turn_deg).collect();
+        let recna: Vec<f64> =
+            t.iter().filter(|r| r.behavior == Behavior::Ee && !r.held).take(3000).map(|r| r.turn_deg).collect();
+        save(&figures_dir, "fig8-outputs", &Figure::Outputs { teacher: &teacher, recna: &recna })?;
         let _ = writeln!(
             md,
             "\nTurning output over 3,000 EE steps (Fig. 8), mean |change per step|: teacher {:.2} deg, RECNA ({largest} units, seed 1) {:.2} deg.",
@@ -299,18 +209,11 @@ pub fn run(out: &Path, a: &ReproduceArgs) -> Result<()> {
     }
     for g in &general {
         if let Some((_, _, _, _, t)) = find(&g.name) {
-            let title = format!(
-                "Fig. 7: RECNA {largest} units (trained in {}) in {}",
-                train_arena.name, g.name
-            );
+            let title = format!("Fig. 7: RECNA {largest} units (trained in {}) in {}", train_arena.name, g.name);
             save(
                 &figures_dir,
                 &format!("fig7-{}", g.name.to_lowercase()),
-                &Figure::Trajectory {
-                    title: &title,
-                    arena: g,
-                    rows: t,
-                },
+                &Figure::Trajectory { title: &title, arena: g, rows: t },
             )?;
         }
     }
@@ -319,13 +222,9 @@ pub fn run(out: &Path, a: &ReproduceArgs) -> Result<()> {
     write_atomic(&out.join("table.csv"), csv_table(&rows).as_bytes())?;
     write_atomic(
         &out.join("table.json"),
-        serde_json::to_string_pretty(&serde_json::json!({ "rows": rows, "runs": records }))?
-            .as_bytes(),
+        serde_json::to_string_pretty(&serde_json::json!({ "rows": rows, "runs": records }))?.as_bytes(),
     )?;
-    println!(
-        "wrote {0}/table.md, table.csv, table.json and {0}/figures/",
-        out.display()
-    );
+    println!("wrote {0}/table.md, table.csv, table.json and {0}/figures/", out.display());
     Ok(())
 }
 
@@ -345,10 +244,8 @@ fn table(records: &[RunRecord]) -> Vec<Row> {
     keys.sort_by(|a, b| (&a.0 != "recna", &a.1, a.2).cmp(&(&b.0 != "recna", &b.1, b.2)));
     keys.into_iter()
         .map(|(setting, arena, size)| {
-            let rs: Vec<&RunRecord> = records
-                .iter()
-                .filter(|r| r.setting == setting && r.arena == arena && r.size == size)
-                .collect();
+            let rs: Vec<&RunRecord> =
+                records.iter().filter(|r| r.setting == setting && r.arena == arena && r.size == size).collect();
             let n = rs.len() as f64;
             let mean = |f: &dyn Fn(&RunRecord) -> f64| rs.iter().map(|r| f(r)).sum::<f64>() / n;
             Row {
@@ -366,11 +263,7 @@ fn table(records: &[RunRecord]) -> Vec<Row> {
         .collect()
 }
 
-fn markdown(
-    rows: &[Row],
-    ee: &recna::collect::StageStats,
-    ts: &recna::collect::StageStats,
-) -> String {
+fn markdown(rows: &[Row], ee: &recna::collect::StageStats, ts: &recna::collect::StageStats) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "| Setting | Arena | No. neurons (n_r) | Training NMSE | Training time (s) | No. target captures | No. collisions | Correct behavior |");
     let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---:|---:|");
@@ -378,11 +271,7 @@ fn markdown(
         let _ = writeln!(
             s,
             "| {} | {} | {} | {:.3} | {:.3} | {:.1} | {:.1} | {:.0} % |",
-            if r.setting == "paper" {
-                "paper's behaviour column"
-            } else {
-                "RECNA default"
-            },
+            if r.setting == "paper" { "paper's behaviour column" } else { "RECNA default" },
             r.arena,
             r.size,
             r.nmse,
@@ -405,22 +294,12 @@ fn markdown(
 }
 
 fn csv_table(rows: &[Row]) -> String {
-    let mut s = String::from(
-        "setting,arena,n_r,runs,nmse,train_seconds,captures,collisions,correct_percent\n",
-    );
+    let mut s = String::from("setting,arena,n_r,runs,nmse,train_seconds,captures,collisions,correct_percent\n");
     for r in rows {
         let _ = writeln!(
             s,
             "{},{},{},{},{:.6},{:.6},{:.3},{:.3},{:.1}",
-            r.setting,
-            r.arena,
-            r.size,
-            r.runs,
-            r.nmse,
-            r.train_seconds,
-            r.captures,
-            r.collisions,
-            r.correct_percent
+            r.setting, r.arena, r.size, r.runs, r.nmse, r.train_seconds, r.captures, r.collisions, r.correct_percent
         );
     }
     s

@@ -80,22 +80,14 @@ pub struct App {
 }
 
 fn conditioned(arena: &Arc<Arena>, drive: Drive, seed: u64) -> anyhow::Result<Teacher> {
-    let cfg = CollectConfig {
-        seed,
-        ..Default::default()
-    };
+    let cfg = CollectConfig { seed, ..Default::default() };
     Ok(condition(arena, drive, &cfg)?.0)
 }
 
 impl App {
     /// Sets up a run. The teachers are conditioned in `teacher_arena` (E1, as
     /// for the training data) from `seed`; the robot runs in `arena`.
-    pub fn new(
-        model: Model,
-        arena: Arc<Arena>,
-        teacher_arena: &Arc<Arena>,
-        seed: u64,
-    ) -> anyhow::Result<App> {
+    pub fn new(model: Model, arena: Arc<Arena>, teacher_arena: &Arc<Arena>, seed: u64) -> anyhow::Result<App> {
         let world = World::new(arena.clone(), Default::default(), seed)?;
         let recna = Recna::new(model.reservoir.clone(), &model.readout);
         let ee_teacher = conditioned(teacher_arena, Drive::Explore, seed)?;
@@ -150,8 +142,7 @@ impl App {
 
     /// Back to the start pose, x(0) = 0, empty trail; keeps the settings.
     pub fn reset(&mut self) {
-        self.world = World::new(self.arena.clone(), Default::default(), self.seed)
-            .expect("arena was checked at start");
+        self.world = World::new(self.arena.clone(), Default::default(), self.seed).expect("arena was checked at start");
         self.recna.reset();
         self.ee_teacher.reset_state();
         self.ts_teacher.reset_state();
@@ -216,10 +207,7 @@ impl App {
         if self.trail.len() == TRAIL_LIMIT {
             self.trail.drain(..TRAIL_LIMIT / 2);
         }
-        self.trail.push(TrailPoint {
-            position: self.world.pose().position,
-            behavior,
-        });
+        self.trail.push(TrailPoint { position: self.world.pose().position, behavior });
         if self.history.len() == PLOT_WINDOW {
             self.history.pop_front();
         }

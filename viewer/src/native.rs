@@ -66,12 +66,18 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Time an offscreen 960x540 frame (render + readback) and the viewer's
+    /// own CPU work per frame (10 steps, scene, tessellation).
+    Bench {
+        #[command(flatten)]
+        run: RunArgs,
+        #[arg(long, default_value_t = 60)]
+        frames: u32,
+    },
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
-    let (w, h) = s
-        .split_once('x')
-        .ok_or_else(|| format!("`{s}` is not WIDTHxHEIGHT"))?;
+    let (w, h) = s.split_once('x').ok_or_else(|| format!("`{s}` is not WIDTHxHEIGHT"))?;
     let p = |v: &str| {
         v.parse::<u32>()
             .ok()
@@ -90,13 +96,7 @@ fn open(run: &RunArgs) -> Result<App> {
 }
 
 /// Runs `app` as `shot` asks (steps, switch, behaviour).
-fn prepare_shot(
-    app: &mut App,
-    steps: u64,
-    behavior: Behavior,
-    switch_at: Option<u64>,
-    teacher: bool,
-) {
+fn prepare_shot(app: &mut App, steps: u64, behavior: Behavior, switch_at: Option<u64>, teacher: bool) {
     app.behavior = behavior;
     if teacher {
         app.driver = Driver::Teacher;
@@ -134,18 +134,47 @@ fn shot(
     Ok(())
 }
 
+fn bench(run: &RunArgs, frames: u32) -> Result<()> {
+    use std::time::Instant;
+    let mut app = open(run)?;
+    app.steps_per_frame = 10;
+    let size = (960, 540);
+    for _ in 0..300 {
+        app.step();
+    }
+    let t0 = Instant::now();
+    let mut tris = 0;
+    for _ in 0..frames * 4 {
+        app.advance();
+        let scene = build(&app, size);
+        tris += recna_viewer::render::tessellate(&scene, false).len() / 3;
+    }
+    let cpu_ms = t0.elapsed().as_secs_f64() * 1e3 / f64::from(frames * 4);
+    let mut off = Offscreen::new()?;
+    let scene = build(&app, size);
+    off.render(&scene)?;
+    let t0 = Instant::now();
+    for _ in 0..frames {
+        off.render(&scene)?;
+    }
+    let gpu_ms = t0.elapsed().as_secs_f64() * 1e3 / f64::from(frames);
+    println!("| viewer benchmark ({} units, {}) | ms a frame |", app.recna().reservoir().size(), off.adapter.name);
+    println!("|---|---:|");
+    println!(
+        "| CPU work: 10 steps + scene + tessellation ({} triangles) | {cpu_ms:.2} |",
+        tris / (frames as usize * 4)
+    );
+    println!("| offscreen 960x540 render + readback | {gpu_ms:.2} |");
+    Ok(())
+}
+
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Some(Command::Shot {
-            run,
-            steps,
-            behavior,
-            switch_at,
-            teacher,
-            size,
-            out,
-        }) => shot(&run, steps, behavior, switch_at, teacher, size, &out),
+        Some(Command::Shot { run, steps, behavior, switch_at, teacher, size, out }) => {
+            shot(&run, steps, behavior, switch_at, teacher, size, &out)
+        }
+        Some(Command::Bench { run, frames }) => bench(&run, frames),
         None => window::run(&cli.run),
     };
     match result {
@@ -184,25 +213,18 @@ mod window {
         let attrs = Window::default_attributes()
             .with_title("RECNA viewer")
             .with_inner_size(winit::dpi::LogicalSize::new(1280.0, 720.0));
-        let window = Arc::new(
-            event_loop
-                .create_window(attrs)
-                .context("creating the window")?,
-        );
-        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_with_display_handle(
-            Box::new(event_loop.owned_display_handle()),
-        ));
-        let surface = instance
-            .create_surface(window.clone())
-            .context("creating the surface")?;
+        let window = Arc::new(event_loop.create_window(attrs).context("creating the window")?);
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_with_display_handle(Box::new(
+            event_loop.owned_display_handle(),
+        )));
+        let surface = instance.create_surface(window.clone()).context("creating the surface")?;
         let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
             compatible_surface: Some(&surface),
             ..Default::default()
         }))
         .context("no graphics adapter for this window")?;
-        let (device, queue) =
-            pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default()))
-                .context("opening the device")?;
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default()))
+            .context("opening the device")?;
         let size = window.inner_size();
         let mut config = surface
             .get_default_config(&adapter, size.width.max(1), size.height.max(1))
@@ -210,14 +232,7 @@ mod window {
         config.present_mode = wgpu::PresentMode::AutoVsync;
         surface.configure(&device, &config);
         let renderer = Renderer::new(&device, &queue, config.format);
-        Ok(Gpu {
-            window,
-            surface,
-            config,
-            device,
-            queue,
-            renderer,
-        })
+        Ok(Gpu { window, surface, config, device, queue, renderer })
     }
 
     impl Viewer {
@@ -241,13 +256,7 @@ mod window {
                             app.reset();
                         }
                     }
-                    "d" => {
-                        app.driver = if app.driver == Driver::Recna {
-                            Driver::Teacher
-                        } else {
-                            Driver::Recna
-                        }
-                    }
+                    "d" => app.driver = if app.driver == Driver::Recna { Driver::Teacher } else { Driver::Recna },
                     "y" => app.show_rays = !app.show_rays,
                     "l" => app.show_trail = !app.show_trail,
                     _ => {}
@@ -278,12 +287,9 @@ mod window {
                     anyhow::bail!("surface validation error")
                 }
             };
-            let view = frame
-                .texture
-                .create_view(&wgpu::TextureViewDescriptor::default());
+            let view = frame.texture.create_view(&wgpu::TextureViewDescriptor::default());
             let scene = build(&self.app, (gpu.config.width, gpu.config.height));
-            gpu.renderer
-                .render(&gpu.device, &gpu.queue, &view, &scene)?;
+            gpu.renderer.render(&gpu.device, &gpu.queue, &view, &scene)?;
             gpu.queue.present(frame);
             gpu.window.request_redraw();
             Ok(())
@@ -314,12 +320,7 @@ mod window {
                     }
                 }
                 WindowEvent::KeyboardInput {
-                    event:
-                        KeyEvent {
-                            logical_key,
-                            state: ElementState::Pressed,
-                            ..
-                        },
+                    event: KeyEvent { logical_key, state: ElementState::Pressed, .. },
                     ..
                 } => self.key(&logical_key, event_loop),
                 WindowEvent::RedrawRequested => {
@@ -337,16 +338,10 @@ mod window {
         let app = open(args)?;
         println!("{KEYS}");
         println!("(the paper's protocol switches every {PROTOCOL_PHASE_STEPS} steps)");
-        let event_loop = EventLoop::new()
-            .context("no display to open a window on (use `recna-viewer shot` headless)")?;
-        let mut viewer = Viewer {
-            app,
-            gpu: None,
-            error: None,
-        };
-        event_loop
-            .run_app(&mut viewer)
-            .context("running the window")?;
+        let event_loop =
+            EventLoop::new().context("no display to open a window on (use `recna-viewer shot` headless)")?;
+        let mut viewer = Viewer { app, gpu: None, error: None };
+        event_loop.run_app(&mut viewer).context("running the window")?;
         viewer.error.map_or(Ok(()), Err)
     }
 }

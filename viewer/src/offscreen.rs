@@ -24,46 +24,29 @@ impl Offscreen {
         let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
         desc.backends = wgpu::Backends::VULKAN;
         let instance = wgpu::Instance::new(desc);
-        let opts = wgpu::RequestAdapterOptions {
-            force_fallback_adapter: true,
-            ..Default::default()
-        };
+        let opts = wgpu::RequestAdapterOptions { force_fallback_adapter: true, ..Default::default() };
         let adapter = match pollster::block_on(instance.request_adapter(&opts)) {
             Ok(a) => a,
             Err(_) => {
-                let instance =
-                    wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle());
+                let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle());
                 pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default()))
                     .map_err(|e| anyhow!("no graphics adapter found ({e}); on a machine without GPU install mesa-vulkan-drivers (lavapipe)"))?
             }
         };
         let info = adapter.get_info();
-        let (device, queue) =
-            pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default()))
-                .with_context(|| format!("opening a device on {}", info.name))?;
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default()))
+            .with_context(|| format!("opening a device on {}", info.name))?;
         let renderer = Renderer::new(&device, &queue, FORMAT);
-        Ok(Offscreen {
-            device,
-            queue,
-            renderer,
-            adapter: info,
-        })
+        Ok(Offscreen { device, queue, renderer, adapter: info })
     }
 
     /// Renders `scene` and returns its pixels, RGBA8, rows top to bottom.
     pub fn render(&mut self, scene: &Scene) -> Result<Vec<u8>> {
         let (w, h) = scene.size;
-        anyhow::ensure!(
-            w > 0 && h > 0 && w <= 8192 && h <= 8192,
-            "image size {w}x{h} must be 1..8192 each way"
-        );
+        anyhow::ensure!(w > 0 && h > 0 && w <= 8192 && h <= 8192, "image size {w}x{h} must be 1..8192 each way");
         let texture = self.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("recna offscreen"),
-            size: wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: 1,
-            },
+            size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
@@ -72,8 +55,7 @@ impl Offscreen {
             view_formats: &[],
         });
         let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-        self.renderer
-            .render(&self.device, &self.queue, &view, scene)?;
+        self.renderer.render(&self.device, &self.queue, &view, scene)?;
         let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
         let row = 4 * w;
         let padded = row.div_ceil(align) * align;
@@ -83,11 +65,8 @@ impl Offscreen {
             usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
             mapped_at_creation: false,
         });
-        let mut encoder = self
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("recna readback"),
-            });
+        let mut encoder =
+            self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("recna readback") });
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
                 texture: &texture,
@@ -97,17 +76,9 @@ impl Offscreen {
             },
             wgpu::TexelCopyBufferInfo {
                 buffer: &buffer,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(padded),
-                    rows_per_image: Some(h),
-                },
+                layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(padded), rows_per_image: Some(h) },
             },
-            wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: 1,
-            },
+            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
         );
         self.queue.submit(Some(encoder.finish()));
         let slice = buffer.slice(..);
@@ -115,15 +86,9 @@ impl Offscreen {
         slice.map_async(wgpu::MapMode::Read, move |r| {
             let _ = tx.send(r);
         });
-        self.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| anyhow!("waiting for the GPU: {e}"))?;
-        rx.recv()
-            .context("readback callback")?
-            .map_err(|e| anyhow!("mapping the readback buffer: {e}"))?;
-        let data = slice
-            .get_mapped_range()
-            .map_err(|e| anyhow!("reading the readback buffer: {e:?}"))?;
+        self.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| anyhow!("waiting for the GPU: {e}"))?;
+        rx.recv().context("readback callback")?.map_err(|e| anyhow!("mapping the readback buffer: {e}"))?;
+        let data = slice.get_mapped_range().map_err(|e| anyhow!("reading the readback buffer: {e:?}"))?;
         let mut out = Vec::with_capacity((row * h) as usize);
         for r in 0..h as usize {
             let start = r * padded as usize;
@@ -154,9 +119,7 @@ pub fn read_png(path: &std::path::Path) -> Result<((u32, u32), Vec<u8>)> {
     let file = std::fs::File::open(path).with_context(|| format!("opening {}", path.display()))?;
     let mut dec = png::Decoder::new(std::io::BufReader::new(file));
     dec.set_transformations(png::Transformations::EXPAND);
-    let mut reader = dec
-        .read_info()
-        .with_context(|| format!("reading {}", path.display()))?;
+    let mut reader = dec.read_info().with_context(|| format!("reading {}", path.display()))?;
     let mut buf = vec![0; reader.output_buffer_size().context("PNG too large")?];
     let info = reader.next_frame(&mut buf)?;
     anyhow::ensure!(

@@ -54,12 +54,7 @@ pub fn shader_colour(c: Rgba, srgb_target: bool) -> [f32; 4] {
     if srgb_target {
         [srgb_to_linear(r), srgb_to_linear(g), srgb_to_linear(b), a]
     } else {
-        [
-            f32::from(r) / 255.0,
-            f32::from(g) / 255.0,
-            f32::from(b) / 255.0,
-            a,
-        ]
+        [f32::from(r) / 255.0, f32::from(g) / 255.0, f32::from(b) / 255.0, a]
     }
 }
 
@@ -69,13 +64,7 @@ pub fn tessellate(scene: &Scene, srgb_target: bool) -> Vec<([f32; 2], [f32; 4])>
     let (lo, hi) = scene.arena_bounds;
     let px_per_unit = scene.arena_viewport.w / (hi[0] - lo[0]);
     for p in &scene.arena {
-        push_primitive(
-            &mut tris,
-            p,
-            &|q| scene.to_pixels(q),
-            px_per_unit,
-            srgb_target,
-        );
+        push_primitive(&mut tris, p, &|q| scene.to_pixels(q), px_per_unit, srgb_target);
     }
     for p in &scene.overlay {
         push_primitive(&mut tris, p, &|q| q, 1.0, srgb_target);
@@ -96,44 +85,20 @@ fn push_primitive(
         out.push((c, col));
     };
     match p {
-        Primitive::Disc {
-            center,
-            radius,
-            colour,
-        } => {
+        Primitive::Disc { center, radius, colour } => {
             let c = map(*center);
             let r = radius * scale;
             let col = shader_colour(*colour, srgb);
             for k in 0..DISC_SEGMENTS {
                 let a0 = k as f32 / DISC_SEGMENTS as f32 * std::f32::consts::TAU;
                 let a1 = (k + 1) as f32 / DISC_SEGMENTS as f32 * std::f32::consts::TAU;
-                tri(
-                    c,
-                    [c[0] + r * a0.cos(), c[1] + r * a0.sin()],
-                    [c[0] + r * a1.cos(), c[1] + r * a1.sin()],
-                    col,
-                );
+                tri(c, [c[0] + r * a0.cos(), c[1] + r * a0.sin()], [c[0] + r * a1.cos(), c[1] + r * a1.sin()], col);
             }
         }
-        Primitive::Segment {
-            a,
-            b,
-            width,
-            colour,
-        } => {
-            quad(
-                &mut tri,
-                map(*a),
-                map(*b),
-                width * scale,
-                shader_colour(*colour, srgb),
-            );
+        Primitive::Segment { a, b, width, colour } => {
+            quad(&mut tri, map(*a), map(*b), width * scale, shader_colour(*colour, srgb));
         }
-        Primitive::Polyline {
-            points,
-            width,
-            colour,
-        } => {
+        Primitive::Polyline { points, width, colour } => {
             let col = shader_colour(*colour, srgb);
             for w in points.windows(2) {
                 quad(&mut tri, map(w[0]), map(w[1]), width * scale, col);
@@ -170,12 +135,7 @@ fn quad(
     }
     let h = width.max(1.0) / 2.0;
     let (nx, ny) = (-dy / len * h, dx / len * h);
-    let p = [
-        [a[0] + nx, a[1] + ny],
-        [b[0] + nx, b[1] + ny],
-        [b[0] - nx, b[1] - ny],
-        [a[0] - nx, a[1] - ny],
-    ];
+    let p = [[a[0] + nx, a[1] + ny], [b[0] + nx, b[1] + ny], [b[0] - nx, b[1] - ny], [a[0] - nx, a[1] - ny]];
     tri(p[0], p[1], p[2], col);
     tri(p[0], p[2], p[3], col);
 }
@@ -190,11 +150,7 @@ pub struct Renderer {
 }
 
 impl Renderer {
-    pub fn new(
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        format: wgpu::TextureFormat,
-    ) -> Renderer {
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, format: wgpu::TextureFormat) -> Renderer {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("recna shapes"),
             source: wgpu::ShaderSource::Wgsl(SHADER.into()),
@@ -241,13 +197,7 @@ impl Renderer {
             usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        Renderer {
-            pipeline,
-            vertices,
-            capacity,
-            srgb: format.is_srgb(),
-            text: TextLayer::new(device, queue, format),
-        }
+        Renderer { pipeline, vertices, capacity, srgb: format.is_srgb(), text: TextLayer::new(device, queue, format) }
     }
 
     /// Draws `scene` into `view` (cleared first) and submits the work.
@@ -261,10 +211,7 @@ impl Renderer {
         let (w, h) = (scene.size.0 as f32, scene.size.1 as f32);
         let verts: Vec<Vertex> = tessellate(scene, self.srgb)
             .into_iter()
-            .map(|(p, colour)| Vertex {
-                pos: [2.0 * p[0] / w - 1.0, 1.0 - 2.0 * p[1] / h],
-                colour,
-            })
+            .map(|(p, colour)| Vertex { pos: [2.0 * p[0] / w - 1.0, 1.0 - 2.0 * p[1] / h], colour })
             .collect();
         let bytes: &[u8] = bytemuck::cast_slice(&verts);
         if bytes.len() as u64 > self.capacity {
@@ -281,9 +228,7 @@ impl Renderer {
         }
         self.text.prepare(device, queue, scene)?;
         let bg = shader_colour(BACKGROUND, self.srgb);
-        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("recna frame"),
-        });
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("recna frame") });
         {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("recna frame"),

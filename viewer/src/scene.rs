@@ -60,7 +60,10 @@ pub enum Primitive {
         colour: Rgba,
     },
     /// A filled convex or star-shaped polygon (fan from the first vertex).
-    Polygon { points: Vec<[f32; 2]>, colour: Rgba },
+    Polygon {
+        points: Vec<[f32; 2]>,
+        colour: Rgba,
+    },
 }
 
 /// Text at a pixel position (top-left), in pixels.
@@ -102,10 +105,7 @@ impl Scene {
     pub fn to_pixels(&self, p: [f32; 2]) -> [f32; 2] {
         let (lo, hi) = self.arena_bounds;
         let v = self.arena_viewport;
-        [
-            v.x + (p[0] - lo[0]) / (hi[0] - lo[0]) * v.w,
-            v.y + (hi[1] - p[1]) / (hi[1] - lo[1]) * v.h,
-        ]
+        [v.x + (p[0] - lo[0]) / (hi[0] - lo[0]) * v.w, v.y + (hi[1] - p[1]) / (hi[1] - lo[1]) * v.h]
     }
 }
 
@@ -125,34 +125,15 @@ pub fn build(app: &App, size: (u32, u32)) -> Scene {
     let (w, h) = (size.0 as f32, size.1 as f32);
     let header = 40.0;
     let plots_w = (w * 0.38).max(160.0);
-    let region = PixelRect {
-        x: 8.0,
-        y: header,
-        w: w - plots_w - 24.0,
-        h: h - header - 8.0,
-    };
+    let region = PixelRect { x: 8.0, y: header, w: w - plots_w - 24.0, h: h - header - 8.0 };
     let a = &app.arena;
     let margin = 4.0;
-    let lo = [
-        a.bounds_min.x as f32 - margin,
-        a.bounds_min.y as f32 - margin,
-    ];
-    let hi = [
-        a.bounds_max.x as f32 + margin,
-        a.bounds_max.y as f32 + margin,
-    ];
+    let lo = [a.bounds_min.x as f32 - margin, a.bounds_min.y as f32 - margin];
+    let hi = [a.bounds_max.x as f32 + margin, a.bounds_max.y as f32 + margin];
     let aspect = (hi[0] - lo[0]) / (hi[1] - lo[1]);
-    let (vw, vh) = if region.w / region.h > aspect {
-        (region.h * aspect, region.h)
-    } else {
-        (region.w, region.w / aspect)
-    };
-    let viewport = PixelRect {
-        x: region.x + (region.w - vw) / 2.0,
-        y: region.y + (region.h - vh) / 2.0,
-        w: vw,
-        h: vh,
-    };
+    let (vw, vh) =
+        if region.w / region.h > aspect { (region.h * aspect, region.h) } else { (region.w, region.w / aspect) };
+    let viewport = PixelRect { x: region.x + (region.w - vw) / 2.0, y: region.y + (region.h - vh) / 2.0, w: vw, h: vh };
     let mut scene = Scene {
         size,
         arena: Vec::new(),
@@ -162,12 +143,7 @@ pub fn build(app: &App, size: (u32, u32)) -> Scene {
         labels: Vec::new(),
     };
     arena_layer(app, &mut scene);
-    let plots = PixelRect {
-        x: w - plots_w - 8.0,
-        y: header,
-        w: plots_w,
-        h: h - header - 8.0,
-    };
+    let plots = PixelRect { x: w - plots_w - 8.0, y: header, w: plots_w, h: h - header - 8.0 };
     plot_layer(app, plots, &mut scene);
     header_labels(app, &mut scene);
     scene
@@ -183,18 +159,10 @@ fn arena_layer(app: &App, scene: &mut Scene) {
     });
     for o in &a.obstacles {
         if o.polygon.len() >= 3 {
-            prims.push(Primitive::Polygon {
-                points: o.polygon.iter().map(|p| v(*p)).collect(),
-                colour: OBSTACLE,
-            });
+            prims.push(Primitive::Polygon { points: o.polygon.iter().map(|p| v(*p)).collect(), colour: OBSTACLE });
         } else {
             for e in &o.edges {
-                prims.push(Primitive::Segment {
-                    a: v(e.a),
-                    b: v(e.b),
-                    width: 1.5,
-                    colour: OBSTACLE,
-                });
+                prims.push(Primitive::Segment { a: v(e.a), b: v(e.b), width: 1.5, colour: OBSTACLE });
             }
         }
     }
@@ -203,16 +171,8 @@ fn arena_layer(app: &App, scene: &mut Scene) {
             continue;
         }
         prims.push(match *t {
-            TargetShape::Disc(d) => Primitive::Disc {
-                center: v(d.center),
-                radius: d.radius as f32,
-                colour: TARGET,
-            },
-            TargetShape::Rect { min, max } => Primitive::Rect {
-                min: v(min),
-                max: v(max),
-                colour: TARGET,
-            },
+            TargetShape::Disc(d) => Primitive::Disc { center: v(d.center), radius: d.radius as f32, colour: TARGET },
+            TargetShape::Rect { min, max } => Primitive::Rect { min: v(min), max: v(max), colour: TARGET },
         });
     }
     if app.show_trail {
@@ -224,25 +184,14 @@ fn arena_layer(app: &App, scene: &mut Scene) {
             while end < trail.len() && trail[end].behavior == b {
                 end += 1;
             }
-            let pts: Vec<[f32; 2]> = trail[start..(end + 1).min(trail.len())]
-                .iter()
-                .map(|p| v(p.position))
-                .collect();
+            let pts: Vec<[f32; 2]> = trail[start..(end + 1).min(trail.len())].iter().map(|p| v(p.position)).collect();
             if pts.len() >= 2 {
-                prims.push(Primitive::Polyline {
-                    points: pts,
-                    width: 0.7,
-                    colour: behavior_colour(b),
-                });
+                prims.push(Primitive::Polyline { points: pts, width: 0.7, colour: behavior_colour(b) });
             }
             start = end;
         }
         for m in &app.switch_marks {
-            prims.push(Primitive::Disc {
-                center: v(*m),
-                radius: 2.2,
-                colour: SWITCH_LINE,
-            });
+            prims.push(Primitive::Disc { center: v(*m), radius: 2.2, colour: SWITCH_LINE });
         }
     }
     if app.show_rays {
@@ -252,32 +201,15 @@ fn arena_layer(app: &App, scene: &mut Scene) {
                 Hit::Obstacle => RAY_OBSTACLE,
                 Hit::Target => RAY_TARGET,
             };
-            prims.push(Primitive::Segment {
-                a: v(o),
-                b: v(e),
-                width: 0.5,
-                colour,
-            });
+            prims.push(Primitive::Segment { a: v(o), b: v(e), width: 0.5, colour });
         }
     }
     let pose = app.world().pose();
     let r = app.world().config().radius_du as f32;
     let c = v(pose.position);
-    prims.push(Primitive::Disc {
-        center: c,
-        radius: r,
-        colour: ROBOT,
-    });
-    let tip = [
-        c[0] + 1.8 * r * pose.heading_rad.cos() as f32,
-        c[1] + 1.8 * r * pose.heading_rad.sin() as f32,
-    ];
-    prims.push(Primitive::Segment {
-        a: c,
-        b: tip,
-        width: 0.9,
-        colour: TEXT,
-    });
+    prims.push(Primitive::Disc { center: c, radius: r, colour: ROBOT });
+    let tip = [c[0] + 1.8 * r * pose.heading_rad.cos() as f32, c[1] + 1.8 * r * pose.heading_rad.sin() as f32];
+    prims.push(Primitive::Segment { a: c, b: tip, width: 0.9, colour: TEXT });
 }
 
 /// A plot of `values` (one per history sample) in `rect`, over [lo, hi].
@@ -311,25 +243,11 @@ fn plot(
     }
     for (values, colour) in series {
         if values.len() >= 2 {
-            let points = values
-                .iter()
-                .enumerate()
-                .map(|(k, &v)| [x_of(k), y_of(v)])
-                .collect();
-            scene.overlay.push(Primitive::Polyline {
-                points,
-                width: 1.2,
-                colour: *colour,
-            });
+            let points = values.iter().enumerate().map(|(k, &v)| [x_of(k), y_of(v)]).collect();
+            scene.overlay.push(Primitive::Polyline { points, width: 1.2, colour: *colour });
         }
     }
-    scene.labels.push(Label {
-        text: title.into(),
-        x: rect.x + 3.0,
-        y: rect.y + 1.0,
-        size: 11.0,
-        colour: TEXT,
-    });
+    scene.labels.push(Label { text: title.into(), x: rect.x + 3.0, y: rect.y + 1.0, size: 11.0, colour: TEXT });
 }
 
 fn plot_layer(app: &App, area: PixelRect, scene: &mut Scene) {
@@ -339,29 +257,11 @@ fn plot_layer(app: &App, area: PixelRect, scene: &mut Scene) {
     let ph = (area.h - gap * (rows - 1.0)) / rows;
     let probes = app.recna().probes();
     for k in 0..6 {
-        let rect = PixelRect {
-            x: area.x,
-            y: area.y + k as f32 * (ph + gap),
-            w: area.w,
-            h: ph,
-        };
+        let rect = PixelRect { x: area.x, y: area.y + k as f32 * (ph + gap), w: area.w, h: ph };
         let values: Vec<f64> = history.iter().map(|s| f64::from(s.probes[k])).collect();
-        plot(
-            scene,
-            rect,
-            &history,
-            &[(values, PROBE_COLOURS[k])],
-            -1.0,
-            1.0,
-            &format!("x[{}]", probes[k]),
-        );
+        plot(scene, rect, &history, &[(values, PROBE_COLOURS[k])], -1.0, 1.0, &format!("x[{}]", probes[k]));
     }
-    let rect = PixelRect {
-        x: area.x,
-        y: area.y + 6.0 * (ph + gap),
-        w: area.w,
-        h: ph,
-    };
+    let rect = PixelRect { x: area.x, y: area.y + 6.0 * (ph + gap), w: area.w, h: ph };
     let recna: Vec<f64> = history.iter().map(|s| s.recna_turn).collect();
     let mut series = vec![(recna, ROBOT)];
     let title = if app.driver == Driver::Teacher {
@@ -371,22 +271,9 @@ fn plot_layer(app: &App, area: PixelRect, scene: &mut Scene) {
         "turn (deg): RECNA"
     };
     plot(scene, rect, &history, &series, -15.0, 15.0, title);
-    let rect = PixelRect {
-        x: area.x,
-        y: area.y + 7.0 * (ph + gap),
-        w: area.w,
-        h: ph,
-    };
+    let rect = PixelRect { x: area.x, y: area.y + 7.0 * (ph + gap), w: area.w, h: ph };
     let input: Vec<f64> = history.iter().map(|s| s.behavior.input()).collect();
-    plot(
-        scene,
-        rect,
-        &history,
-        &[(input, TS_TRAIL)],
-        -0.1,
-        1.1,
-        "behaviour input (0 EE, 1 TS)",
-    );
+    plot(scene, rect, &history, &[(input, TS_TRAIL)], -0.1, 1.1, "behaviour input (0 EE, 1 TS)");
 }
 
 fn header_labels(app: &App, scene: &mut Scene) {
@@ -408,26 +295,10 @@ fn header_labels(app: &App, scene: &mut Scene) {
             Driver::Teacher => "teacher",
         },
         app.recna().reservoir().size(),
-        if app.protocol {
-            "   paper's protocol"
-        } else {
-            ""
-        }
+        if app.protocol { "   paper's protocol" } else { "" }
     );
-    scene.labels.push(Label {
-        text: line1,
-        x: 8.0,
-        y: 3.0,
-        size: 14.0,
-        colour: TEXT,
-    });
-    scene.labels.push(Label {
-        text: line2,
-        x: 8.0,
-        y: 21.0,
-        size: 12.0,
-        colour: TEXT,
-    });
+    scene.labels.push(Label { text: line1, x: 8.0, y: 3.0, size: 14.0, colour: TEXT });
+    scene.labels.push(Label { text: line2, x: 8.0, y: 21.0, size: 12.0, colour: TEXT });
 }
 
 #[cfg(test)]

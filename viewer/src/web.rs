@@ -43,8 +43,7 @@ pub async fn start(
     console_error_panic_hook::set_once();
     let model = Model::from_json(&model_json, "model").map_err(js_err)?;
     let arena = Arc::new(Arena::from_json(&arena_json, "arena").map_err(js_err)?);
-    let teacher_arena =
-        Arc::new(Arena::from_json(&teacher_arena_json, "teacher arena").map_err(js_err)?);
+    let teacher_arena = Arc::new(Arena::from_json(&teacher_arena_json, "teacher arena").map_err(js_err)?);
     let app = App::new(model, arena, &teacher_arena, u64::from(seed)).map_err(js_err)?;
     let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
     desc.backends = match backend.as_str() {
@@ -58,19 +57,13 @@ pub async fn start(
         .create_surface(wgpu::SurfaceTarget::Canvas(canvas))
         .map_err(|e| js_err(format!("cannot draw on the canvas: {e}")))?;
     let adapter = instance
-        .request_adapter(&wgpu::RequestAdapterOptions {
-            compatible_surface: Some(&surface),
-            ..Default::default()
-        })
+        .request_adapter(&wgpu::RequestAdapterOptions { compatible_surface: Some(&surface), ..Default::default() })
         .await
         .map_err(|e| js_err(format!("no {backend} adapter: {e}")))?;
     let info = adapter.get_info();
     let limits = wgpu::Limits::downlevel_webgl2_defaults().using_resolution(adapter.limits());
     let (device, queue) = adapter
-        .request_device(&wgpu::DeviceDescriptor {
-            required_limits: limits,
-            ..Default::default()
-        })
+        .request_device(&wgpu::DeviceDescriptor { required_limits: limits, ..Default::default() })
         .await
         .map_err(|e| js_err(format!("cannot open the {:?} device: {e}", info.backend)))?;
     let config = surface
@@ -79,17 +72,7 @@ pub async fn start(
     surface.configure(&device, &config);
     let renderer = Renderer::new(&device, &queue, config.format);
     let backend = format!("{:?}", info.backend).to_lowercase();
-    Ok(WebHandle {
-        app,
-        surface,
-        config,
-        device,
-        queue,
-        renderer,
-        backend,
-        teacher_arena,
-        seed: u64::from(seed),
-    })
+    Ok(WebHandle { app, surface, config, device, queue, renderer, backend, teacher_arena, seed: u64::from(seed) })
 }
 
 #[wasm_bindgen]
@@ -104,21 +87,15 @@ impl WebHandle {
     pub fn draw(&mut self) -> Result<(), JsValue> {
         let frame = match self.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(f) => f,
-            wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => {
-                return Ok(())
-            }
+            wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => return Ok(()),
             _ => {
                 self.surface.configure(&self.device, &self.config);
                 return Ok(());
             }
         };
-        let view = frame
-            .texture
-            .create_view(&wgpu::TextureViewDescriptor::default());
+        let view = frame.texture.create_view(&wgpu::TextureViewDescriptor::default());
         let scene = build(&self.app, (self.config.width, self.config.height));
-        self.renderer
-            .render(&self.device, &self.queue, &view, &scene)
-            .map_err(js_err)?;
+        self.renderer.render(&self.device, &self.queue, &view, &scene).map_err(js_err)?;
         self.queue.present(frame);
         Ok(())
     }
@@ -198,11 +175,7 @@ impl WebHandle {
         format!(
             r#"{{"step":{},"behavior":"{}","captures":{},"collisions":{},"paused":{},"units":{},"arena":"{}","backend":"{}","trajectory_hash":"{}","holding":{},"driver":"{}","steps_per_frame":{}}}"#,
             self.app.steps,
-            if self.app.behavior == Behavior::Ee {
-                "EE"
-            } else {
-                "TS"
-            },
+            if self.app.behavior == Behavior::Ee { "EE" } else { "TS" },
             w.captures(),
             w.collisions(),
             self.app.paused,
@@ -211,11 +184,7 @@ impl WebHandle {
             self.backend,
             self.app.trajectory_hash(),
             self.app.holding(),
-            if self.app.driver == Driver::Recna {
-                "recna"
-            } else {
-                "teacher"
-            },
+            if self.app.driver == Driver::Recna { "recna" } else { "teacher" },
             self.app.steps_per_frame
         )
     }

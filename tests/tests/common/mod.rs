@@ -1,4 +1,4 @@
-//! Helpers for the system tests: the `recna` binary and scratch folders.
+//! Helpers for the system tests: the project's binaries and scratch folders.
 #![allow(dead_code)] // each test file uses its own subset
 
 use std::path::{Path, PathBuf};
@@ -6,49 +6,47 @@ use std::process::{Command, Output};
 use std::sync::OnceLock;
 
 pub fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("workspace root")
-        .to_path_buf()
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).parent().expect("workspace root").to_path_buf()
 }
 
-/// The `recna` binary, built once (same profile as the tests) if needed.
+/// Builds `bin` of `package` (same profile as the tests) and returns its path.
+fn build_bin(package: &str, bin: &str) -> PathBuf {
+    let release = cfg!(not(debug_assertions));
+    let mut cmd = Command::new(env!("CARGO"));
+    cmd.current_dir(root()).args(["build", "-q", "-p", package, "--bin", bin]);
+    if release {
+        cmd.arg("--release");
+    }
+    let status = cmd.status().expect("cargo runs");
+    assert!(status.success(), "building {bin} failed");
+    let target = std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| root().join("target"));
+    target.join(if release { "release" } else { "debug" }).join(bin)
+}
+
+/// The `recna` binary, built once if needed.
 pub fn recna_bin() -> &'static Path {
     static BIN: OnceLock<PathBuf> = OnceLock::new();
-    BIN.get_or_init(|| {
-        let release = cfg!(not(debug_assertions));
-        let mut cmd = Command::new(env!("CARGO"));
-        cmd.current_dir(root())
-            .args(["build", "-q", "-p", "recna-trainer", "--bin", "recna"]);
-        if release {
-            cmd.arg("--release");
-        }
-        let status = cmd.status().expect("cargo runs");
-        assert!(status.success(), "building recna failed");
-        let target = std::env::var_os("CARGO_TARGET_DIR")
-            .map(PathBuf::from)
-            .unwrap_or_else(|| root().join("target"));
-        target
-            .join(if release { "release" } else { "debug" })
-            .join("recna")
-    })
+    BIN.get_or_init(|| build_bin("recna-trainer", "recna"))
+}
+
+/// The `recna-viewer` binary, built once if needed.
+pub fn viewer_bin() -> &'static Path {
+    static BIN: OnceLock<PathBuf> = OnceLock::new();
+    BIN.get_or_init(|| build_bin("recna-viewer", "recna-viewer"))
 }
 
 /// Runs `recna` with `args` from the workspace root.
 pub fn recna(args: &[&str]) -> Output {
-    Command::new(recna_bin())
-        .current_dir(root())
-        .args(args)
-        .output()
-        .expect("recna runs")
+    Command::new(recna_bin()).current_dir(root()).args(args).output().expect("recna runs")
+}
+
+/// Runs `recna-viewer` with `args` from the workspace root.
+pub fn viewer(args: &[&str]) -> Output {
+    Command::new(viewer_bin()).current_dir(root()).args(args).output().expect("recna-viewer runs")
 }
 
 pub fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
+    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
 }
 
 /// A fresh scratch folder for one test.

@@ -4,10 +4,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .unwrap()
-        .to_path_buf()
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
 }
 
 fn app() -> App {
@@ -23,53 +20,21 @@ fn scene_holds_arena_robot_rays_and_plots() {
         a.step();
     }
     let s = build(&a, (960, 540));
-    let discs: Vec<_> = s
-        .arena
-        .iter()
-        .filter(|p| matches!(p, Primitive::Disc { colour, .. } if *colour == ROBOT))
-        .collect();
+    let discs: Vec<_> =
+        s.arena.iter().filter(|p| matches!(p, Primitive::Disc { colour, .. } if *colour == ROBOT)).collect();
     assert_eq!(discs.len(), 1, "one robot");
-    let targets = s
-        .arena
-        .iter()
-        .filter(|p| matches!(p, Primitive::Disc { colour, .. } if *colour == TARGET))
-        .count();
-    assert_eq!(
-        targets,
-        a.world().targets_present().iter().filter(|&&p| p).count()
-    );
-    let rays = s
-        .arena
-        .iter()
-        .filter(|p| matches!(p, Primitive::Segment { width, .. } if *width == 0.5))
-        .count();
+    let targets = s.arena.iter().filter(|p| matches!(p, Primitive::Disc { colour, .. } if *colour == TARGET)).count();
+    assert_eq!(targets, a.world().targets_present().iter().filter(|&&p| p).count());
+    let rays = s.arena.iter().filter(|p| matches!(p, Primitive::Segment { width, .. } if *width == 0.5)).count();
     assert_eq!(rays, 17);
-    let plots = s
-        .overlay
-        .iter()
-        .filter(|p| matches!(p, Primitive::Polyline { .. }))
-        .count();
-    assert_eq!(
-        plots,
-        6 + 1 + 1,
-        "six states, the turn, the behaviour input"
-    );
+    let plots = s.overlay.iter().filter(|p| matches!(p, Primitive::Polyline { .. })).count();
+    assert_eq!(plots, 6 + 1 + 1, "six states, the turn, the behaviour input");
     assert!(s.labels.iter().any(|l| l.text.contains("step 300")));
     a.show_rays = false;
     a.show_trail = false;
     let s = build(&a, (960, 540));
-    assert!(
-        !s.arena
-            .iter()
-            .any(|p| matches!(p, Primitive::Polyline { .. })),
-        "trail off"
-    );
-    assert!(
-        !s.arena
-            .iter()
-            .any(|p| matches!(p, Primitive::Segment { width, .. } if *width == 0.5)),
-        "rays off"
-    );
+    assert!(!s.arena.iter().any(|p| matches!(p, Primitive::Polyline { .. })), "trail off");
+    assert!(!s.arena.iter().any(|p| matches!(p, Primitive::Segment { width, .. } if *width == 0.5)), "rays off");
 }
 
 #[test]
@@ -83,11 +48,7 @@ fn switch_pauses_and_colours_the_trail() {
     for _ in 0..15 {
         a.step();
     }
-    assert_eq!(
-        a.world().pose(),
-        before,
-        "the 15-step pause holds the robot"
-    );
+    assert_eq!(a.world().pose(), before, "the 15-step pause holds the robot");
     for _ in 0..50 {
         a.step();
     }
@@ -96,20 +57,11 @@ fn switch_pauses_and_colours_the_trail() {
     let colours: Vec<Rgba> = s
         .arena
         .iter()
-        .filter_map(|p| {
-            if let Primitive::Polyline { colour, .. } = p {
-                Some(*colour)
-            } else {
-                None
-            }
-        })
+        .filter_map(|p| if let Primitive::Polyline { colour, .. } = p { Some(*colour) } else { None })
         .collect();
     assert_eq!(colours, vec![EE_TRAIL, TS_TRAIL]);
-    let switch_lines = s
-        .overlay
-        .iter()
-        .filter(|p| matches!(p, Primitive::Segment { colour, .. } if *colour == SWITCH_LINE))
-        .count();
+    let switch_lines =
+        s.overlay.iter().filter(|p| matches!(p, Primitive::Segment { colour, .. } if *colour == SWITCH_LINE)).count();
     assert_eq!(switch_lines, 8, "one switch line in each of the 8 plots");
 }
 
@@ -142,15 +94,7 @@ fn protocol_run_matches_recna_eval() {
     let e1 = Arc::new(recna::Arena::load(&root().join("assets/arenas/e1.json")).unwrap());
     let mut world = recna::World::new(e1, Default::default(), 1).unwrap();
     let mut recna = recna::recna::Recna::new(model.reservoir.clone(), &model.readout);
-    let run = evaluate(
-        &mut world,
-        &mut recna,
-        &ProtocolConfig {
-            steps,
-            ..Default::default()
-        },
-        1,
-    );
+    let run = evaluate(&mut world, &mut recna, &ProtocolConfig { steps, ..Default::default() }, 1);
     assert_eq!(a.trajectory_hash(), run.summary.trajectory_hash);
     assert_eq!(a.world().captures(), run.summary.captures);
 }
