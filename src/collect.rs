@@ -2,9 +2,11 @@
 //! then record stage 1 (EE teacher, behaviour input 0) and stage 2 (TS
 //! teacher, behaviour input 1) in one arena, as the paper's section IV does.
 
-use crate::arena::{Arena, ArenaError};
+use crate::arena::{Arena, ArenaError, Pose};
 use crate::controller::Behavior;
 use crate::dataset::{Dataset, Sample};
+use crate::geometry::Vec2;
+use crate::rng::Rng;
 use crate::robot::RobotConfig;
 use crate::teacher::{Drive, Teacher, TeacherParams};
 use crate::world::World;
@@ -21,6 +23,16 @@ pub struct CollectConfig {
     pub robot: RobotConfig,
     pub teacher: TeacherParams,
     pub seed: u64,
+    /// Start poses per recorded stage: 1 is the paper's single run from the
+    /// arena's start; k > 1 splits each stage into k stretches, the later ones
+    /// starting from seeded random free poses (an extension for more varied
+    /// demonstrations; the teacher and reservoir state carry on).
+    #[serde(default = "one")]
+    pub start_poses: usize,
+}
+
+fn one() -> usize {
+    1
 }
 
 impl Default for CollectConfig {
@@ -31,6 +43,7 @@ impl Default for CollectConfig {
             robot: RobotConfig::default(),
             teacher: TeacherParams::default(),
             seed: 1,
+            start_poses: 1,
         }
     }
 }
@@ -117,7 +130,12 @@ pub fn record(
     let mut world = World::new(arena.clone(), cfg.robot, phase_seed(cfg.seed, 10 + behavior.index() as u64))?;
     teacher.reset_state();
     let mut stats = StageStats { steps, ..Default::default() };
+    let stretch = steps.div_ceil(cfg.start_poses.max(1)).max(1);
+    let mut poses = Rng::stream(cfg.seed, 0x706f_7365 + behavior.index() as u64);
     for k in 0..steps {
+        if k > 0 && k % stretch == 0 {
+            world = world.with_pose(random_free_pose(arena, &cfg.robot, &mut poses))?;
+        }
         let pose = world.pose();
         let frame = world.sense();
         let turn = teacher.act(&frame);
@@ -139,6 +157,23 @@ pub fn record(
         });
     }
     Ok(stats)
+}
+
+/// A uniformly drawn pose whose body is at least 5 d.u. clear of every
+/// obstacle and target, with a uniform heading.
+pub fn random_free_pose(arena: &Arena, robot: &RobotConfig, rng: &mut Rng) -> Pose {
+    let (lo, hi) = (arena.bounds_min, arena.bounds_max);
+    let margin = robot.radius_du + 5.0;
+    loop {
+        let p = Vec2::new(lo.x + rng.uniform() * (hi.x - lo.x), lo.y + rng.uniform() * (hi.y - lo.y));
+        let heading_rad = (rng.uniform() * 2.0 - 1.0) * std::f64::consts::PI;
+        if arena.obstacle_distance(p) >= margin
+            && !arena.inside_obstacle(p)
+            && arena.targets.iter().all(|t| t.distance_to(p) >= margin)
+        {
+            return Pose { position: p, heading_rad };
+        }
+    }
 }
 
 /// Conditioning, then the two recorded stages.

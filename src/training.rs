@@ -5,8 +5,11 @@
 //! M is never stored: blocks of states are multiplied in `f32` (blocks of
 //! 256 rows, so each product sums only 256 terms) and their Gram matrices
 //! MᵀM and MᵀY are accumulated in `f64`. The normal equations are solved by
-//! Cholesky with a small ridge, λ = ridge × mean(diag(MᵀM)), raised tenfold
-//! (and reported) should the factorisation fail. The state runs through the
+//! Cholesky with a ridge λ = ridge × mean(diag(MᵀM)) added to the diagonal,
+//! raised tenfold (and reported) should the factorisation fail. A ridge
+//! factor of 1e-8 is the paper's plain least squares (eq. 6) with a guard
+//! against an ill-conditioned MᵀM; RECNA's default, 0.05, regularises the
+//! readout (README, "Results": it is what makes 400 and 600 units reliable). The state runs through the
 //! whole dataset without a reset, as the paper concatenates its two stages.
 
 use crate::dataset::{Dataset, Sample};
@@ -33,7 +36,7 @@ pub struct TrainParams {
 
 impl Default for TrainParams {
     fn default() -> Self {
-        Self { ridge: 1e-8, washout: 0 }
+        Self { ridge: 0.05, washout: 0 }
     }
 }
 

@@ -114,7 +114,15 @@ fn small_reproduce_end_to_end() {
     assert!(csv.starts_with("setting,arena,n_r,runs,nmse"));
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("table.json")).unwrap()).unwrap();
-    // 2 sizes x 2 runs in E1, the largest also in E2 and E3, and the paper's rows.
-    assert_eq!(json["runs"].as_array().unwrap().len(), 2 + 2 * 3 + 2 * 3);
+    assert!(md.contains("plain least squares"), "{md}");
+    // 2 sizes x 2 runs in E1, the largest also in E2 and E3, and two ablations
+    // of the largest (2 runs x 3 arenas each).
+    assert_eq!(json["runs"].as_array().unwrap().len(), 2 + 2 * 3 + 2 * 2 * 3);
     assert!(d.join("model-40.json").exists());
+    for fig in ["fig5-e1", "fig6-states", "fig7-e2", "fig8-outputs", "teacher-curves"] {
+        for ext in ["svg", "png"] {
+            let f = d.join("figures").join(format!("{fig}.{ext}"));
+            assert!(std::fs::metadata(&f).map(|m| m.len() > 1000).unwrap_or(false), "{} written", f.display());
+        }
+    }
 }

@@ -35,8 +35,9 @@ pub struct ReservoirArgs {
     /// Leak rate in (0, 1].
     #[arg(long, default_value_t = 1.0)]
     pub leak_rate: f64,
-    /// Relative ridge factor of the least-squares solve.
-    #[arg(long, default_value_t = 1e-8)]
+    /// Ridge factor of the least-squares solve, relative to the mean diagonal
+    /// of MᵀM (1e-8 is the paper's plain least squares, numerically guarded).
+    #[arg(long, default_value_t = 0.05)]
     pub ridge: f64,
     /// Leading samples left out of the fit.
     #[arg(long, default_value_t = 0)]
@@ -79,12 +80,20 @@ pub fn collect(
     seed: u64,
     steps: usize,
     conditioning: usize,
+    start_poses: usize,
     out: &Path,
     curves: Option<&Path>,
 ) -> Result<()> {
     anyhow::ensure!(steps > 0, "--steps must be at least 1");
+    anyhow::ensure!(start_poses > 0, "--start-poses must be at least 1");
     let arena = load_arena(arena)?;
-    let cfg = CollectConfig { steps_per_stage: steps, conditioning_steps: conditioning, seed, ..Default::default() };
+    let cfg = CollectConfig {
+        steps_per_stage: steps,
+        conditioning_steps: conditioning,
+        seed,
+        start_poses,
+        ..Default::default()
+    };
     let c = run_collect(&arena, &cfg)?;
     write_atomic(out, c.dataset.to_csv().as_bytes()).with_context(|| format!("writing {}", out.display()))?;
     if let Some(path) = curves {

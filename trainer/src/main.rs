@@ -34,6 +34,9 @@ enum Command {
         conditioning_steps: usize,
         #[arg(long)]
         out: PathBuf,
+        /// Start poses per recorded stage (1 = the paper's single run).
+        #[arg(long, default_value_t = 1)]
+        start_poses: usize,
         /// Also write the conditioning curves (collisions and captures per 1,000 steps) as JSON.
         #[arg(long)]
         curves: Option<PathBuf>,
@@ -90,8 +93,8 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Collect { arena, seed, steps, conditioning_steps, out, curves } => {
-            commands::collect(&arena, seed, steps, conditioning_steps, &out, curves.as_deref())
+        Command::Collect { arena, seed, steps, conditioning_steps, start_poses, out, curves } => {
+            commands::collect(&arena, seed, steps, conditioning_steps, start_poses, &out, curves.as_deref())
         }
         Command::Train { data, reservoir, seed, out, params } => commands::train(&data, reservoir, seed, &params, &out),
         Command::Eval { model, arena, seed, steps, out } => commands::eval(&model, &arena, seed, steps, &out),

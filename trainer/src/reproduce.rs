@@ -45,7 +45,11 @@ pub struct ReproduceArgs {
     /// Arenas for the generalization runs of the largest size.
     #[arg(long, value_delimiter = ',', default_value = "assets/arenas/e2.json,assets/arenas/e3.json")]
     pub general_arenas: Vec<PathBuf>,
-    /// Skip the rows with the paper's behaviour column.
+    /// Start poses per recorded stage (1 = the paper's single run; more is
+    /// RECNA's extension for more varied demonstrations).
+    #[arg(long, default_value_t = 1)]
+    pub start_poses: usize,
+    /// Skip the ablation rows (the paper's behaviour column; plain least squares).
     #[arg(long)]
     pub no_paper_rows: bool,
     #[command(flatten)]
@@ -82,10 +86,48 @@ struct Row {
 type JobOutput = Vec<(RunRecord, Option<Vec<TrajectoryRow>>)>;
 
 struct Job {
-    setting: &'static str,
+    setting: Setting,
     size: usize,
     seed: u64,
-    paper: bool,
+}
+
+/// Which settings a run uses: RECNA's defaults, or one of the paper's
+/// settings put back (an ablation).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Setting {
+    Recna,
+    /// The behaviour column drawn like the other inputs (±0.2, 80 % zeros).
+    PaperColumn,
+    /// Plain least squares (eq. 6), ridge factor 1e-8.
+    PlainLeastSquares,
+}
+
+impl Setting {
+    fn key(self) -> &'static str {
+        match self {
+            Setting::Recna => "recna",
+            Setting::PaperColumn => "paper-behaviour-column",
+            Setting::PlainLeastSquares => "plain-least-squares",
+        }
+    }
+
+    fn label(key: &str) -> &'static str {
+        match key {
+            "recna" => "RECNA default",
+            "paper-behaviour-column" => "paper's behaviour column (±0.2)",
+            _ => "plain least squares (ridge 1e-8)",
+        }
+    }
+
+    fn args(self, base: &ReservoirArgs) -> ReservoirArgs {
+        let mut a = base.clone();
+        match self {
+            Setting::Recna => {}
+            Setting::PaperColumn => a.paper_behavior_column = true,
+            Setting::PlainLeastSquares => a.ridge = 1e-8,
+        }
+        a
+    }
 }
 
 pub fn run(out: &Path, a: &ReproduceArgs) -> Result<()> {
@@ -97,6 +139,7 @@ pub fn run(out: &Path, a: &ReproduceArgs) -> Result<()> {
         steps_per_stage: a.stage_steps,
         conditioning_steps: a.conditioning_steps,
         seed: a.data_seed,
+        start_poses: a.start_poses,
         ..Default::default()
     };
     println!("collecting teacher data in {} (seed {})", train_arena.name, a.data_seed);
@@ -117,12 +160,13 @@ pub fn run(out: &Path, a: &ReproduceArgs) -> Result<()> {
     let mut jobs: Vec<Job> = Vec::new();
     for &size in &a.sizes {
         for k in 1..=a.runs as u64 {
-            jobs.push(Job { setting: "recna", size, seed: k, paper: false });
+            jobs.push(Job { setting: Setting::Recna, size, seed: k });
         }
     }
     if !a.no_paper_rows {
         for k in 1..=a.runs as u64 {
-            jobs.push(Job { setting: "paper", size: largest, seed: k, paper: true });
+            jobs.push(Job { setting: Setting::PaperColumn, size: largest, seed: k });
+            jobs.push(Job { setting: Setting::PlainLeastSquares, size: largest, seed: k });
         }
     }
     let evals_per_job = |j: &Job| {
@@ -139,8 +183,7 @@ pub fn run(out: &Path, a: &ReproduceArgs) -> Result<()> {
     let results: Vec<Result<JobOutput>> = jobs
         .par_iter()
         .map(|job| {
-            let mut args = a.reservoir.clone();
-            args.paper_behavior_column = job.paper;
+            let args = job.setting.args(&a.reservoir);
             let model = train_model(&data, &train_arena.name, args.params(job.size, job.seed), &args.train_params())?;
             let mut arenas = vec![train_arena.clone()];
             if job.size == largest {
@@ -154,7 +197,7 @@ pub fn run(out: &Path, a: &ReproduceArgs) -> Result<()> {
                 let keep = (job.seed == 1).then_some(run.trajectory);
                 records.push((
                     RunRecord {
-                        setting: job.setting.into(),
+                        setting: job.setting.key().into(),
                         size: job.size,
                         reservoir_seed: job.seed,
                         arena: arena.name.clone(),
@@ -166,7 +209,7 @@ pub fn run(out: &Path, a: &ReproduceArgs) -> Result<()> {
                 ));
                 bar.inc(1);
             }
-            if job.seed == 1 && !job.paper {
+            if job.seed == 1 && job.setting == Setting::Recna {
                 save_model(out, &model, job.size)?;
             }
             Ok(records)
@@ -271,7 +314,7 @@ fn markdown(rows: &[Row], ee: &recna::collect::StageStats, ts: &recna::collect::
         let _ = writeln!(
             s,
             "| {} | {} | {} | {:.3} | {:.3} | {:.1} | {:.1} | {:.0} % |",
-            if r.setting == "paper" { "paper's behaviour column" } else { "RECNA default" },
+            Setting::label(&r.setting),
             r.arena,
             r.size,
             r.nmse,
