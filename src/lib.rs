@@ -9,6 +9,7 @@ pub mod collect;
 pub mod controller;
 pub mod dataset;
 pub mod geometry;
+pub mod harvest;
 pub mod model;
 pub mod protocol;
 pub mod recna;

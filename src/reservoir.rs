@@ -248,29 +248,49 @@ impl Reservoir {
     /// x(t+1) for input `u`. `scratch` holds the pre-activations.
     pub fn update(&self, x: &mut [f32], u: &[f32; N_INPUTS], scratch: &mut Vec<f32>) {
         let n = self.size();
-        scratch.resize(2 * n, 0.0);
-        let (pre, inp) = scratch.split_at_mut(n);
-        matvec(&self.w, self.stride, n, x, pre);
+        let mut next = std::mem::take(scratch);
+        next.resize(3 * n, 0.0);
+        let (out, rest) = next.split_at_mut(n);
+        self.update_rows(x, u, 0..n, out, rest);
+        x[..n].copy_from_slice(out);
+        *scratch = next;
+    }
+
+    /// Units `rows` of the next state: `out[k]` becomes x_{rows.start + k}(t+1)
+    /// for the state `x` (length `stride`) and input `u`; `scratch` holds at
+    /// least `2 * rows.len()` values. The arithmetic of each unit is the same
+    /// whatever the range, so splitting the units over threads changes no bit.
+    pub fn update_rows(
+        &self,
+        x: &[f32],
+        u: &[f32; N_INPUTS],
+        rows: std::ops::Range<usize>,
+        out: &mut [f32],
+        scratch: &mut [f32],
+    ) {
+        let n = self.size();
+        let m = rows.len();
+        let (pre, inp) = scratch[..2 * m].split_at_mut(m);
+        matvec(&self.w[rows.start * self.stride..], self.stride, m, x, pre);
         // The input term, W_in u, summed over inputs in order for each unit
         // (column by column, so that it vectorises across units).
         inp.fill(0.0);
         for (col, &uk) in self.w_in_cols.chunks_exact(n).zip(u) {
-            for (s, w) in inp.iter_mut().zip(col) {
+            for (s, w) in inp.iter_mut().zip(&col[rows.clone()]) {
                 *s += w * uk;
             }
         }
-        for ((p, s), b) in pre.iter_mut().zip(inp.iter()).zip(&self.bias) {
+        for ((p, s), b) in pre.iter_mut().zip(inp.iter()).zip(&self.bias[rows.clone()]) {
             *p += *s + *b;
         }
-        let scratch = &scratch[..n];
         let a = self.params.leak_rate as f32;
         if a == 1.0 {
-            for (xi, pre) in x.iter_mut().zip(scratch.iter()) {
-                *xi = tanh_f32(*pre);
+            for (o, p) in out.iter_mut().zip(pre.iter()) {
+                *o = tanh_f32(*p);
             }
         } else {
-            for (xi, pre) in x.iter_mut().zip(scratch.iter()) {
-                *xi = (1.0 - a) * *xi + a * tanh_f32(*pre);
+            for ((o, p), xi) in out.iter_mut().zip(pre.iter()).zip(&x[rows]) {
+                *o = (1.0 - a) * *xi + a * tanh_f32(*p);
             }
         }
     }

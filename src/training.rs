@@ -32,11 +32,15 @@ pub struct TrainParams {
     pub ridge: f64,
     /// Samples at the start of the run left out of the fit (transient).
     pub washout: usize,
+    /// Harvest on one thread even where two cores exist (for callers that
+    /// already run one training per core).
+    #[serde(default, skip)]
+    pub single_thread: bool,
 }
 
 impl Default for TrainParams {
     fn default() -> Self {
-        Self { ridge: 0.05, washout: 0 }
+        Self { ridge: 0.05, washout: 0, single_thread: false }
     }
 }
 
@@ -181,24 +185,27 @@ pub fn train(reservoir: &Reservoir, data: &Dataset, params: &TrainParams) -> Res
     let n = reservoir.size();
     let n1 = n + 1;
     let mut normal = Normal::new(n1);
-    let mut x = reservoir.zero_state();
-    let mut scratch = Vec::new();
     let mut block = Vec::with_capacity(BLOCK_ROWS * n1);
     let mut ys = Vec::with_capacity(BLOCK_ROWS);
     let mut tmp = Vec::new();
-    for (t, s) in data.samples.iter().enumerate() {
-        reservoir.update(&mut x, &input_of(s), &mut scratch);
+    let inputs: Vec<[f32; N_INPUTS]> = data.samples.iter().map(input_of).collect();
+    let visit = |t: usize, x: &[f32]| {
         if t < params.washout {
-            continue;
+            return;
         }
         block.extend_from_slice(&x[..n]);
         block.push(1.0);
-        ys.push(s.turn_deg / TURN_SCALE_DEG);
+        ys.push(data.samples[t].turn_deg / TURN_SCALE_DEG);
         if ys.len() == BLOCK_ROWS {
             normal.add_block(&block, &ys, &mut tmp);
             block.clear();
             ys.clear();
         }
+    };
+    if params.single_thread {
+        crate::harvest::harvest_serial(reservoir, &inputs, visit);
+    } else {
+        crate::harvest::harvest(reservoir, &inputs, visit);
     }
     if !ys.is_empty() {
         normal.add_block(&block, &ys, &mut tmp);

@@ -58,7 +58,7 @@ fn qr_least_squares(reservoir: &Reservoir, data: &Dataset) -> Vec<f64> {
 fn readout_matches_an_independent_qr_solve() {
     let r = Reservoir::generate(ReservoirParams::recna(40, 11)).unwrap();
     let data = synthetic(3000, 5);
-    let (fit, report) = train(&r, &data, &TrainParams { ridge: 0.0, washout: 0 }).unwrap();
+    let (fit, report) = train(&r, &data, &TrainParams { ridge: 0.0, washout: 0, single_thread: false }).unwrap();
     let reference = qr_least_squares(&r, &data);
     let worst = fit.weights.iter().zip(&reference).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
     let scale = reference.iter().map(|v| v.abs()).fold(0.0, f64::max);
@@ -100,9 +100,12 @@ fn fast_fit_agrees_with_the_f64_reference() {
 fn bad_training_parameters_are_refused() {
     let r = Reservoir::generate(ReservoirParams::recna(10, 1)).unwrap();
     let data = synthetic(50, 1);
-    assert!(matches!(train(&r, &data, &TrainParams { ridge: -1.0, washout: 0 }), Err(TrainError::BadRidge(_))));
     assert!(matches!(
-        train(&r, &data, &TrainParams { ridge: 0.0, washout: 50 }),
+        train(&r, &data, &TrainParams { ridge: -1.0, washout: 0, single_thread: false }),
+        Err(TrainError::BadRidge(_))
+    ));
+    assert!(matches!(
+        train(&r, &data, &TrainParams { ridge: 0.0, washout: 50, single_thread: false }),
         Err(TrainError::WashoutTooLong { .. })
     ));
 }

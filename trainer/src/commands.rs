@@ -67,7 +67,7 @@ impl ReservoirArgs {
     }
 
     pub fn train_params(&self) -> TrainParams {
-        TrainParams { ridge: self.ridge, washout: self.washout }
+        TrainParams { ridge: self.ridge, washout: self.washout, single_thread: false }
     }
 }
 

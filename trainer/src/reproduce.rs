@@ -15,6 +15,7 @@ use recna::dataset::Dataset;
 use recna::model::{write_atomic, Model};
 use recna::protocol::{evaluate, trajectory_csv, ProtocolConfig, RunSummary, TrajectoryRow};
 use recna::recna::Recna;
+use recna::training::TrainParams;
 use recna::{Behavior, World};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -184,7 +185,9 @@ pub fn run(out: &Path, a: &ReproduceArgs) -> Result<()> {
         .par_iter()
         .map(|job| {
             let args = job.setting.args(&a.reservoir);
-            let model = train_model(&data, &train_arena.name, args.params(job.size, job.seed), &args.train_params())?;
+            // One training per core already: each harvests on one thread.
+            let train = TrainParams { single_thread: true, ..args.train_params() };
+            let model = train_model(&data, &train_arena.name, args.params(job.size, job.seed), &train)?;
             let mut arenas = vec![train_arena.clone()];
             if job.size == largest {
                 arenas.extend(general.iter().cloned());
