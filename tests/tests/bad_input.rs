@@ -2,14 +2,10 @@
 //! no panic, and leaves existing outputs alone.
 
 mod common;
-use common::{recna, scratch, text};
+use common::{recna, scratch};
 
 fn fails_with(args: &[&str], needle: &str) {
-    let o = recna(args);
-    let t = text(&o);
-    assert!(!o.status.success(), "expected failure for {args:?}: {t}");
-    assert!(!t.contains("panicked"), "panic for {args:?}: {t}");
-    assert!(t.contains(needle), "expected `{needle}` for {args:?}, got: {t}");
+    common::assert_clean_failure(&recna(args), &format!("{args:?}"), needle);
 }
 
 #[test]

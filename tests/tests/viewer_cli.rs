@@ -33,11 +33,7 @@ fn shot_writes_a_deterministic_png() {
 }
 
 fn fails_with(args: &[&str], needle: &str) {
-    let o = viewer(args);
-    let t = text(&o);
-    assert!(!o.status.success(), "expected failure for {args:?}: {t}");
-    assert!(!t.contains("panicked"), "panic for {args:?}: {t}");
-    assert!(t.contains(needle), "expected `{needle}` for {args:?}, got: {t}");
+    common::assert_clean_failure(&viewer(args), &format!("{args:?}"), needle);
 }
 
 #[test]

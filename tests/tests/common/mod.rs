@@ -56,3 +56,12 @@ pub fn scratch(name: &str) -> PathBuf {
     std::fs::create_dir_all(&d).expect("scratch dir");
     d
 }
+
+/// Asserts that `o` failed cleanly: a non-zero exit, no panic, and a message
+/// containing `needle`.
+pub fn assert_clean_failure(o: &Output, what: &str, needle: &str) {
+    let t = text(o);
+    assert!(!o.status.success(), "expected failure for {what}: {t}");
+    assert!(!t.contains("panicked"), "panic for {what}: {t}");
+    assert!(t.contains(needle), "expected `{needle}` for {what}, got: {t}");
+}
