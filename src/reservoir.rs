@@ -248,12 +248,12 @@ impl Reservoir {
     /// x(t+1) for input `u`. `scratch` holds the pre-activations.
     pub fn update(&self, x: &mut [f32], u: &[f32; N_INPUTS], scratch: &mut Vec<f32>) {
         let n = self.size();
-        let mut next = std::mem::take(scratch);
-        next.resize(3 * n, 0.0);
-        let (out, rest) = next.split_at_mut(n);
+        if scratch.len() < 3 * n {
+            scratch.resize(3 * n, 0.0);
+        }
+        let (out, rest) = scratch.split_at_mut(n);
         self.update_rows(x, u, 0..n, out, rest);
         x[..n].copy_from_slice(out);
-        *scratch = next;
     }
 
     /// Units `rows` of the next state: `out[k]` becomes x_{rows.start + k}(t+1)
