@@ -30,11 +30,11 @@ function freePort() {
   });
 }
 
-async function serve() {
+async function serve(directory = dist) {
   const port = await freePort();
-  const proc = spawn("python3", ["-m", "http.server", String(port), "--bind", "127.0.0.1", "--directory", dist], { stdio: "ignore" });
+  const proc = spawn("python3", ["-m", "http.server", String(port), "--bind", "127.0.0.1", "--directory", directory], { stdio: "ignore" });
   for (let i = 0; i < 100; i++) {
-    try { const r = await fetch(`http://127.0.0.1:${port}/index.html`); if (r.ok) break; } catch { /* not up yet */ }
+    try { const r = await fetch(`http://127.0.0.1:${port}/`); if (r.ok) break; } catch { /* not up yet */ }
     await new Promise((r) => setTimeout(r, 100));
   }
   return { url: `http://127.0.0.1:${port}/`, stop: () => proc.kill() };
@@ -144,4 +144,17 @@ test("a bad model URL shows an error message", async (t) => {
   assert.match(text, /nope\.json.*404/);
   assert.equal(await page.locator("#error").isVisible(), true);
   await page.locator(".stage").screenshot({ path: join(out, "bad-model.png") });
+});
+
+test("the site works from a sub-path (relative URLs only)", async (t) => {
+  // Serve web/ so the site lives under /dist/.
+  const server = await serve(join(root, "web"));
+  const { ctx, close } = await launch([]);
+  t.after(async () => { await close(); server.stop(); });
+  const page = await ctx.newPage();
+  await page.goto(`${server.url}dist/?backend=webgl`);
+  await page.waitForFunction(() => window.recnaStats || window.recnaError, null, { timeout: 60000 });
+  assert.equal(await page.evaluate(() => window.recnaError), undefined);
+  await waitSteps(page, 50);
+  assert.equal((await stats(page)).units, 600);
 });
