@@ -268,6 +268,57 @@ impl Reservoir {
         out: &mut [f32],
         scratch: &mut [f32],
     ) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU supports AVX-512F, checked just above.
+                return unsafe { self.update_rows_avx512(x, u, rows, out, scratch) };
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU supports AVX2, checked just above.
+                return unsafe { self.update_rows_avx2(x, u, rows, out, scratch) };
+            }
+        }
+        self.update_rows_portable(x, u, rows, out, scratch);
+    }
+
+    /// [`Reservoir::update_rows`] compiled for AVX-512: the element-wise
+    /// loops vectorise across units, which changes no unit's arithmetic.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    fn update_rows_avx512(
+        &self,
+        x: &[f32],
+        u: &[f32; N_INPUTS],
+        rows: std::ops::Range<usize>,
+        out: &mut [f32],
+        scratch: &mut [f32],
+    ) {
+        self.update_rows_portable(x, u, rows, out, scratch);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn update_rows_avx2(
+        &self,
+        x: &[f32],
+        u: &[f32; N_INPUTS],
+        rows: std::ops::Range<usize>,
+        out: &mut [f32],
+        scratch: &mut [f32],
+    ) {
+        self.update_rows_portable(x, u, rows, out, scratch);
+    }
+
+    #[inline(always)]
+    fn update_rows_portable(
+        &self,
+        x: &[f32],
+        u: &[f32; N_INPUTS],
+        rows: std::ops::Range<usize>,
+        out: &mut [f32],
+        scratch: &mut [f32],
+    ) {
         let n = self.size();
         let m = rows.len();
         let (pre, inp) = scratch[..2 * m].split_at_mut(m);
