@@ -5,7 +5,15 @@ mod common;
 use common::{recna, scratch};
 
 fn fails_with(args: &[&str], needle: &str) {
-    common::assert_clean_failure(&recna(args), &format!("{args:?}"), needle);
+    fails_with_all(args, &[needle]);
+}
+
+/// One run that must fail with every one of `needles` in its message.
+fn fails_with_all(args: &[&str], needles: &[&str]) {
+    let o = recna(args);
+    for needle in needles {
+        common::assert_clean_failure(&o, &format!("{args:?}"), needle);
+    }
 }
 
 #[test]
@@ -64,30 +72,17 @@ fn bad_models_are_refused_by_field() {
         edit(&mut m);
         let p = d.join(format!("bad{k}.json"));
         std::fs::write(&p, m.to_string()).unwrap();
-        fails_with(
-            &[
-                "eval",
-                "--model",
-                p.to_str().unwrap(),
-                "--arena",
-                "assets/arenas/e1.json",
-                "--out",
-                out.to_str().unwrap(),
-            ],
-            needle,
-        );
-        fails_with(
-            &[
-                "eval",
-                "--model",
-                p.to_str().unwrap(),
-                "--arena",
-                "assets/arenas/e1.json",
-                "--out",
-                out.to_str().unwrap(),
-            ],
+        // The message names both the file and the field.
+        let args = [
+            "eval",
+            "--model",
             p.to_str().unwrap(),
-        );
+            "--arena",
+            "assets/arenas/e1.json",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        fails_with_all(&args, &[needle, p.to_str().unwrap()]);
     }
     std::fs::write(d.join("trunc.json"), &good[..good.len() / 2]).unwrap();
     fails_with(

@@ -8,19 +8,23 @@ fn collect_train_eval_export_end_to_end() {
     let d = scratch("e2e");
     let data = d.join("data.csv");
     let ds = data.to_str().unwrap();
-    let o = recna(&[
-        "collect",
-        "--arena",
-        "assets/arenas/e1.json",
-        "--seed",
-        "3",
-        "--steps",
-        "2000",
-        "--conditioning-steps",
-        "5000",
-        "--out",
-        ds,
-    ]);
+    // A small collection of seed 3 into `out`.
+    let collect_to = |out: &str| {
+        recna(&[
+            "collect",
+            "--arena",
+            "assets/arenas/e1.json",
+            "--seed",
+            "3",
+            "--steps",
+            "2000",
+            "--conditioning-steps",
+            "5000",
+            "--out",
+            out,
+        ])
+    };
+    let o = collect_to(ds);
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("stage 1 (EE"), "{}", text(&o));
     let csv = std::fs::read_to_string(&data).unwrap();
@@ -29,19 +33,7 @@ fn collect_train_eval_export_end_to_end() {
 
     // Same seed, same bytes.
     let again = d.join("again.csv");
-    let o = recna(&[
-        "collect",
-        "--arena",
-        "assets/arenas/e1.json",
-        "--seed",
-        "3",
-        "--steps",
-        "2000",
-        "--conditioning-steps",
-        "5000",
-        "--out",
-        again.to_str().unwrap(),
-    ]);
+    let o = collect_to(again.to_str().unwrap());
     assert!(o.status.success());
     assert_eq!(std::fs::read(&data).unwrap(), std::fs::read(&again).unwrap());
 
