@@ -1,27 +1,62 @@
-//! Driving a reservoir through a long input sequence (the harvest of
-//! training), on one thread or, where the machine has two cores or more, on
-//! two: each thread updates half of the units every step, reading the whole
-//! previous state, and a spinning barrier keeps them in step. W's rows are
-//! split between the two cores' caches, which is what bounds the harvest.
-//! Each unit's arithmetic is unchanged, so both paths give the same bits.
-//! Below 256 units a step is too short to be worth a barrier.
+//! Driving a reservoir through recorded input sequences (the harvest of
+//! training), each from x(0) = 0.
+//!
+//! Sequences go two at a time ([`harvest_pair`]): the recorded EE and TS
+//! stages are two sequences of equal length, and updating both in one pass
+//! reads each row of W once for two states, which halves the memory traffic
+//! that bounds the update. On two cores the units are split between the
+//! threads (each reads the whole previous states and writes its half of the
+//! new ones; a spinning barrier keeps them in step), and each thread visits
+//! one of the two sequences, so the visitors' work (the Gram products of
+//! training) is shared too. Below 256 units a step is too short to be worth
+//! a barrier, and each thread runs one sequence on its own.
+//!
+//! Each unit's arithmetic is the same in every path (one thread or two,
+//! paired or alone), so all give the same bits, and each visitor sees its
+//! sequence's states in order.
 
 use crate::reservoir::{Reservoir, N_INPUTS};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// Calls `visit(t, x(t+1))` for each input `u(t)` in order, from x(0) = 0.
-pub fn harvest(reservoir: &Reservoir, inputs: &[[f32; N_INPUTS]], visit: impl FnMut(usize, &[f32])) {
-    let two_cores = !cfg!(target_arch = "wasm32")
-        && std::thread::available_parallelism().map(|p| p.get() >= 2).unwrap_or(false)
-        && reservoir.size() >= 256;
-    if two_cores {
-        harvest_two_threads(reservoir, inputs, visit);
+/// Below this many units each thread runs a sequence of its own.
+const SPLIT_UNITS_FROM: usize = 256;
+
+/// Whether to use two threads: the machine has two cores or more, and this
+/// is not wasm.
+pub fn two_cores_available() -> bool {
+    !cfg!(target_arch = "wasm32") && std::thread::available_parallelism().map(|p| p.get() >= 2).unwrap_or(false)
+}
+
+/// Harvests sequences `a` and `b` (either may be empty), each from x(0) = 0:
+/// calls `visit_a(t, x_a(t+1))` for each input of `a`, in order, on the
+/// calling thread, and `visit_b` likewise for `b`, on a helper thread when
+/// `two_threads`. The states are the same bits whatever `two_threads`.
+pub fn harvest_pair<A, B>(
+    reservoir: &Reservoir,
+    a: &[[f32; N_INPUTS]],
+    b: &[[f32; N_INPUTS]],
+    mut visit_a: A,
+    mut visit_b: B,
+    two_threads: bool,
+) where
+    A: FnMut(usize, &[f32]),
+    B: FnMut(usize, &[f32]) + Send,
+{
+    if !two_threads {
+        harvest_pair_serial(reservoir, a, b, visit_a, visit_b);
+    } else if reservoir.size() >= SPLIT_UNITS_FROM {
+        harvest_pair_split(reservoir, a, b, visit_a, visit_b);
+    } else if b.is_empty() {
+        harvest_serial(reservoir, a, visit_a);
     } else {
-        harvest_serial(reservoir, inputs, visit);
+        std::thread::scope(|s| {
+            s.spawn(|| harvest_serial(reservoir, b, &mut visit_b));
+            harvest_serial(reservoir, a, &mut visit_a);
+        });
     }
 }
 
-/// The single-threaded harvest.
+/// One sequence on the calling thread.
 pub fn harvest_serial(reservoir: &Reservoir, inputs: &[[f32; N_INPUTS]], mut visit: impl FnMut(usize, &[f32])) {
     let n = reservoir.size();
     let mut x = reservoir.zero_state();
@@ -29,6 +64,36 @@ pub fn harvest_serial(reservoir: &Reservoir, inputs: &[[f32; N_INPUTS]], mut vis
     for (t, u) in inputs.iter().enumerate() {
         reservoir.update(&mut x, u, &mut scratch);
         visit(t, &x[..n]);
+    }
+}
+
+/// Two sequences on the calling thread, paired while both last.
+fn harvest_pair_serial(
+    reservoir: &Reservoir,
+    a: &[[f32; N_INPUTS]],
+    b: &[[f32; N_INPUTS]],
+    mut visit_a: impl FnMut(usize, &[f32]),
+    mut visit_b: impl FnMut(usize, &[f32]),
+) {
+    let n = reservoir.size();
+    let both = a.len().min(b.len());
+    let (mut xa, mut xb) = (reservoir.zero_state(), reservoir.zero_state());
+    let (mut ya, mut yb) = (reservoir.zero_state(), reservoir.zero_state());
+    let mut scratch = vec![0.0f32; 3 * n];
+    for t in 0..both {
+        reservoir.update_rows_pair([&xa, &xb], [&a[t], &b[t]], 0..n, [&mut ya[..n], &mut yb[..n]], &mut scratch);
+        std::mem::swap(&mut xa, &mut ya);
+        std::mem::swap(&mut xb, &mut yb);
+        visit_a(t, &xa[..n]);
+        visit_b(t, &xb[..n]);
+    }
+    for (t, u) in a.iter().enumerate().skip(both) {
+        reservoir.update(&mut xa, u, &mut scratch);
+        visit_a(t, &xa[..n]);
+    }
+    for (t, u) in b.iter().enumerate().skip(both) {
+        reservoir.update(&mut xb, u, &mut scratch);
+        visit_b(t, &xb[..n]);
     }
 }
 
@@ -58,78 +123,125 @@ impl SpinBarrier {
     }
 }
 
-/// Two state buffers shared by the threads.
+/// The state buffers shared by the threads: two (step parities) for each of
+/// the two sequences.
 struct Buffers {
-    ptr: [*mut f32; 2],
+    ptr: [[*mut f32; 2]; 2],
     len: usize,
 }
 
-// SAFETY: the threads write disjoint unit ranges of one buffer while only
-// reading the other, and the barrier orders every write before any read of
-// the same buffer (see `harvest_two_threads`).
+// SAFETY: the threads write disjoint unit ranges of one buffer of each
+// sequence while only reading the other, and the barrier orders every write
+// before any read of the same buffer (see `harvest_pair_split`).
 unsafe impl Sync for Buffers {}
 
 impl Buffers {
-    /// The whole buffer `k`, read-only.
+    /// The whole buffer `k` of sequence `s`, read-only.
     ///
-    /// SAFETY: no thread may be writing buffer `k` while the slice lives.
-    unsafe fn read(&self, k: usize) -> &[f32] {
-        unsafe { std::slice::from_raw_parts(self.ptr[k], self.len) }
+    /// SAFETY: no thread may be writing that buffer while the slice lives.
+    unsafe fn read(&self, s: usize, k: usize) -> &[f32] {
+        unsafe { std::slice::from_raw_parts(self.ptr[s][k], self.len) }
     }
 
-    /// Units `rows` of buffer `k`, writable.
+    /// Units `rows` of buffer `k` of sequence `s`, writable.
     ///
-    /// SAFETY: no other slice of these units of buffer `k` may live.
+    /// SAFETY: no other slice of these units of that buffer may live.
     #[allow(clippy::mut_from_ref)]
-    unsafe fn write(&self, k: usize, rows: std::ops::Range<usize>) -> &mut [f32] {
-        unsafe { std::slice::from_raw_parts_mut(self.ptr[k].add(rows.start), rows.len()) }
+    unsafe fn write(&self, s: usize, k: usize, rows: std::ops::Range<usize>) -> &mut [f32] {
+        unsafe { std::slice::from_raw_parts_mut(self.ptr[s][k].add(rows.start), rows.len()) }
     }
 }
 
-/// The two-threaded harvest. Step t reads buffer t % 2 and writes buffer
-/// (t + 1) % 2: the helper thread writes the upper units, the calling thread
-/// the lower ones; after the barrier the calling thread visits the new state
-/// while the helper goes on to step t + 1, which writes the *other* buffer,
-/// and the next barrier comes before that buffer is read.
-fn harvest_two_threads(reservoir: &Reservoir, inputs: &[[f32; N_INPUTS]], mut visit: impl FnMut(usize, &[f32])) {
+/// One step of the units `rows` of both sequences: step t reads buffer t % 2
+/// of each sequence still running and writes those units of buffer
+/// (t + 1) % 2.
+///
+/// SAFETY: no thread writes buffer t % 2 of either sequence during step t,
+/// and no other thread writes these units.
+unsafe fn split_step(
+    reservoir: &Reservoir,
+    bufs: &Buffers,
+    inputs: [&[[f32; N_INPUTS]]; 2],
+    t: usize,
+    rows: std::ops::Range<usize>,
+    scratch: &mut [f32],
+) {
+    let (p, q) = (t % 2, (t + 1) % 2);
+    // SAFETY: as the caller promises.
+    unsafe {
+        match (t < inputs[0].len(), t < inputs[1].len()) {
+            (true, true) => reservoir.update_rows_pair(
+                [bufs.read(0, p), bufs.read(1, p)],
+                [&inputs[0][t], &inputs[1][t]],
+                rows.clone(),
+                [bufs.write(0, q, rows.clone()), bufs.write(1, q, rows)],
+                scratch,
+            ),
+            (true, false) => {
+                reservoir.update_rows(bufs.read(0, p), &inputs[0][t], rows.clone(), bufs.write(0, q, rows), scratch)
+            }
+            (false, true) => {
+                reservoir.update_rows(bufs.read(1, p), &inputs[1][t], rows.clone(), bufs.write(1, q, rows), scratch)
+            }
+            (false, false) => {}
+        }
+    }
+}
+
+/// The two-threaded harvest: the helper thread writes the upper units, the
+/// calling thread the lower ones. After the barrier of step t, buffer
+/// (t + 1) % 2 of each sequence is complete; the calling thread visits `a`'s
+/// and the helper `b`'s, each while the other may already be in step t + 1,
+/// which writes only buffers t % 2; the next barrier comes before buffers
+/// (t + 1) % 2 are written again.
+fn harvest_pair_split<A, B>(
+    reservoir: &Reservoir,
+    a: &[[f32; N_INPUTS]],
+    b: &[[f32; N_INPUTS]],
+    mut visit_a: A,
+    mut visit_b: B,
+) where
+    A: FnMut(usize, &[f32]),
+    B: FnMut(usize, &[f32]) + Send,
+{
     let n = reservoir.size();
     let split = (n / 2).div_ceil(4) * 4;
     let (lower, upper) = (0..split, split..n);
-    let mut a = reservoir.zero_state();
-    let mut b = reservoir.zero_state();
-    let bufs = Buffers { ptr: [a.as_mut_ptr(), b.as_mut_ptr()], len: a.len() };
+    let steps = a.len().max(b.len());
+    let mut states: [[Vec<f32>; 2]; 2] = std::array::from_fn(|_| std::array::from_fn(|_| reservoir.zero_state()));
+    let len = states[0][0].len();
+    let [[a0, a1], [b0, b1]] = &mut states;
+    let bufs = Buffers { ptr: [[a0.as_mut_ptr(), a1.as_mut_ptr()], [b0.as_mut_ptr(), b1.as_mut_ptr()]], len };
     let barrier = SpinBarrier { arrived: AtomicUsize::new(0), generation: AtomicUsize::new(0) };
+    let inputs = [a, b];
     std::thread::scope(|s| {
         let (bufs, barrier, upper) = (&bufs, &barrier, upper.clone());
+        let visit_b = &mut visit_b;
         s.spawn(move || {
-            let mut scratch = vec![0.0f32; 2 * upper.len()];
-            for (t, u) in inputs.iter().enumerate() {
-                // SAFETY: buffer t % 2 is only read during step t; this thread
-                // alone writes the upper units of buffer (t + 1) % 2.
-                unsafe {
-                    let x = bufs.read(t % 2);
-                    let out = bufs.write((t + 1) % 2, upper.clone());
-                    reservoir.update_rows(x, u, upper.clone(), out, &mut scratch);
-                }
+            let mut scratch = vec![0.0f32; 3 * upper.len()];
+            for t in 0..steps {
+                // SAFETY: buffers t % 2 are only read during step t; this
+                // thread alone writes the upper units.
+                unsafe { split_step(reservoir, bufs, inputs, t, upper.clone(), &mut scratch) };
                 barrier.wait();
+                if t < inputs[1].len() {
+                    // SAFETY: see the function's docs.
+                    visit_b(t, unsafe { &bufs.read(1, (t + 1) % 2)[..n] });
+                }
             }
         });
-        let mut scratch = vec![0.0f32; 2 * lower.len()];
-        for (t, u) in inputs.iter().enumerate() {
+        let mut scratch = vec![0.0f32; 3 * lower.len()];
+        for t in 0..steps {
             // SAFETY: as above, for the lower units.
-            unsafe {
-                let x = bufs.read(t % 2);
-                let out = bufs.write((t + 1) % 2, lower.clone());
-                reservoir.update_rows(x, u, lower.clone(), out, &mut scratch);
-            }
+            unsafe { split_step(reservoir, bufs, inputs, t, lower.clone(), &mut scratch) };
             barrier.wait();
-            // SAFETY: after the barrier buffer (t + 1) % 2 is complete, and the
-            // helper's step t + 1 writes only buffer t % 2.
-            let state = unsafe { &bufs.read((t + 1) % 2)[..n] };
-            visit(t, state);
+            if t < inputs[0].len() {
+                // SAFETY: see the function's docs.
+                visit_a(t, unsafe { &bufs.read(0, (t + 1) % 2)[..n] });
+            }
         }
     });
-    // `a` and `b`, which the raw pointers point into, live until here, after
+    // `states`, which the raw pointers point into, lives until here, after
     // the scope has joined the helper.
 }
 
@@ -138,17 +250,40 @@ mod tests {
     use super::*;
     use crate::reservoir::ReservoirParams;
 
+    fn inputs(len: usize, salt: usize) -> Vec<[f32; N_INPUTS]> {
+        (0..len).map(|t| std::array::from_fn(|k| ((t * 13 + k * 7 + salt) % 17) as f32 / 17.0)).collect()
+    }
+
+    fn bits(out: &mut Vec<u32>) -> impl FnMut(usize, &[f32]) + Send + '_ {
+        let mut next = 0;
+        move |t, x| {
+            assert_eq!(t, next, "visited in order");
+            next += 1;
+            out.extend(x.iter().map(|v| v.to_bits()));
+        }
+    }
+
+    /// Paired, split over two threads, a thread per sequence, or alone: every
+    /// path gives each sequence the states of its own serial harvest.
     #[test]
-    fn two_threads_give_the_same_bits_as_one() {
-        for (n, leak) in [(150, 1.0), (203, 0.6)] {
+    fn every_path_gives_the_serial_bits() {
+        // 150 units: a thread per sequence; 203 with a leak and 300: units split.
+        for (n, leak) in [(150, 1.0), (203, 0.6), (300, 1.0)] {
             let r = Reservoir::generate(ReservoirParams { leak_rate: leak, ..ReservoirParams::recna(n, 4) }).unwrap();
-            let inputs: Vec<[f32; N_INPUTS]> =
-                (0..500).map(|t| std::array::from_fn(|k| ((t * 13 + k * 7) % 17) as f32 / 17.0)).collect();
-            let mut serial = Vec::new();
-            harvest_serial(&r, &inputs, |_, x| serial.extend(x.iter().map(|v| v.to_bits())));
-            let mut parallel = Vec::new();
-            harvest_two_threads(&r, &inputs, |_, x| parallel.extend(x.iter().map(|v| v.to_bits())));
-            assert_eq!(serial, parallel, "n = {n}");
+            let (a, b) = (inputs(400, 0), inputs(257, 5));
+            let (mut ref_a, mut ref_b) = (Vec::new(), Vec::new());
+            harvest_serial(&r, &a, bits(&mut ref_a));
+            harvest_serial(&r, &b, bits(&mut ref_b));
+            for two_threads in [false, true] {
+                for (a, b, want_a, want_b) in [(&a, &b, &ref_a, &ref_b), (&b, &a, &ref_b, &ref_a)] {
+                    let (mut got_a, mut got_b) = (Vec::new(), Vec::new());
+                    harvest_pair(&r, a, b, bits(&mut got_a), bits(&mut got_b), two_threads);
+                    assert!(got_a == *want_a && got_b == *want_b, "n = {n}, two threads: {two_threads}");
+                }
+                let mut alone = Vec::new();
+                harvest_pair(&r, &a, &[], bits(&mut alone), |_, _| panic!("b is empty"), two_threads);
+                assert!(alone == ref_a, "n = {n}, alone, two threads: {two_threads}");
+            }
         }
     }
 }

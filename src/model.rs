@@ -17,6 +17,10 @@ pub struct TrainingInfo {
     pub arena: String,
     pub samples: usize,
     pub washout: usize,
+    /// Whether the state restarted from 0 at each recorded stage (files
+    /// written before this field ran one state through all the data).
+    #[serde(default)]
+    pub state_reset_each_stage: bool,
     pub ridge_factor: f64,
     pub ridge_used: f64,
     pub nmse: f64,
@@ -120,6 +124,7 @@ impl Model {
                 arena: arena.into(),
                 samples: fit.samples,
                 washout: train.washout,
+                state_reset_each_stage: train.reset_each_stage,
                 ridge_factor: train.ridge,
                 ridge_used: fit.ridge_used,
                 nmse: fit.nmse,

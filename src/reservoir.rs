@@ -104,6 +104,45 @@ pub struct ParamError {
     pub rule: &'static str,
 }
 
+/// A method that runs its portable body compiled for the widest SIMD the CPU
+/// has (AVX-512, AVX2, or the target's baseline, as on wasm): the body's
+/// element-wise loops vectorise across units, which changes no unit's
+/// arithmetic, so every variant gives the same bits.
+macro_rules! simd_dispatch {
+    (
+        $(#[$doc:meta])*
+        $vis:vis fn $name:ident / $avx512:ident / $avx2:ident => $portable:ident($($arg:ident: $ty:ty),* $(,)?)
+    ) => {
+        $(#[$doc])*
+        $vis fn $name(&self, $($arg: $ty),*) {
+            #[cfg(target_arch = "x86_64")]
+            {
+                if std::arch::is_x86_feature_detected!("avx512f") {
+                    // SAFETY: the CPU supports AVX-512F, checked just above.
+                    return unsafe { self.$avx512($($arg),*) };
+                }
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    // SAFETY: the CPU supports AVX2, checked just above.
+                    return unsafe { self.$avx2($($arg),*) };
+                }
+            }
+            self.$portable($($arg),*)
+        }
+
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx512f")]
+        fn $avx512(&self, $($arg: $ty),*) {
+            self.$portable($($arg),*)
+        }
+
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2")]
+        fn $avx2(&self, $($arg: $ty),*) {
+            self.$portable($($arg),*)
+        }
+    };
+}
+
 /// A generated reservoir.
 #[derive(Clone, Debug)]
 pub struct Reservoir {
@@ -256,58 +295,18 @@ impl Reservoir {
         x[..n].copy_from_slice(out);
     }
 
-    /// Units `rows` of the next state: `out[k]` becomes x_{rows.start + k}(t+1)
-    /// for the state `x` (length `stride`) and input `u`; `scratch` holds at
-    /// least `2 * rows.len()` values. The arithmetic of each unit is the same
-    /// whatever the range, so splitting the units over threads changes no bit.
-    pub fn update_rows(
-        &self,
-        x: &[f32],
-        u: &[f32; N_INPUTS],
-        rows: std::ops::Range<usize>,
-        out: &mut [f32],
-        scratch: &mut [f32],
-    ) {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx512f") {
-                // SAFETY: the CPU supports AVX-512F, checked just above.
-                return unsafe { self.update_rows_avx512(x, u, rows, out, scratch) };
-            }
-            if std::arch::is_x86_feature_detected!("avx2") {
-                // SAFETY: the CPU supports AVX2, checked just above.
-                return unsafe { self.update_rows_avx2(x, u, rows, out, scratch) };
-            }
-        }
-        self.update_rows_portable(x, u, rows, out, scratch);
-    }
-
-    /// [`Reservoir::update_rows`] compiled for AVX-512: the element-wise
-    /// loops vectorise across units, which changes no unit's arithmetic.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
-    fn update_rows_avx512(
-        &self,
-        x: &[f32],
-        u: &[f32; N_INPUTS],
-        rows: std::ops::Range<usize>,
-        out: &mut [f32],
-        scratch: &mut [f32],
-    ) {
-        self.update_rows_portable(x, u, rows, out, scratch);
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn update_rows_avx2(
-        &self,
-        x: &[f32],
-        u: &[f32; N_INPUTS],
-        rows: std::ops::Range<usize>,
-        out: &mut [f32],
-        scratch: &mut [f32],
-    ) {
-        self.update_rows_portable(x, u, rows, out, scratch);
+    simd_dispatch! {
+        /// Units `rows` of the next state: `out[k]` becomes x_{rows.start + k}(t+1)
+        /// for the state `x` (length `stride`) and input `u`; `scratch` holds at
+        /// least `2 * rows.len()` values. The arithmetic of each unit is the same
+        /// whatever the range, so splitting the units over threads changes no bit.
+        pub fn update_rows / update_rows_avx512 / update_rows_avx2 => update_rows_portable(
+            x: &[f32],
+            u: &[f32; N_INPUTS],
+            rows: std::ops::Range<usize>,
+            out: &mut [f32],
+            scratch: &mut [f32],
+        )
     }
 
     #[inline(always)]
@@ -319,10 +318,58 @@ impl Reservoir {
         out: &mut [f32],
         scratch: &mut [f32],
     ) {
-        let n = self.size();
         let m = rows.len();
         let (pre, inp) = scratch[..2 * m].split_at_mut(m);
         matvec(&self.w[rows.start * self.stride..], self.stride, m, x, pre);
+        self.finish_rows(pre, inp, x, u, rows, out);
+    }
+
+    simd_dispatch! {
+        /// Units `rows` of the next states of two sequences at once, reading W's
+        /// rows once for both (the harvest is bound by that read). Each column's
+        /// arithmetic is exactly [`Reservoir::update_rows`]'s, so the states are
+        /// the same bits as two separate updates; `scratch` holds at least
+        /// `3 * rows.len()` values.
+        pub fn update_rows_pair / update_rows_pair_avx512 / update_rows_pair_avx2 => update_rows_pair_portable(
+            x: [&[f32]; 2],
+            u: [&[f32; N_INPUTS]; 2],
+            rows: std::ops::Range<usize>,
+            out: [&mut [f32]; 2],
+            scratch: &mut [f32],
+        )
+    }
+
+    #[inline(always)]
+    fn update_rows_pair_portable(
+        &self,
+        x: [&[f32]; 2],
+        u: [&[f32; N_INPUTS]; 2],
+        rows: std::ops::Range<usize>,
+        out: [&mut [f32]; 2],
+        scratch: &mut [f32],
+    ) {
+        let m = rows.len();
+        let (pre0, rest) = scratch[..3 * m].split_at_mut(m);
+        let (pre1, inp) = rest.split_at_mut(m);
+        matvec_pair(&self.w[rows.start * self.stride..], self.stride, m, x, [&mut *pre0, &mut *pre1]);
+        let [out0, out1] = out;
+        self.finish_rows(pre0, inp, x[0], u[0], rows.clone(), out0);
+        self.finish_rows(pre1, inp, x[1], u[1], rows, out1);
+    }
+
+    /// The rest of an update once `pre` holds W x for units `rows`: adds the
+    /// input term and the bias, applies tanh and the leak. `inp` is scratch.
+    #[inline(always)]
+    fn finish_rows(
+        &self,
+        pre: &mut [f32],
+        inp: &mut [f32],
+        x: &[f32],
+        u: &[f32; N_INPUTS],
+        rows: std::ops::Range<usize>,
+        out: &mut [f32],
+    ) {
+        let n = self.size();
         // The input term, W_in u, summed over inputs in order for each unit
         // (column by column, so that it vectorises across units).
         inp.fill(0.0);
@@ -384,41 +431,79 @@ fn reduce_lanes(acc: &[f32; LANES]) -> f32 {
     (a4[0] + a4[2]) + (a4[1] + a4[3])
 }
 
-/// Rows processed together, so that their independent accumulator chains
-/// overlap in the pipeline (a row's own sum order is unchanged).
+/// Rows the AVX-512 kernels process together, so that their independent
+/// accumulator chains overlap in the pipeline (a row's own sum order is
+/// unchanged): 4 for one state (bound by streaming W), 8 for a pair (16
+/// accumulators of the 32 registers; measured best of 2, 4, 8 and 12).
 #[cfg(target_arch = "x86_64")]
-const ROW_BLOCK: usize = 4;
+const SINGLE_ROWS: usize = 4;
+#[cfg(target_arch = "x86_64")]
+const PAIR_ROWS: usize = 8;
+
+/// [`reduce_lanes`] of lanes 0-7 in `lo` and 8-15 in `hi`, in registers: the
+/// same additions in the same order.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn reduce_halves(lo: std::arch::x86_64::__m256, hi: std::arch::x86_64::__m256) -> f32 {
+    use std::arch::x86_64::*;
+    let a8 = _mm256_add_ps(lo, hi);
+    let a4 = _mm_add_ps(_mm256_castps256_ps128(a8), _mm256_extractf128_ps(a8, 1));
+    // [a4[0] + a4[2], a4[1] + a4[3], ..], then the sum of those two.
+    let a2 = _mm_add_ps(a4, _mm_movehl_ps(a4, a4));
+    _mm_cvtss_f32(_mm_add_ss(a2, _mm_shuffle_ps(a2, a2, 1)))
+}
+
+/// [`reduce_lanes`] of a 16-lane register.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn reduce_zmm(v: std::arch::x86_64::__m512) -> f32 {
+    use std::arch::x86_64::*;
+    let lo = _mm512_castps512_ps256(v);
+    let hi = _mm256_castpd_ps(_mm512_extractf64x4_pd(_mm512_castps_pd(v), 1));
+    reduce_halves(lo, hi)
+}
+
+/// `R` rows (from row `i`) of [`matvec_avx512`], with the row count a
+/// constant so that the accumulators stay in registers.
+///
+/// SAFETY: AVX-512F must be present; rows i..i + R of `w` (`stride` apart,
+/// a multiple of 16) and `stride` floats of `x` must be readable.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+unsafe fn rows_avx512<const R: usize>(w: *const f32, stride: usize, x: *const f32) -> [f32; R] {
+    use std::arch::x86_64::*;
+    // SAFETY: as the caller promises.
+    unsafe {
+        let mut acc = [_mm512_setzero_ps(); R];
+        for c in (0..stride).step_by(LANES) {
+            let v = _mm512_loadu_ps(x.add(c));
+            for (r, a) in acc.iter_mut().enumerate() {
+                *a = _mm512_add_ps(*a, _mm512_mul_ps(_mm512_loadu_ps(w.add(r * stride + c)), v));
+            }
+        }
+        std::array::from_fn(|r| reduce_zmm(acc[r]))
+    }
+}
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-#[allow(clippy::needless_range_loop)]
 fn matvec_avx512(w: &[f32], stride: usize, n: usize, x: &[f32], out: &mut [f32]) {
-    use std::arch::x86_64::*;
     assert!(w.len() >= n * stride && x.len() >= stride && out.len() >= n && stride.is_multiple_of(LANES));
     let mut i = 0;
     while i < n {
-        let rows = ROW_BLOCK.min(n - i);
-        let mut lanes = [[0.0f32; LANES]; ROW_BLOCK];
-        // SAFETY: AVX-512F is enabled for this function; every load reads 16
-        // floats inside row i + r of `w` or inside `x` (stride is a multiple
-        // of 16 and the sizes are asserted above).
+        // SAFETY: AVX-512F is enabled for this function, and rows i.. of
+        // `w` and the state are inside the slices (asserted above).
         unsafe {
-            let mut acc = [_mm512_setzero_ps(); ROW_BLOCK];
-            for c in (0..stride).step_by(LANES) {
-                let v = _mm512_loadu_ps(x.as_ptr().add(c));
-                for r in 0..rows {
-                    let m = _mm512_loadu_ps(w.as_ptr().add((i + r) * stride + c));
-                    acc[r] = _mm512_add_ps(acc[r], _mm512_mul_ps(m, v));
-                }
-            }
-            for r in 0..rows {
-                _mm512_storeu_ps(lanes[r].as_mut_ptr(), acc[r]);
+            let wi = w.as_ptr().add(i * stride);
+            if n - i >= SINGLE_ROWS {
+                out[i..i + SINGLE_ROWS].copy_from_slice(&rows_avx512::<SINGLE_ROWS>(wi, stride, x.as_ptr()));
+                i += SINGLE_ROWS;
+            } else {
+                out[i] = rows_avx512::<1>(wi, stride, x.as_ptr())[0];
+                i += 1;
             }
         }
-        for r in 0..rows {
-            out[i + r] = reduce_lanes(&lanes[r]);
-        }
-        i += rows;
     }
 }
 
@@ -431,7 +516,7 @@ fn matvec_avx2(w: &[f32], stride: usize, n: usize, x: &[f32], out: &mut [f32]) {
         let row = &w[i * stride..(i + 1) * stride];
         // SAFETY: AVX2 is enabled for this function; each pair of loads reads
         // lanes 0-7 and 8-15 of a 16-float chunk inside `row` or `x`.
-        let acc = unsafe {
+        unsafe {
             let mut lo = _mm256_setzero_ps();
             let mut hi = _mm256_setzero_ps();
             for c in (0..stride).step_by(LANES) {
@@ -440,13 +525,119 @@ fn matvec_avx2(w: &[f32], stride: usize, n: usize, x: &[f32], out: &mut [f32]) {
                 lo = _mm256_add_ps(lo, _mm256_mul_ps(_mm256_loadu_ps(r), _mm256_loadu_ps(v)));
                 hi = _mm256_add_ps(hi, _mm256_mul_ps(_mm256_loadu_ps(r.add(8)), _mm256_loadu_ps(v.add(8))));
             }
-            let mut lanes = [0.0f32; LANES];
-            _mm256_storeu_ps(lanes.as_mut_ptr(), lo);
-            _mm256_storeu_ps(lanes.as_mut_ptr().add(8), hi);
-            lanes
-        };
-        *o = reduce_lanes(&acc);
+            *o = reduce_halves(lo, hi);
+        }
     }
+}
+
+/// `R` rows (from row `i`) of [`matvec_pair_avx512`], with the row count a
+/// constant so that the accumulators stay in registers.
+///
+/// SAFETY: AVX-512F must be present; rows i..i + R of `w` (`stride` apart,
+/// a multiple of 16) and `stride` floats of `x0`, `x1` must be readable.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+unsafe fn pair_rows_avx512<const R: usize>(
+    w: *const f32,
+    stride: usize,
+    x0: *const f32,
+    x1: *const f32,
+) -> [[f32; 2]; R] {
+    use std::arch::x86_64::*;
+    // SAFETY: as the caller promises.
+    unsafe {
+        let mut acc0 = [_mm512_setzero_ps(); R];
+        let mut acc1 = [_mm512_setzero_ps(); R];
+        for c in (0..stride).step_by(LANES) {
+            let v0 = _mm512_loadu_ps(x0.add(c));
+            let v1 = _mm512_loadu_ps(x1.add(c));
+            for r in 0..R {
+                let m = _mm512_loadu_ps(w.add(r * stride + c));
+                acc0[r] = _mm512_add_ps(acc0[r], _mm512_mul_ps(m, v0));
+                acc1[r] = _mm512_add_ps(acc1[r], _mm512_mul_ps(m, v1));
+            }
+        }
+        std::array::from_fn(|r| [reduce_zmm(acc0[r]), reduce_zmm(acc1[r])])
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn matvec_pair_avx512(w: &[f32], stride: usize, n: usize, x: [&[f32]; 2], out: [&mut [f32]; 2]) {
+    let [x0, x1] = x;
+    let [out0, out1] = out;
+    assert!(w.len() >= n * stride && stride.is_multiple_of(LANES));
+    assert!(x0.len() >= stride && x1.len() >= stride && out0.len() >= n && out1.len() >= n);
+    let (x0p, x1p) = (x0.as_ptr(), x1.as_ptr());
+    let mut i = 0;
+    while i < n {
+        // SAFETY: AVX-512F is enabled for this function, and rows i.. of
+        // `w` and the two states are inside the slices (asserted above).
+        let (rows, sums) = unsafe {
+            let wi = w.as_ptr().add(i * stride);
+            if n - i >= PAIR_ROWS {
+                (PAIR_ROWS, pair_rows_avx512::<PAIR_ROWS>(wi, stride, x0p, x1p))
+            } else {
+                let one = pair_rows_avx512::<1>(wi, stride, x0p, x1p);
+                (1, [one[0]; PAIR_ROWS])
+            }
+        };
+        for (r, [s0, s1]) in sums.iter().take(rows).enumerate() {
+            out0[i + r] = *s0;
+            out1[i + r] = *s1;
+        }
+        i += rows;
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn matvec_pair_avx2(w: &[f32], stride: usize, n: usize, x: [&[f32]; 2], out: [&mut [f32]; 2]) {
+    use std::arch::x86_64::*;
+    let [x0, x1] = x;
+    let [out0, out1] = out;
+    assert!(w.len() >= n * stride && stride.is_multiple_of(LANES));
+    assert!(x0.len() >= stride && x1.len() >= stride && out0.len() >= n && out1.len() >= n);
+    for i in 0..n {
+        let row = &w[i * stride..(i + 1) * stride];
+        // SAFETY: AVX2 is enabled for this function; each pair of loads reads
+        // lanes 0-7 and 8-15 of a 16-float chunk inside `row`, `x0` or `x1`.
+        unsafe {
+            let (mut lo0, mut hi0, mut lo1, mut hi1) =
+                (_mm256_setzero_ps(), _mm256_setzero_ps(), _mm256_setzero_ps(), _mm256_setzero_ps());
+            for c in (0..stride).step_by(LANES) {
+                let r = row.as_ptr().add(c);
+                let (ml, mh) = (_mm256_loadu_ps(r), _mm256_loadu_ps(r.add(8)));
+                let (a, b) = (x0.as_ptr().add(c), x1.as_ptr().add(c));
+                lo0 = _mm256_add_ps(lo0, _mm256_mul_ps(ml, _mm256_loadu_ps(a)));
+                hi0 = _mm256_add_ps(hi0, _mm256_mul_ps(mh, _mm256_loadu_ps(a.add(8))));
+                lo1 = _mm256_add_ps(lo1, _mm256_mul_ps(ml, _mm256_loadu_ps(b)));
+                hi1 = _mm256_add_ps(hi1, _mm256_mul_ps(mh, _mm256_loadu_ps(b.add(8))));
+            }
+            out0[i] = reduce_halves(lo0, hi0);
+            out1[i] = reduce_halves(lo1, hi1);
+        }
+    }
+}
+
+/// Two matrix-vector products sharing each load of W, on the widest SIMD
+/// the CPU has; each product has [`matvec`]'s bits.
+fn matvec_pair(w: &[f32], stride: usize, n: usize, x: [&[f32]; 2], out: [&mut [f32]; 2]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F, checked just above.
+            return unsafe { matvec_pair_avx512(w, stride, n, x, out) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked just above.
+            return unsafe { matvec_pair_avx2(w, stride, n, x, out) };
+        }
+    }
+    let [out0, out1] = out;
+    matvec_lanes(w, stride, n, x[0], out0);
+    matvec_lanes(w, stride, n, x[1], out1);
 }
 
 /// The matrix-vector product, on the widest SIMD the CPU has; the lane

@@ -9,8 +9,18 @@
 //! raised tenfold (and reported) should the factorisation fail. A ridge
 //! factor of 1e-8 is the paper's plain least squares (eq. 6) with a guard
 //! against an ill-conditioned MᵀM; RECNA's default, 0.05, regularises the
-//! readout (README, "Results": it is what makes 400 and 600 units reliable). The state runs through the
-//! whole dataset without a reset, as the paper concatenates its two stages.
+//! readout (README, "Results": it is what makes 400 and 600 units reliable).
+//!
+//! The rows of M are those of both recorded stages, concatenated as in the
+//! paper. By default the state starts from x(0) = 0 at the start of each
+//! stage (each run of one behaviour), as it does at the start of an
+//! evaluation: each stage was recorded from the arena's start pose, and a
+//! state carried over from the other stage's last pose would describe a
+//! history the robot never had. The two stages are then harvested side by
+//! side (see `harvest`). `reset_each_stage: false` runs one state through the
+//! whole dataset instead. The washout applies at the start of each run of
+//! the state. MᵀM is accumulated per stage and the stages' sums added in
+//! order, so the fit has the same bits on one thread or two.
 
 use crate::dataset::{Dataset, Sample};
 use crate::reservoir::{Reservoir, N_INPUTS};
@@ -32,15 +42,22 @@ pub struct TrainParams {
     pub ridge: f64,
     /// Samples at the start of the run left out of the fit (transient).
     pub washout: usize,
+    /// Start each recorded stage from x(0) = 0 (see the module docs).
+    #[serde(default = "yes")]
+    pub reset_each_stage: bool,
     /// Harvest on one thread even where two cores exist (for callers that
     /// already run one training per core).
     #[serde(default, skip)]
     pub single_thread: bool,
 }
 
+fn yes() -> bool {
+    true
+}
+
 impl Default for TrainParams {
     fn default() -> Self {
-        Self { ridge: 0.05, washout: 0, single_thread: false }
+        Self { ridge: 0.05, washout: 0, reset_each_stage: true, single_thread: false }
     }
 }
 
@@ -98,33 +115,44 @@ impl Normal {
     }
 
     /// Adds `rows` rows of `block` (row-major, `n1` columns) with targets `y`.
+    /// Only the lower triangle of MᵀM is accumulated (see [`Normal::mirror`]):
+    /// panels of `PANEL` rows of BᵀB, each as wide as the diagonal.
     fn add_block(&mut self, block: &[f32], y: &[f64], tmp: &mut Vec<f32>) {
+        const PANEL: usize = 128;
         let n1 = self.n1;
         let rows = y.len();
-        tmp.clear();
+        assert!(block.len() == rows * n1);
+        // Every entry read below is written by a panel (beta = 0).
         tmp.resize(n1 * n1, 0.0);
-        // SAFETY: `block` holds `rows * n1` values and `tmp` `n1 * n1`; the
-        // strides describe exactly those row-major layouts.
-        unsafe {
-            matrixmultiply::sgemm(
-                n1,
-                rows,
-                n1,
-                1.0,
-                block.as_ptr(),
-                1,
-                n1 as isize,
-                block.as_ptr(),
-                n1 as isize,
-                1,
-                0.0,
-                tmp.as_mut_ptr(),
-                n1 as isize,
-                1,
-            );
+        for p0 in (0..n1).step_by(PANEL) {
+            let p1 = (p0 + PANEL).min(n1);
+            // SAFETY: the strides describe `block` (`rows` x `n1`, row-major)
+            // read as its transpose from column p0 on, `block` itself, and
+            // rows p0..p1 of `tmp` (`n1` x `n1`); all indices stay inside.
+            unsafe {
+                matrixmultiply::sgemm(
+                    p1 - p0,
+                    rows,
+                    p1,
+                    1.0,
+                    block.as_ptr().add(p0),
+                    1,
+                    n1 as isize,
+                    block.as_ptr(),
+                    n1 as isize,
+                    1,
+                    0.0,
+                    tmp.as_mut_ptr().add(p0 * n1),
+                    n1 as isize,
+                    1,
+                );
+            }
         }
-        for (g, t) in self.gram.iter_mut().zip(tmp.iter()) {
-            *g += f64::from(*t);
+        for i in 0..n1 {
+            let (g, t) = (&mut self.gram[i * n1..i * n1 + i + 1], &tmp[i * n1..i * n1 + i + 1]);
+            for (g, t) in g.iter_mut().zip(t) {
+                *g += f64::from(*t);
+            }
         }
         for (r, &yr) in y.iter().enumerate() {
             let row = &block[r * n1..(r + 1) * n1];
@@ -135,6 +163,29 @@ impl Normal {
             self.y_sum += yr;
         }
         self.rows += rows;
+    }
+
+    /// Adds another accumulation (all of it: both triangles).
+    fn add(&mut self, other: &Normal) {
+        for (a, b) in self.gram.iter_mut().zip(&other.gram) {
+            *a += b;
+        }
+        for (a, b) in self.my.iter_mut().zip(&other.my) {
+            *a += b;
+        }
+        self.yy += other.yy;
+        self.y_sum += other.y_sum;
+        self.rows += other.rows;
+    }
+
+    /// Copies the lower triangle of MᵀM onto the upper one.
+    fn mirror(&mut self) {
+        let n1 = self.n1;
+        for i in 0..n1 {
+            for j in 0..i {
+                self.gram[j * n1 + i] = self.gram[i * n1 + j];
+            }
+        }
     }
 
     fn solve(&self, ridge: f64) -> Result<(Readout, FitReport), TrainError> {
@@ -173,44 +224,97 @@ impl Normal {
     }
 }
 
+/// One run of the state: a block of rows being filled and the normal
+/// equations of the rows so far.
+struct Accumulator<'a> {
+    normal: Normal,
+    block: Vec<f32>,
+    ys: Vec<f64>,
+    tmp: Vec<f32>,
+    samples: &'a [Sample],
+    washout: usize,
+}
+
+impl<'a> Accumulator<'a> {
+    fn new(n1: usize, samples: &'a [Sample], washout: usize) -> Self {
+        Self {
+            normal: Normal::new(n1),
+            block: Vec::with_capacity(BLOCK_ROWS * n1),
+            ys: Vec::with_capacity(BLOCK_ROWS),
+            tmp: Vec::new(),
+            samples,
+            washout,
+        }
+    }
+
+    /// The state x(t+1) that input t of the run led to.
+    fn visit(&mut self, t: usize, x: &[f32]) {
+        if t < self.washout {
+            return;
+        }
+        self.block.extend_from_slice(x);
+        self.block.push(1.0);
+        self.ys.push(self.samples[t].turn_deg / TURN_SCALE_DEG);
+        if self.ys.len() == BLOCK_ROWS {
+            self.flush();
+        }
+    }
+
+    fn flush(&mut self) {
+        if !self.ys.is_empty() {
+            self.normal.add_block(&self.block, &self.ys, &mut self.tmp);
+            self.block.clear();
+            self.ys.clear();
+        }
+    }
+
+    fn finish(mut self) -> Normal {
+        self.flush();
+        self.normal
+    }
+}
+
+/// The runs of the state: each run of one behaviour (a recorded stage), or
+/// the whole dataset.
+fn state_runs(samples: &[Sample], reset_each_stage: bool) -> Vec<&[Sample]> {
+    if reset_each_stage {
+        samples.chunk_by(|a, b| a.behavior == b.behavior).collect()
+    } else {
+        vec![samples]
+    }
+}
+
 /// Drives `reservoir` with the dataset and fits the readout.
 pub fn train(reservoir: &Reservoir, data: &Dataset, params: &TrainParams) -> Result<(Readout, FitReport), TrainError> {
     if !(params.ridge.is_finite() && params.ridge >= 0.0) {
         return Err(TrainError::BadRidge(params.ridge));
     }
     let samples = data.samples.len();
-    if params.washout >= samples {
+    let runs = state_runs(&data.samples, params.reset_each_stage);
+    if runs.iter().all(|r| r.len() <= params.washout) {
         return Err(TrainError::WashoutTooLong { washout: params.washout, samples });
     }
-    let n = reservoir.size();
-    let n1 = n + 1;
-    let mut normal = Normal::new(n1);
-    let mut block = Vec::with_capacity(BLOCK_ROWS * n1);
-    let mut ys = Vec::with_capacity(BLOCK_ROWS);
-    let mut tmp = Vec::new();
-    let inputs: Vec<[f32; N_INPUTS]> = data.samples.iter().map(input_of).collect();
-    let visit = |t: usize, x: &[f32]| {
-        if t < params.washout {
-            return;
-        }
-        block.extend_from_slice(&x[..n]);
-        block.push(1.0);
-        ys.push(data.samples[t].turn_deg / TURN_SCALE_DEG);
-        if ys.len() == BLOCK_ROWS {
-            normal.add_block(&block, &ys, &mut tmp);
-            block.clear();
-            ys.clear();
-        }
-    };
-    if params.single_thread {
-        crate::harvest::harvest_serial(reservoir, &inputs, visit);
-    } else {
-        crate::harvest::harvest(reservoir, &inputs, visit);
+    let n1 = reservoir.size() + 1;
+    let two_threads = !params.single_thread && crate::harvest::two_cores_available();
+    let mut total = Normal::new(n1);
+    for pair in runs.chunks(2) {
+        let (a, b) = (pair[0], pair.get(1).copied().unwrap_or(&[]));
+        let (ua, ub): (Vec<_>, Vec<_>) = (a.iter().map(input_of).collect(), b.iter().map(input_of).collect());
+        let mut acc_a = Accumulator::new(n1, a, params.washout);
+        let mut acc_b = Accumulator::new(n1, b, params.washout);
+        crate::harvest::harvest_pair(
+            reservoir,
+            &ua,
+            &ub,
+            |t, x| acc_a.visit(t, x),
+            |t, x| acc_b.visit(t, x),
+            two_threads,
+        );
+        total.add(&acc_a.finish());
+        total.add(&acc_b.finish());
     }
-    if !ys.is_empty() {
-        normal.add_block(&block, &ys, &mut tmp);
-    }
-    normal.solve(params.ridge)
+    total.mirror();
+    total.solve(params.ridge)
 }
 
 /// An all-`f64` reference fit (f64 states with `libm` tanh, exact f64 Gram,
@@ -225,39 +329,42 @@ pub fn train_reference_f64(
     let w: Vec<f64> = reservoir.w_rows().concat().into_iter().map(f64::from).collect();
     let w_in: Vec<f64> = reservoir.w_in_rows().concat().into_iter().map(f64::from).collect();
     let bias: Vec<f64> = reservoir.bias().iter().map(|&b| f64::from(b)).collect();
+    let leak = reservoir.params.leak_rate;
     let mut normal = Normal::new(n1);
-    let mut x = vec![0.0f64; n];
     let mut m = vec![0.0f64; n1];
-    for (t, s) in data.samples.iter().enumerate() {
-        let u = input_of(s);
-        let next: Vec<f64> = (0..n)
-            .map(|i| {
-                let mut a = bias[i];
-                for j in 0..n {
-                    a += w[i * n + j] * x[j];
-                }
-                for k in 0..N_INPUTS {
-                    a += w_in[i * N_INPUTS + k] * f64::from(u[k]);
-                }
-                libm::tanh(a)
-            })
-            .collect();
-        x = next;
-        if t < params.washout {
-            continue;
-        }
-        m[..n].copy_from_slice(&x);
-        m[n] = 1.0;
-        let y = s.turn_deg / TURN_SCALE_DEG;
-        for i in 0..n1 {
-            for j in 0..n1 {
-                normal.gram[i * n1 + j] += m[i] * m[j];
+    for run in state_runs(&data.samples, params.reset_each_stage) {
+        let mut x = vec![0.0f64; n];
+        for (t, s) in run.iter().enumerate() {
+            let u = input_of(s);
+            let next: Vec<f64> = (0..n)
+                .map(|i| {
+                    let mut a = bias[i];
+                    for j in 0..n {
+                        a += w[i * n + j] * x[j];
+                    }
+                    for k in 0..N_INPUTS {
+                        a += w_in[i * N_INPUTS + k] * f64::from(u[k]);
+                    }
+                    (1.0 - leak) * x[i] + leak * libm::tanh(a)
+                })
+                .collect();
+            x = next;
+            if t < params.washout {
+                continue;
             }
-            normal.my[i] += m[i] * y;
+            m[..n].copy_from_slice(&x);
+            m[n] = 1.0;
+            let y = s.turn_deg / TURN_SCALE_DEG;
+            for i in 0..n1 {
+                for j in 0..n1 {
+                    normal.gram[i * n1 + j] += m[i] * m[j];
+                }
+                normal.my[i] += m[i] * y;
+            }
+            normal.yy += y * y;
+            normal.y_sum += y;
+            normal.rows += 1;
         }
-        normal.yy += y * y;
-        normal.y_sum += y;
-        normal.rows += 1;
     }
     normal.solve(params.ridge)
 }

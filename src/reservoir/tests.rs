@@ -120,3 +120,47 @@ fn simd_and_portable_matvec_agree_bit_for_bit() {
         assert!(avx2.iter().zip(&portable).all(|(a, b)| a.to_bits() == b.to_bits()));
     }
 }
+
+/// The paired kernels give each state exactly the single product's bits, on
+/// every SIMD width, and a paired update the bits of two single updates.
+#[test]
+fn paired_update_gives_the_bits_of_two_single_updates() {
+    for (n, leak) in [(203, 1.0), (45, 0.7)] {
+        let r = Reservoir::generate(ReservoirParams { leak_rate: leak, ..ReservoirParams::recna(n, 8) }).unwrap();
+        let mut rng = Rng::seed_from_u64(3);
+        let mut draw = || {
+            let mut x = r.zero_state();
+            for v in x.iter_mut().take(n) {
+                *v = (rng.uniform() * 2.0 - 1.0) as f32;
+            }
+            x
+        };
+        let (x0, x1) = (draw(), draw());
+        let mut want = [vec![0.0f32; n], vec![0.0f32; n]];
+        matvec_lanes(&r.w, r.stride, n, &x0, &mut want[0]);
+        matvec_lanes(&r.w, r.stride, n, &x1, &mut want[1]);
+        let (mut p0, mut p1) = (vec![0.0f32; n], vec![0.0f32; n]);
+        matvec_pair(&r.w, r.stride, n, [&x0, &x1], [&mut p0, &mut p1]);
+        assert!(p0.iter().zip(&want[0]).all(|(a, b)| a.to_bits() == b.to_bits()), "n = {n}, first");
+        assert!(p1.iter().zip(&want[1]).all(|(a, b)| a.to_bits() == b.to_bits()), "n = {n}, second");
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            let (mut q0, mut q1) = (vec![0.0f32; n], vec![0.0f32; n]);
+            // SAFETY: AVX2 is present, checked just above.
+            unsafe { matvec_pair_avx2(&r.w, r.stride, n, [&x0, &x1], [&mut q0, &mut q1]) };
+            assert!(q0.iter().zip(&want[0]).all(|(a, b)| a.to_bits() == b.to_bits()));
+            assert!(q1.iter().zip(&want[1]).all(|(a, b)| a.to_bits() == b.to_bits()));
+        }
+        let u0: [f32; N_INPUTS] = std::array::from_fn(|k| (k % 5) as f32 / 4.0);
+        let u1: [f32; N_INPUTS] = std::array::from_fn(|k| (k % 3) as f32 / 2.0 - 0.5);
+        let mut scratch = vec![0.0f32; 3 * n];
+        let (mut y0, mut y1) = (vec![0.0f32; n], vec![0.0f32; n]);
+        r.update_rows_pair([&x0, &x1], [&u0, &u1], 0..n, [&mut y0, &mut y1], &mut scratch);
+        let (mut s0, mut s1) = (x0.clone(), x1.clone());
+        let mut scratch = Vec::new();
+        r.update(&mut s0, &u0, &mut scratch);
+        r.update(&mut s1, &u1, &mut scratch);
+        assert!(y0.iter().zip(&s0).all(|(a, b)| a.to_bits() == b.to_bits()), "n = {n}, update 0");
+        assert!(y1.iter().zip(&s1).all(|(a, b)| a.to_bits() == b.to_bits()), "n = {n}, update 1");
+    }
+}

@@ -31,39 +31,61 @@ fn synthetic(n: usize, seed: u64) -> Dataset {
     Dataset { samples }
 }
 
-/// Least squares by Householder QR on the explicit M, independent of the
-/// normal equations.
-fn qr_least_squares(reservoir: &Reservoir, data: &Dataset) -> Vec<f64> {
-    let n = reservoir.size();
-    let rows = data.samples.len();
-    let mut m = nalgebra::DMatrix::<f64>::zeros(rows, n + 1);
-    let mut y = nalgebra::DVector::<f64>::zeros(rows);
+/// Rows of M (states with a 1 for the bias) and targets, by plain state
+/// updates, independent of the harvest: the state restarts at each change
+/// of behaviour when `reset`, and the first `washout` rows of each run of
+/// the state are left out.
+fn rows_of_m(reservoir: &Reservoir, data: &Dataset, reset: bool, washout: usize) -> Vec<(Vec<f64>, f64)> {
+    let mut rows = Vec::new();
     let mut x = reservoir.zero_state();
     let mut scratch = Vec::new();
+    let mut since_reset = 0;
     for (t, s) in data.samples.iter().enumerate() {
-        reservoir.update(&mut x, &input_of(s), &mut scratch);
-        for j in 0..n {
-            m[(t, j)] = f64::from(x[j]);
+        if reset && t > 0 && s.behavior != data.samples[t - 1].behavior {
+            x = reservoir.zero_state();
+            since_reset = 0;
         }
-        m[(t, n)] = 1.0;
-        y[t] = s.turn_deg / TURN_SCALE_DEG;
+        reservoir.update(&mut x, &input_of(s), &mut scratch);
+        since_reset += 1;
+        if since_reset > washout {
+            let mut m: Vec<f64> = x[..reservoir.size()].iter().map(|&v| f64::from(v)).collect();
+            m.push(1.0);
+            rows.push((m, s.turn_deg / TURN_SCALE_DEG));
+        }
     }
+    rows
+}
+
+/// Least squares by Householder QR on the explicit M, independent of the
+/// normal equations.
+fn qr_least_squares(rows: &[(Vec<f64>, f64)]) -> Vec<f64> {
+    let n1 = rows[0].0.len();
+    let m = nalgebra::DMatrix::<f64>::from_fn(rows.len(), n1, |t, j| rows[t].0[j]);
+    let y = nalgebra::DVector::<f64>::from_fn(rows.len(), |t, _| rows[t].1);
     let qr = m.qr();
     let qty = qr.q().transpose() * y;
     let r = qr.r();
     r.solve_upper_triangular(&qty).unwrap().iter().copied().collect()
 }
 
+fn params(ridge: f64, washout: usize, reset_each_stage: bool) -> TrainParams {
+    TrainParams { ridge, washout, reset_each_stage, single_thread: false }
+}
+
 #[test]
 fn readout_matches_an_independent_qr_solve() {
     let r = Reservoir::generate(ReservoirParams::recna(40, 11)).unwrap();
     let data = synthetic(3000, 5);
-    let (fit, report) = train(&r, &data, &TrainParams { ridge: 0.0, washout: 0, single_thread: false }).unwrap();
-    let reference = qr_least_squares(&r, &data);
-    let worst = fit.weights.iter().zip(&reference).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-    let scale = reference.iter().map(|v| v.abs()).fold(0.0, f64::max);
-    assert!(worst < 1e-3 * scale.max(1.0), "worst {worst} scale {scale}");
-    assert!(report.nmse > 0.0 && report.nmse < 1.0, "nmse {}", report.nmse);
+    for (reset, washout) in [(true, 0), (false, 0), (true, 30)] {
+        let (fit, report) = train(&r, &data, &params(0.0, washout, reset)).unwrap();
+        let rows = rows_of_m(&r, &data, reset, washout);
+        assert_eq!(report.samples, rows.len());
+        let reference = qr_least_squares(&rows);
+        let worst = fit.weights.iter().zip(&reference).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let scale = reference.iter().map(|v| v.abs()).fold(0.0, f64::max);
+        assert!(worst < 1e-3 * scale.max(1.0), "reset {reset} washout {washout}: worst {worst} scale {scale}");
+        assert!(report.nmse > 0.0 && report.nmse < 1.0, "nmse {}", report.nmse);
+    }
 }
 
 #[test]
@@ -71,41 +93,51 @@ fn nmse_from_normal_equations_equals_direct_residuals() {
     let r = Reservoir::generate(ReservoirParams::recna(30, 2)).unwrap();
     let data = synthetic(1000, 6);
     let (fit, report) = train(&r, &data, &TrainParams::default()).unwrap();
-    let mut x = r.zero_state();
-    let mut scratch = Vec::new();
-    let (mut sse, mut ys) = (0.0, Vec::new());
-    for s in &data.samples {
-        r.update(&mut x, &input_of(s), &mut scratch);
-        let pred: f64 = (0..30).map(|j| fit.weights[j] * f64::from(x[j])).sum::<f64>() + fit.weights[30];
-        let y = s.turn_deg / TURN_SCALE_DEG;
-        sse += (y - pred) * (y - pred);
-        ys.push(y);
-    }
-    let mean = ys.iter().sum::<f64>() / ys.len() as f64;
-    let var = ys.iter().map(|y| (y - mean) * (y - mean)).sum::<f64>() / ys.len() as f64;
-    let direct = sse / ys.len() as f64 / var;
+    let rows = rows_of_m(&r, &data, true, 0);
+    let sse: f64 = rows
+        .iter()
+        .map(|(m, y)| {
+            let pred: f64 = m.iter().zip(&fit.weights).map(|(a, b)| a * b).sum();
+            (y - pred) * (y - pred)
+        })
+        .sum();
+    let mean = rows.iter().map(|r| r.1).sum::<f64>() / rows.len() as f64;
+    let var = rows.iter().map(|r| (r.1 - mean) * (r.1 - mean)).sum::<f64>() / rows.len() as f64;
+    let direct = sse / rows.len() as f64 / var;
     assert!((direct - report.nmse).abs() < 1e-6, "direct {direct} vs {}", report.nmse);
+}
+
+/// One thread or two, units split or a thread per stage: the same bits.
+#[test]
+fn fit_has_the_same_bits_on_one_thread_or_two() {
+    let mut data = synthetic(900, 3);
+    data.samples.extend(synthetic(500, 4).samples);
+    for n in [60, 270] {
+        let r = Reservoir::generate(ReservoirParams::recna(n, 9)).unwrap();
+        let (one, _) = train(&r, &data, &TrainParams { single_thread: true, ..TrainParams::default() }).unwrap();
+        let (two, _) = train(&r, &data, &TrainParams::default()).unwrap();
+        let bits = |w: &[f64]| w.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&one.weights), bits(&two.weights), "n = {n}");
+    }
 }
 
 #[test]
 fn fast_fit_agrees_with_the_f64_reference() {
     let r = Reservoir::generate(ReservoirParams::recna(60, 4)).unwrap();
     let data = synthetic(4000, 8);
-    let (_, fast) = train(&r, &data, &TrainParams::default()).unwrap();
-    let (_, slow) = train_reference_f64(&r, &data, &TrainParams::default()).unwrap();
-    assert!((fast.nmse - slow.nmse).abs() < 1e-3, "fast {} slow {}", fast.nmse, slow.nmse);
+    for reset in [true, false] {
+        let p = params(0.05, 10, reset);
+        let (_, fast) = train(&r, &data, &p).unwrap();
+        let (_, slow) = train_reference_f64(&r, &data, &p).unwrap();
+        assert_eq!(fast.samples, slow.samples);
+        assert!((fast.nmse - slow.nmse).abs() < 1e-3, "fast {} slow {}", fast.nmse, slow.nmse);
+    }
 }
 
 #[test]
 fn bad_training_parameters_are_refused() {
     let r = Reservoir::generate(ReservoirParams::recna(10, 1)).unwrap();
     let data = synthetic(50, 1);
-    assert!(matches!(
-        train(&r, &data, &TrainParams { ridge: -1.0, washout: 0, single_thread: false }),
-        Err(TrainError::BadRidge(_))
-    ));
-    assert!(matches!(
-        train(&r, &data, &TrainParams { ridge: 0.0, washout: 50, single_thread: false }),
-        Err(TrainError::WashoutTooLong { .. })
-    ));
+    assert!(matches!(train(&r, &data, &params(-1.0, 0, true)), Err(TrainError::BadRidge(_))));
+    assert!(matches!(train(&r, &data, &params(0.0, 25, true)), Err(TrainError::WashoutTooLong { .. })));
 }

@@ -45,6 +45,17 @@ fn collect_train_eval_export_end_to_end() {
     assert_eq!(m["format"], "recna-model");
     assert_eq!(m["readout"][0].as_array().unwrap().len(), 51);
     assert_eq!(m["training"]["samples"], 4000);
+    assert_eq!(m["training"]["state_reset_each_stage"], true);
+    // The paper-literal alternative: one state through both stages, a
+    // different fit of the same reservoir.
+    let cont = d.join("continuous.json");
+    let args = ["train", "--data", ds, "--reservoir", "50", "--seed", "2", "--continuous-state", "--out"];
+    let o = recna(&[&args[..], &[cont.to_str().unwrap()]].concat());
+    assert!(o.status.success(), "{}", text(&o));
+    let c: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&cont).unwrap()).unwrap();
+    assert_eq!(c["training"]["state_reset_each_stage"], false);
+    assert_eq!(c["reservoir"]["checksum"], m["reservoir"]["checksum"]);
+    assert_ne!(c["readout"], m["readout"]);
 
     let run = d.join("run");
     let o = recna(&[
@@ -107,9 +118,10 @@ fn small_reproduce_end_to_end() {
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("table.json")).unwrap()).unwrap();
     assert!(md.contains("plain least squares"), "{md}");
-    // 2 sizes x 2 runs in E1, the largest also in E2 and E3, and two ablations
-    // of the largest (2 runs x 3 arenas each).
-    assert_eq!(json["runs"].as_array().unwrap().len(), 2 + 2 * 3 + 2 * 2 * 3);
+    assert!(md.contains("one state through both stages"), "{md}");
+    // 2 sizes x 2 runs in E1, the largest also in E2 and E3, and three
+    // ablations of the largest (2 runs x 3 arenas each).
+    assert_eq!(json["runs"].as_array().unwrap().len(), 2 + 2 * 3 + 3 * 2 * 3);
     assert!(d.join("model-40.json").exists());
     for fig in ["fig5-e1", "fig6-states", "fig7-e2", "fig8-outputs", "teacher-curves"] {
         for ext in ["svg", "png"] {

@@ -58,7 +58,9 @@ pub fn run(quick: bool) -> Result<()> {
     }
     let res = Reservoir::generate(ReservoirParams::recna(600, 1))?;
     for frac in [4usize, 2] {
-        let part = Dataset { samples: data.samples[..data.samples.len() / frac].to_vec() };
+        // The first 1/frac of each stage, so that both behaviours are in.
+        let stages: Vec<&[_]> = data.samples.chunk_by(|a, b| a.behavior == b.behavior).collect();
+        let part = Dataset { samples: stages.iter().flat_map(|s| s[..s.len() / frac].iter().cloned()).collect() };
         let (t, _) = best_of(reps, || train(&res, &part, &TrainParams::default()));
         println!("| train n_r = 600, {} samples | {t:.3} | |", part.samples.len());
     }

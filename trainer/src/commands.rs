@@ -39,9 +39,13 @@ pub struct ReservoirArgs {
     /// of MᵀM (1e-8 is the paper's plain least squares, numerically guarded).
     #[arg(long, default_value_t = 0.05)]
     pub ridge: f64,
-    /// Leading samples left out of the fit.
+    /// Samples left out of the fit at the start of each run of the state.
     #[arg(long, default_value_t = 0)]
     pub washout: usize,
+    /// Run one state through all the data, without restarting it from 0 at
+    /// each recorded stage.
+    #[arg(long)]
+    pub continuous_state: bool,
     /// Use the paper's behaviour column (scale 0.2, density 0.2).
     #[arg(long)]
     pub paper_behavior_column: bool,
@@ -67,7 +71,12 @@ impl ReservoirArgs {
     }
 
     pub fn train_params(&self) -> TrainParams {
-        TrainParams { ridge: self.ridge, washout: self.washout, single_thread: false }
+        TrainParams {
+            ridge: self.ridge,
+            washout: self.washout,
+            reset_each_stage: !self.continuous_state,
+            single_thread: false,
+        }
     }
 }
 

@@ -50,7 +50,8 @@ pub struct ReproduceArgs {
     /// RECNA's extension for more varied demonstrations).
     #[arg(long, default_value_t = 1)]
     pub start_poses: usize,
-    /// Skip the ablation rows (the paper's behaviour column; plain least squares).
+    /// Skip the ablation rows (the paper's behaviour column; plain least
+    /// squares; one state through both stages).
     #[arg(long)]
     pub no_paper_rows: bool,
     #[command(flatten)]
@@ -101,6 +102,8 @@ enum Setting {
     PaperColumn,
     /// Plain least squares (eq. 6), ridge factor 1e-8.
     PlainLeastSquares,
+    /// One state through both stages, not restarted at the second.
+    ContinuousState,
 }
 
 impl Setting {
@@ -109,6 +112,7 @@ impl Setting {
             Setting::Recna => "recna",
             Setting::PaperColumn => "paper-behaviour-column",
             Setting::PlainLeastSquares => "plain-least-squares",
+            Setting::ContinuousState => "continuous-state",
         }
     }
 
@@ -116,6 +120,7 @@ impl Setting {
         match key {
             "recna" => "RECNA default",
             "paper-behaviour-column" => "paper's behaviour column (±0.2)",
+            "continuous-state" => "one state through both stages",
             _ => "plain least squares (ridge 1e-8)",
         }
     }
@@ -126,6 +131,7 @@ impl Setting {
             Setting::Recna => {}
             Setting::PaperColumn => a.paper_behavior_column = true,
             Setting::PlainLeastSquares => a.ridge = 1e-8,
+            Setting::ContinuousState => a.continuous_state = true,
         }
         a
     }
@@ -168,6 +174,7 @@ pub fn run(out: &Path, a: &ReproduceArgs) -> Result<()> {
         for k in 1..=a.runs as u64 {
             jobs.push(Job { setting: Setting::PaperColumn, size: largest, seed: k });
             jobs.push(Job { setting: Setting::PlainLeastSquares, size: largest, seed: k });
+            jobs.push(Job { setting: Setting::ContinuousState, size: largest, seed: k });
         }
     }
     let evals_per_job = |j: &Job| {
