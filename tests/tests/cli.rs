@@ -110,8 +110,8 @@ fn small_reproduce_end_to_end() {
     ]);
     assert!(o.status.success(), "{}", text(&o));
     let md = std::fs::read_to_string(d.join("table.md")).unwrap();
-    assert!(md.contains("| RECNA default | E1 | 20 |"), "{md}");
-    assert!(md.contains("| RECNA default | E2 | 40 |"), "{md}");
+    assert!(md.contains("| RECNA | E1 | 20 |"), "{md}");
+    assert!(md.contains("| RECNA | E2 | 40 |"), "{md}");
     assert!(md.contains("paper's behaviour column"), "{md}");
     let csv = std::fs::read_to_string(d.join("table.csv")).unwrap();
     assert!(csv.starts_with("setting,arena,n_r,runs,nmse"));
@@ -119,6 +119,7 @@ fn small_reproduce_end_to_end() {
         serde_json::from_str(&std::fs::read_to_string(d.join("table.json")).unwrap()).unwrap();
     assert!(md.contains("plain least squares"), "{md}");
     assert!(md.contains("one state through both stages"), "{md}");
+    assert!(md.contains("behaviour column ±1 (density 0.2)"), "{md}");
     // 2 sizes x 2 runs in E1, the largest also in E2 and E3, and three
     // ablations of the largest (2 runs x 3 arenas each).
     assert_eq!(json["runs"].as_array().unwrap().len(), 2 + 2 * 3 + 3 * 2 * 3);
@@ -129,4 +130,51 @@ fn small_reproduce_end_to_end() {
             assert!(std::fs::metadata(&f).map(|m| m.len() > 1000).unwrap_or(false), "{} written", f.display());
         }
     }
+}
+
+/// Demonstrations from a second arena: collected with teachers conditioned
+/// there, appended to the training arena's, and named in the table; `train`
+/// takes several data files the same way.
+#[test]
+fn extra_demonstration_arenas_are_appended() {
+    let d = scratch("extra-demos");
+    let o = recna(&[
+        "reproduce",
+        "--out",
+        d.to_str().unwrap(),
+        "--sizes",
+        "20",
+        "--runs",
+        "1",
+        "--stage-steps",
+        "1000",
+        "--conditioning-steps",
+        "2000",
+        "--eval-steps",
+        "600",
+        "--no-paper-rows",
+        "--general-arenas",
+        "assets/arenas/e2.json",
+        "--extra-demo-arenas",
+        "assets/arenas/e3.json",
+        "--behavior-scale",
+        "3",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("extra demonstrations in E3-pillars"), "{}", text(&o));
+    let md = std::fs::read_to_string(d.join("table.md")).unwrap();
+    assert!(md.contains("trained on demonstrations in E1+E3-pillars"), "{md}");
+    assert!(md.contains("behaviour column ±3"), "{md}");
+    let data = d.join("data.csv");
+    assert_eq!(std::fs::read_to_string(&data).unwrap().lines().count(), 1 + 4 * 1000);
+    let model: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("model-20.json")).unwrap()).unwrap();
+    assert_eq!(model["training"]["arena"], "E1+E3-pillars");
+    assert_eq!(model["training"]["samples"], 4000);
+
+    let (ds, out) = (data.to_str().unwrap(), d.join("twice.json"));
+    let o = recna(&["train", "--data", ds, "--data", ds, "--reservoir", "20", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    let twice: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(twice["training"]["samples"], 8000);
 }

@@ -10,7 +10,7 @@ use recna::recna::Recna;
 use recna::reservoir::{Reservoir, ReservoirParams};
 use recna::training::{train as fit, TrainParams};
 use recna::World;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -132,9 +132,13 @@ pub fn train_model(data: &Dataset, arena_name: &str, params: ReservoirParams, tr
     Ok(Model::new(reservoir, readout, &report, train, arena_name, seconds, data.hash_hex()))
 }
 
-pub fn train(data: &Path, size: usize, seed: u64, args: &ReservoirArgs, out: &Path) -> Result<()> {
-    let dataset = Dataset::load(data)?;
-    let model = train_model(&dataset, &data.display().to_string(), args.params(size, seed), &args.train_params())?;
+pub fn train(data: &[PathBuf], size: usize, seed: u64, args: &ReservoirArgs, out: &Path) -> Result<()> {
+    let mut dataset = Dataset::default();
+    for path in data {
+        dataset.samples.extend(Dataset::load(path)?.samples);
+    }
+    let names: Vec<String> = data.iter().map(|p| p.display().to_string()).collect();
+    let model = train_model(&dataset, &names.join("+"), args.params(size, seed), &args.train_params())?;
     model.save(out)?;
     let t = &model.file.training;
     println!(

@@ -43,8 +43,10 @@ enum Command {
     },
     /// Train a reservoir's readout on collected data and write the model.
     Train {
-        #[arg(long)]
-        data: PathBuf,
+        /// Collected data (CSV); several files (repeated or comma separated)
+        /// are concatenated in order, each stage a run of the state.
+        #[arg(long, required = true, value_delimiter = ',')]
+        data: Vec<PathBuf>,
         /// Reservoir size n_r.
         #[arg(long, default_value_t = 600)]
         reservoir: usize,

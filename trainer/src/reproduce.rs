@@ -43,6 +43,12 @@ pub struct ReproduceArgs {
     pub eval_steps: usize,
     #[arg(long, default_value = "assets/arenas/e1.json")]
     pub train_arena: PathBuf,
+    /// Arenas whose demonstrations are added to the training arena's (each
+    /// with teachers conditioned there, same seed and lengths): RECNA's
+    /// extension for more varied demonstrations. Evaluation stays in the
+    /// training arena and the generalization arenas.
+    #[arg(long, value_delimiter = ',')]
+    pub extra_demo_arenas: Vec<PathBuf>,
     /// Arenas for the generalization runs of the largest size.
     #[arg(long, value_delimiter = ',', default_value = "assets/arenas/e2.json,assets/arenas/e3.json")]
     pub general_arenas: Vec<PathBuf>,
@@ -118,7 +124,7 @@ impl Setting {
 
     fn label(key: &str) -> &'static str {
         match key {
-            "recna" => "RECNA default",
+            "recna" => "RECNA",
             "paper-behaviour-column" => "paper's behaviour column (±0.2)",
             "continuous-state" => "one state through both stages",
             _ => "plain least squares (ridge 1e-8)",
@@ -151,7 +157,24 @@ pub fn run(out: &Path, a: &ReproduceArgs) -> Result<()> {
     };
     println!("collecting teacher data in {} (seed {})", train_arena.name, a.data_seed);
     let c = collect(&train_arena, &cfg)?;
-    let csv = c.dataset.to_csv();
+    let mut demos = c.dataset.clone();
+    let mut demo_names = vec![train_arena.name.clone()];
+    for path in &a.extra_demo_arenas {
+        let arena = load_arena(path)?;
+        let extra = collect(&arena, &cfg)?;
+        println!(
+            "  extra demonstrations in {}: EE stage {} captures, {} collisions; TS stage {} captures, {} collisions",
+            arena.name,
+            extra.ee_stats.captures,
+            extra.ee_stats.collisions,
+            extra.ts_stats.captures,
+            extra.ts_stats.collisions
+        );
+        demos.samples.extend(extra.dataset.samples);
+        demo_names.push(arena.name.clone());
+    }
+    let demo_name = demo_names.join("+");
+    let csv = demos.to_csv();
     // Train on exactly what a CSV round trip gives, as `recna train` would.
     let data = Dataset::from_csv(&csv, "teacher data")?;
     write_atomic(&out.join("data.csv"), csv.as_bytes())?;
@@ -194,7 +217,7 @@ pub fn run(out: &Path, a: &ReproduceArgs) -> Result<()> {
             let args = job.setting.args(&a.reservoir);
             // One training per core already: each harvests on one thread.
             let train = TrainParams { single_thread: true, ..args.train_params() };
-            let model = train_model(&data, &train_arena.name, args.params(job.size, job.seed), &train)?;
+            let model = train_model(&data, &demo_name, args.params(job.size, job.seed), &train)?;
             let mut arenas = vec![train_arena.clone()];
             if job.size == largest {
                 arenas.extend(general.iter().cloned());
@@ -239,7 +262,7 @@ pub fn run(out: &Path, a: &ReproduceArgs) -> Result<()> {
         }
     }
     let rows = table(&records);
-    let mut md = markdown(&rows, &c.ee_stats, &c.ts_stats);
+    let mut md = markdown(&rows, &c.ee_stats, &c.ts_stats, &demo_name, &a.reservoir);
     let figures_dir = out.join("figures");
     std::fs::create_dir_all(&figures_dir).with_context(|| format!("creating {}", figures_dir.display()))?;
     let find = |arena: &str| kept.iter().find(|k| k.0 == "recna" && k.1 == largest && k.2 == arena);
@@ -262,7 +285,7 @@ pub fn run(out: &Path, a: &ReproduceArgs) -> Result<()> {
     }
     for g in &general {
         if let Some((_, _, _, _, t)) = find(&g.name) {
-            let title = format!("Fig. 7: RECNA {largest} units (trained in {}) in {}", train_arena.name, g.name);
+            let title = format!("Fig. 7: RECNA {largest} units (trained in {}) in {}", demo_name, g.name);
             save(
                 &figures_dir,
                 &format!("fig7-{}", g.name.to_lowercase()),
@@ -316,7 +339,13 @@ fn table(records: &[RunRecord]) -> Vec<Row> {
         .collect()
 }
 
-fn markdown(rows: &[Row], ee: &recna::collect::StageStats, ts: &recna::collect::StageStats) -> String {
+fn markdown(
+    rows: &[Row],
+    ee: &recna::collect::StageStats,
+    ts: &recna::collect::StageStats,
+    demos: &str,
+    r: &ReservoirArgs,
+) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "| Setting | Arena | No. neurons (n_r) | Training NMSE | Training time (s) | No. target captures | No. collisions | Correct behavior |");
     let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---:|---:|");
@@ -336,12 +365,24 @@ fn markdown(rows: &[Row], ee: &recna::collect::StageStats, ts: &recna::collect::
     }
     let _ = writeln!(
         s,
-        "\nMeans over {} runs a row (20,000-step protocol runs unless changed). Teacher data: EE stage {} captures, {} collisions; TS stage {} captures, {} collisions.",
+        "\nMeans over {} runs a row (20,000-step protocol runs unless changed), trained on demonstrations in {demos}. Teacher data in the training arena: EE stage {} captures, {} collisions; TS stage {} captures, {} collisions.",
         rows.first().map_or(0, |r| r.runs),
         ee.captures,
         ee.collisions,
         ts.captures,
         ts.collisions
+    );
+    let _ = writeln!(
+        s,
+        "RECNA rows: spectral radius {}, inputs and bias ±{} (p = {} each), behaviour column ±{} (density {}), leak {}, ridge factor {}, state {}.",
+        r.spectral_radius,
+        r.input_value,
+        r.input_probability,
+        r.behavior_scale,
+        r.behavior_density,
+        r.leak_rate,
+        r.ridge,
+        if r.continuous_state { "through both stages" } else { "from 0 at each stage" }
     );
     s
 }
