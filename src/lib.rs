@@ -16,6 +16,7 @@ pub mod recna;
 pub mod reservoir;
 pub mod rng;
 pub mod robot;
+pub mod split_update;
 pub mod teacher;
 pub mod training;
 pub mod world;

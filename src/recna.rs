@@ -7,6 +7,7 @@ use crate::controller::{Behavior, Controller};
 use crate::reservoir::{Reservoir, N_INPUTS};
 use crate::rng::Rng;
 use crate::robot::{SensorFrame, N_SENSORS};
+use crate::split_update::SplitUpdate;
 use crate::training::{Readout, TURN_SCALE_DEG};
 
 /// Number of reservoir units shown in plots and trajectories (Fig. 6).
@@ -22,6 +23,18 @@ pub struct Recna {
     scratch: Vec<f32>,
     probes: [usize; N_PROBES],
     last_output: f64,
+    two_threads: TwoThreads,
+}
+
+/// The optional helper thread of the state update. A clone runs on one
+/// thread (the same bits), and can be given its own helper.
+#[derive(Debug, Default)]
+struct TwoThreads(Option<SplitUpdate>);
+
+impl Clone for TwoThreads {
+    fn clone(&self) -> Self {
+        TwoThreads(None)
+    }
 }
 
 /// The input vector for a frame and behaviour.
@@ -64,7 +77,19 @@ impl Recna {
             probes,
             reservoir,
             last_output: 0.0,
+            two_threads: TwoThreads(None),
         }
+    }
+
+    /// Splits the state update over two threads from now on (see
+    /// `split_update`: for runs that keep stepping and leave a core free),
+    /// where the machine has two cores and the reservoir 256 units or more;
+    /// returns whether it did. The states are the same bits either way.
+    pub fn use_two_threads(&mut self) -> bool {
+        if self.two_threads.0.is_none() && self.reservoir.size() >= 256 && crate::harvest::two_cores_available() {
+            self.two_threads.0 = Some(SplitUpdate::new(&self.reservoir));
+        }
+        self.two_threads.0.is_some()
     }
 
     pub fn reservoir(&self) -> &Reservoir {
@@ -99,7 +124,10 @@ impl Recna {
 
     fn step(&mut self, frame: &SensorFrame, behavior: Behavior) -> f64 {
         let u = input_vector(frame, behavior);
-        self.reservoir.update(&mut self.state, &u, &mut self.scratch);
+        match &mut self.two_threads.0 {
+            Some(split) => split.update(&self.reservoir, &mut self.state, &u),
+            None => self.reservoir.update(&mut self.state, &u, &mut self.scratch),
+        }
         let mut acc = [0.0f32; 8];
         let n = self.reservoir.size();
         for (w, x) in self.readout.chunks(8).zip(self.state[..n].chunks(8)) {

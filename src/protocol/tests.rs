@@ -100,3 +100,23 @@ fn pinned_reservoir_checksum() {
 }
 
 const PINNED_100_1: &str = "9b111cb13380dfd4";
+
+/// With the state update split over two threads, the run is the same run.
+#[test]
+fn two_threaded_update_gives_the_same_run() {
+    let reservoir = Reservoir::generate(ReservoirParams::recna(300, 2)).unwrap();
+    let n = reservoir.size();
+    let weights: Vec<f64> = (0..=n).map(|i| ((i * 37 % 11) as f64 - 5.0) / 50.0).collect();
+    let cfg = ProtocolConfig { steps: 5100, ..Default::default() };
+    let run = |two: bool| {
+        let mut world = World::new(e1(), Default::default(), 3).unwrap();
+        let mut recna = Recna::new(reservoir.clone(), &Readout { weights: weights.clone() });
+        if two {
+            recna.use_two_threads();
+        }
+        evaluate(&mut world, &mut recna, &cfg, 3)
+    };
+    let (one, two) = (run(false), run(true));
+    assert_eq!(one.summary.trajectory_hash, two.summary.trajectory_hash);
+    assert_eq!(one.trajectory.last().unwrap().probes, two.trajectory.last().unwrap().probes);
+}

@@ -65,12 +65,18 @@ pub fn run(quick: bool) -> Result<()> {
         println!("| train n_r = 600, {} samples | {t:.3} | |", part.samples.len());
     }
     let (readout, _) = train(&res, &data, &TrainParams::default())?;
-    let (t, _) = best_of(reps, || {
-        let mut world = World::new(arena.clone(), Default::default(), 1).expect("arena checked");
-        let mut recna = Recna::new(res.clone(), &readout);
-        evaluate(&mut world, &mut recna, &ProtocolConfig::default(), 1)
-    });
-    println!("| eval n_r = 600, 20,000 closed-loop steps | {t:.3} | target <= 0.5 s |");
+    for two_threads in [true, false] {
+        let (t, _) = best_of(reps, || {
+            let mut world = World::new(arena.clone(), Default::default(), 1).expect("arena checked");
+            let mut recna = Recna::new(res.clone(), &readout);
+            if two_threads {
+                recna.use_two_threads();
+            }
+            evaluate(&mut world, &mut recna, &ProtocolConfig::default(), 1)
+        });
+        let how = if two_threads { "update on both cores, as `recna eval`; target <= 0.5 s" } else { "one core" };
+        println!("| eval n_r = 600, 20,000 closed-loop steps | {t:.3} | {how} |");
+    }
     let t0 = Instant::now();
     let _ = Reservoir::generate(ReservoirParams::recna(600, 1))?;
     println!(
