@@ -178,3 +178,28 @@ fn extra_demonstration_arenas_are_appended() {
     let twice: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
     assert_eq!(twice["training"]["samples"], 8000);
 }
+
+/// The shipped models do what `docs/results` says of their seed-1 runs: the
+/// 600-unit model is correct in E1, the extension's model in E1 and in E2.
+#[test]
+fn shipped_models_behave_as_documented() {
+    let d = scratch("shipped");
+    for (model, arena) in [("recna-600", "e1"), ("recna-600-e1e3", "e1"), ("recna-600-e1e3", "e2")] {
+        let out = d.join(format!("{model}-{arena}"));
+        let o = recna(&[
+            "eval",
+            "--model",
+            &format!("assets/models/{model}.json"),
+            "--arena",
+            &format!("assets/arenas/{arena}.json"),
+            "--seed",
+            "1",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", text(&o));
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+        assert_eq!(s["correct"], true, "{model} in {arena}: {s}");
+    }
+}
