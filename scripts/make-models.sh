@@ -4,8 +4,7 @@
 #   the paper's protocol, ablations, figures); its seed-1 models (100, 200,
 #   400 and 600 units) become assets/models/recna-{100,200,400,600}.json;
 # - docs/results/extension/: RECNA's generalization extension (demonstrations
-#   in E1 and E3, behaviour column ±3 with density 0.5, ridge 0.02, 600 units,
-#   evaluated in E1 and E2); its seed-1 model becomes
+#   in E1 and E3, 600 units, evaluated in E1 and E2); its seed-1 model becomes
 #   assets/models/recna-600-e1e3.json.
 # Re-bless the screenshot goldens afterwards (UPDATE_SNAPSHOTS=1), looking at
 # each.
@@ -18,6 +17,6 @@ for n in 100 200 400 600; do
 done
 recna reproduce --out docs/results/extension --sizes 600 \
   --extra-demo-arenas assets/arenas/e3.json --general-arenas assets/arenas/e2.json \
-  --behavior-scale 3 --behavior-density 0.5 --ridge 0.02 --no-paper-rows
+  --no-paper-rows
 cp docs/results/extension/model-600.json assets/models/recna-600-e1e3.json
 echo "wrote assets/models/recna-{100,200,400,600,600-e1e3}.json"

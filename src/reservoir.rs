@@ -64,10 +64,10 @@ impl ReservoirParams {
         }
     }
 
-    /// RECNA's default: the paper's, with a stronger behaviour column (see
-    /// README, "The behaviour input").
+    /// RECNA's default: the paper's, with a stronger and denser behaviour
+    /// column, ±3 on half of the units (see README, "Results").
     pub fn recna(size: usize, seed: u64) -> Self {
-        Self { behavior_scale: 1.0, behavior_density: 0.2, ..Self::paper(size, seed) }
+        Self { behavior_scale: 3.0, behavior_density: 0.5, ..Self::paper(size, seed) }
     }
 
     pub fn validate(&self) -> Result<(), ParamError> {

@@ -8,7 +8,7 @@
 //! Cholesky with a ridge λ = ridge × mean(diag(MᵀM)) added to the diagonal,
 //! raised tenfold (and reported) should the factorisation fail. A ridge
 //! factor of 1e-8 is the paper's plain least squares (eq. 6) with a guard
-//! against an ill-conditioned MᵀM; RECNA's default, 0.05, regularises the
+//! against an ill-conditioned MᵀM; RECNA's default, 0.02, regularises the
 //! readout (README, "Results": it is what makes 400 and 600 units reliable).
 //!
 //! The rows of M are those of both recorded stages, concatenated as in the
@@ -57,7 +57,7 @@ fn yes() -> bool {
 
 impl Default for TrainParams {
     fn default() -> Self {
-        Self { ridge: 0.05, washout: 0, reset_each_stage: true, single_thread: false }
+        Self { ridge: 0.02, washout: 0, reset_each_stage: true, single_thread: false }
     }
 }
 

@@ -99,7 +99,7 @@ fn pinned_reservoir_checksum() {
     assert_eq!(r.checksum(), PINNED_100_1);
 }
 
-const PINNED_100_1: &str = "9b111cb13380dfd4";
+const PINNED_100_1: &str = "1ef149cc171198f4";
 
 /// With the state update split over two threads, the run is the same run.
 #[test]

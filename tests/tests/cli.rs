@@ -119,7 +119,7 @@ fn small_reproduce_end_to_end() {
         serde_json::from_str(&std::fs::read_to_string(d.join("table.json")).unwrap()).unwrap();
     assert!(md.contains("plain least squares"), "{md}");
     assert!(md.contains("one state through both stages"), "{md}");
-    assert!(md.contains("behaviour column ±1 (density 0.2)"), "{md}");
+    assert!(md.contains("behaviour column ±3 (density 0.5)"), "{md}");
     // 2 sizes x 2 runs in E1, the largest also in E2 and E3, and three
     // ablations of the largest (2 runs x 3 arenas each).
     assert_eq!(json["runs"].as_array().unwrap().len(), 2 + 2 * 3 + 3 * 2 * 3);

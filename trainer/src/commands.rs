@@ -27,17 +27,17 @@ pub struct ReservoirArgs {
     #[arg(long, default_value_t = 0.1)]
     pub input_probability: f64,
     /// Magnitude of the behaviour input's weights (the paper: 0.2).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 3.0)]
     pub behavior_scale: f64,
     /// Non-zero fraction of the behaviour input's weights (the paper: 0.2).
-    #[arg(long, default_value_t = 0.2)]
+    #[arg(long, default_value_t = 0.5)]
     pub behavior_density: f64,
     /// Leak rate in (0, 1].
     #[arg(long, default_value_t = 1.0)]
     pub leak_rate: f64,
     /// Ridge factor of the least-squares solve, relative to the mean diagonal
     /// of MᵀM (1e-8 is the paper's plain least squares, numerically guarded).
-    #[arg(long, default_value_t = 0.05)]
+    #[arg(long, default_value_t = 0.02)]
     pub ridge: f64,
     /// Samples left out of the fit at the start of each run of the state.
     #[arg(long, default_value_t = 0)]
