@@ -110,15 +110,21 @@ impl SpinBarrier {
             self.arrived.store(0, Ordering::Relaxed);
             self.generation.fetch_add(1, Ordering::Release);
         } else {
-            let mut spins = 0u32;
-            while self.generation.load(Ordering::Acquire) == gen {
-                spins = spins.wrapping_add(1);
-                if spins.is_multiple_of(4096) {
-                    std::thread::yield_now();
-                } else {
-                    std::hint::spin_loop();
-                }
-            }
+            spin_until(|| self.generation.load(Ordering::Acquire) != gen);
+        }
+    }
+}
+
+/// Spins until `cond` holds (the waits here are microseconds), yielding to
+/// the OS now and then.
+pub(crate) fn spin_until(cond: impl Fn() -> bool) {
+    let mut spins = 0u32;
+    while !cond() {
+        spins = spins.wrapping_add(1);
+        if spins.is_multiple_of(4096) {
+            std::thread::yield_now();
+        } else {
+            std::hint::spin_loop();
         }
     }
 }

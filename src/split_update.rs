@@ -9,6 +9,7 @@
 //! a controller that sits idle, and not for runs that already keep every
 //! core busy (`recna reproduce` runs one evaluation per core).
 
+use crate::harvest::spin_until;
 use crate::reservoir::{Reservoir, N_INPUTS};
 use std::cell::UnsafeCell;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -34,19 +35,6 @@ struct Shared {
 // `upper` is written only by the helper during a step and read by the calling
 // thread after `finished` shows the step done (Release/Acquire again).
 unsafe impl Sync for Shared {}
-
-/// Spins until `cond` holds, yielding to the OS now and then.
-fn spin_until(cond: impl Fn() -> bool) {
-    let mut spins = 0u32;
-    while !cond() {
-        spins = spins.wrapping_add(1);
-        if spins.is_multiple_of(4096) {
-            std::thread::yield_now();
-        } else {
-            std::hint::spin_loop();
-        }
-    }
-}
 
 /// The helper thread and the calling thread's half of the work.
 pub struct SplitUpdate {

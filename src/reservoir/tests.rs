@@ -1,3 +1,4 @@
+use super::matvec::*;
 use super::*;
 use crate::rng::Rng;
 

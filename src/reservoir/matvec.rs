@@ -1,0 +1,271 @@
+//! The reservoir's matrix-vector products, W x for one state or for two
+//! at once, in a fixed layout of 16 lanes: each row's products are summed
+//! lane by lane over 16-float chunks (multiply, then add: never fused) and
+//! the lanes reduced pairwise in a fixed order. The AVX-512, AVX2 and
+//! portable kernels (the last is what wasm runs) follow that layout exactly,
+//! so every one gives the same bits.
+
+use super::LANES;
+
+/// `out[i] = sum_j w[i, j] x[j]` over padded rows, in 16 fixed lanes.
+#[inline(always)]
+pub(super) fn matvec_lanes(w: &[f32], stride: usize, n: usize, x: &[f32], out: &mut [f32]) {
+    let x = &x[..stride];
+    for (i, o) in out.iter_mut().enumerate().take(n) {
+        let row = &w[i * stride..(i + 1) * stride];
+        let mut acc = [0.0f32; LANES];
+        for (rc, xc) in row.chunks_exact(LANES).zip(x.chunks_exact(LANES)) {
+            let rc: &[f32; LANES] = rc.try_into().expect("exact chunk");
+            let xc: &[f32; LANES] = xc.try_into().expect("exact chunk");
+            acc = lanes_mul_add(acc, rc, xc);
+        }
+        *o = reduce_lanes(&acc);
+    }
+}
+
+/// acc + a * b lane by lane (two roundings, never fused).
+#[inline(always)]
+fn lanes_mul_add(acc: [f32; LANES], a: &[f32; LANES], b: &[f32; LANES]) -> [f32; LANES] {
+    let mut p = [0.0f32; LANES];
+    for k in 0..LANES {
+        p[k] = acc[k] + a[k] * b[k];
+    }
+    p
+}
+
+/// Pairwise sum of the 16 lanes in a fixed order.
+#[inline(always)]
+fn reduce_lanes(acc: &[f32; LANES]) -> f32 {
+    let mut a8 = [0.0f32; 8];
+    for k in 0..8 {
+        a8[k] = acc[k] + acc[k + 8];
+    }
+    let a4 = [a8[0] + a8[4], a8[1] + a8[5], a8[2] + a8[6], a8[3] + a8[7]];
+    (a4[0] + a4[2]) + (a4[1] + a4[3])
+}
+
+/// Rows the AVX-512 kernels process together, so that their independent
+/// accumulator chains overlap in the pipeline (a row's own sum order is
+/// unchanged): 4 for one state (bound by streaming W), 8 for a pair (16
+/// accumulators of the 32 registers; measured best of 2, 4, 8 and 12).
+#[cfg(target_arch = "x86_64")]
+const SINGLE_ROWS: usize = 4;
+#[cfg(target_arch = "x86_64")]
+const PAIR_ROWS: usize = 8;
+
+/// [`reduce_lanes`] of lanes 0-7 in `lo` and 8-15 in `hi`, in registers: the
+/// same additions in the same order.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn reduce_halves(lo: std::arch::x86_64::__m256, hi: std::arch::x86_64::__m256) -> f32 {
+    use std::arch::x86_64::*;
+    let a8 = _mm256_add_ps(lo, hi);
+    let a4 = _mm_add_ps(_mm256_castps256_ps128(a8), _mm256_extractf128_ps(a8, 1));
+    // [a4[0] + a4[2], a4[1] + a4[3], ..], then the sum of those two.
+    let a2 = _mm_add_ps(a4, _mm_movehl_ps(a4, a4));
+    _mm_cvtss_f32(_mm_add_ss(a2, _mm_shuffle_ps(a2, a2, 1)))
+}
+
+/// [`reduce_lanes`] of a 16-lane register.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn reduce_zmm(v: std::arch::x86_64::__m512) -> f32 {
+    use std::arch::x86_64::*;
+    let lo = _mm512_castps512_ps256(v);
+    let hi = _mm256_castpd_ps(_mm512_extractf64x4_pd(_mm512_castps_pd(v), 1));
+    reduce_halves(lo, hi)
+}
+
+/// `R` rows (from row `i`) of [`matvec_avx512`], with the row count a
+/// constant so that the accumulators stay in registers.
+///
+/// SAFETY: AVX-512F must be present; rows i..i + R of `w` (`stride` apart,
+/// a multiple of 16) and `stride` floats of `x` must be readable.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+unsafe fn rows_avx512<const R: usize>(w: *const f32, stride: usize, x: *const f32) -> [f32; R] {
+    use std::arch::x86_64::*;
+    // SAFETY: as the caller promises.
+    unsafe {
+        let mut acc = [_mm512_setzero_ps(); R];
+        for c in (0..stride).step_by(LANES) {
+            let v = _mm512_loadu_ps(x.add(c));
+            for (r, a) in acc.iter_mut().enumerate() {
+                *a = _mm512_add_ps(*a, _mm512_mul_ps(_mm512_loadu_ps(w.add(r * stride + c)), v));
+            }
+        }
+        std::array::from_fn(|r| reduce_zmm(acc[r]))
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn matvec_avx512(w: &[f32], stride: usize, n: usize, x: &[f32], out: &mut [f32]) {
+    assert!(w.len() >= n * stride && x.len() >= stride && out.len() >= n && stride.is_multiple_of(LANES));
+    let mut i = 0;
+    while i < n {
+        // SAFETY: AVX-512F is enabled for this function, and rows i.. of
+        // `w` and the state are inside the slices (asserted above).
+        unsafe {
+            let wi = w.as_ptr().add(i * stride);
+            if n - i >= SINGLE_ROWS {
+                out[i..i + SINGLE_ROWS].copy_from_slice(&rows_avx512::<SINGLE_ROWS>(wi, stride, x.as_ptr()));
+                i += SINGLE_ROWS;
+            } else {
+                out[i] = rows_avx512::<1>(wi, stride, x.as_ptr())[0];
+                i += 1;
+            }
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+pub(super) fn matvec_avx2(w: &[f32], stride: usize, n: usize, x: &[f32], out: &mut [f32]) {
+    use std::arch::x86_64::*;
+    assert!(w.len() >= n * stride && x.len() >= stride && out.len() >= n && stride.is_multiple_of(LANES));
+    for (i, o) in out.iter_mut().enumerate().take(n) {
+        let row = &w[i * stride..(i + 1) * stride];
+        // SAFETY: AVX2 is enabled for this function; each pair of loads reads
+        // lanes 0-7 and 8-15 of a 16-float chunk inside `row` or `x`.
+        unsafe {
+            let mut lo = _mm256_setzero_ps();
+            let mut hi = _mm256_setzero_ps();
+            for c in (0..stride).step_by(LANES) {
+                let r = row.as_ptr().add(c);
+                let v = x.as_ptr().add(c);
+                lo = _mm256_add_ps(lo, _mm256_mul_ps(_mm256_loadu_ps(r), _mm256_loadu_ps(v)));
+                hi = _mm256_add_ps(hi, _mm256_mul_ps(_mm256_loadu_ps(r.add(8)), _mm256_loadu_ps(v.add(8))));
+            }
+            *o = reduce_halves(lo, hi);
+        }
+    }
+}
+
+/// `R` rows (from row `i`) of [`matvec_pair_avx512`], with the row count a
+/// constant so that the accumulators stay in registers.
+///
+/// SAFETY: AVX-512F must be present; rows i..i + R of `w` (`stride` apart,
+/// a multiple of 16) and `stride` floats of `x0`, `x1` must be readable.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+unsafe fn pair_rows_avx512<const R: usize>(
+    w: *const f32,
+    stride: usize,
+    x0: *const f32,
+    x1: *const f32,
+) -> [[f32; 2]; R] {
+    use std::arch::x86_64::*;
+    // SAFETY: as the caller promises.
+    unsafe {
+        let mut acc0 = [_mm512_setzero_ps(); R];
+        let mut acc1 = [_mm512_setzero_ps(); R];
+        for c in (0..stride).step_by(LANES) {
+            let v0 = _mm512_loadu_ps(x0.add(c));
+            let v1 = _mm512_loadu_ps(x1.add(c));
+            for r in 0..R {
+                let m = _mm512_loadu_ps(w.add(r * stride + c));
+                acc0[r] = _mm512_add_ps(acc0[r], _mm512_mul_ps(m, v0));
+                acc1[r] = _mm512_add_ps(acc1[r], _mm512_mul_ps(m, v1));
+            }
+        }
+        std::array::from_fn(|r| [reduce_zmm(acc0[r]), reduce_zmm(acc1[r])])
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn matvec_pair_avx512(w: &[f32], stride: usize, n: usize, x: [&[f32]; 2], out: [&mut [f32]; 2]) {
+    let [x0, x1] = x;
+    let [out0, out1] = out;
+    assert!(w.len() >= n * stride && stride.is_multiple_of(LANES));
+    assert!(x0.len() >= stride && x1.len() >= stride && out0.len() >= n && out1.len() >= n);
+    let (x0p, x1p) = (x0.as_ptr(), x1.as_ptr());
+    let mut i = 0;
+    while i < n {
+        // SAFETY: AVX-512F is enabled for this function, and rows i.. of
+        // `w` and the two states are inside the slices (asserted above).
+        let (rows, sums) = unsafe {
+            let wi = w.as_ptr().add(i * stride);
+            if n - i >= PAIR_ROWS {
+                (PAIR_ROWS, pair_rows_avx512::<PAIR_ROWS>(wi, stride, x0p, x1p))
+            } else {
+                let one = pair_rows_avx512::<1>(wi, stride, x0p, x1p);
+                (1, [one[0]; PAIR_ROWS])
+            }
+        };
+        for (r, [s0, s1]) in sums.iter().take(rows).enumerate() {
+            out0[i + r] = *s0;
+            out1[i + r] = *s1;
+        }
+        i += rows;
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+pub(super) fn matvec_pair_avx2(w: &[f32], stride: usize, n: usize, x: [&[f32]; 2], out: [&mut [f32]; 2]) {
+    use std::arch::x86_64::*;
+    let [x0, x1] = x;
+    let [out0, out1] = out;
+    assert!(w.len() >= n * stride && stride.is_multiple_of(LANES));
+    assert!(x0.len() >= stride && x1.len() >= stride && out0.len() >= n && out1.len() >= n);
+    for i in 0..n {
+        let row = &w[i * stride..(i + 1) * stride];
+        // SAFETY: AVX2 is enabled for this function; each pair of loads reads
+        // lanes 0-7 and 8-15 of a 16-float chunk inside `row`, `x0` or `x1`.
+        unsafe {
+            let (mut lo0, mut hi0, mut lo1, mut hi1) =
+                (_mm256_setzero_ps(), _mm256_setzero_ps(), _mm256_setzero_ps(), _mm256_setzero_ps());
+            for c in (0..stride).step_by(LANES) {
+                let r = row.as_ptr().add(c);
+                let (ml, mh) = (_mm256_loadu_ps(r), _mm256_loadu_ps(r.add(8)));
+                let (a, b) = (x0.as_ptr().add(c), x1.as_ptr().add(c));
+                lo0 = _mm256_add_ps(lo0, _mm256_mul_ps(ml, _mm256_loadu_ps(a)));
+                hi0 = _mm256_add_ps(hi0, _mm256_mul_ps(mh, _mm256_loadu_ps(a.add(8))));
+                lo1 = _mm256_add_ps(lo1, _mm256_mul_ps(ml, _mm256_loadu_ps(b)));
+                hi1 = _mm256_add_ps(hi1, _mm256_mul_ps(mh, _mm256_loadu_ps(b.add(8))));
+            }
+            out0[i] = reduce_halves(lo0, hi0);
+            out1[i] = reduce_halves(lo1, hi1);
+        }
+    }
+}
+
+/// Two matrix-vector products sharing each load of W, on the widest SIMD
+/// the CPU has; each product has [`matvec`]'s bits.
+pub(super) fn matvec_pair(w: &[f32], stride: usize, n: usize, x: [&[f32]; 2], out: [&mut [f32]; 2]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F, checked just above.
+            return unsafe { matvec_pair_avx512(w, stride, n, x, out) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked just above.
+            return unsafe { matvec_pair_avx2(w, stride, n, x, out) };
+        }
+    }
+    let [out0, out1] = out;
+    matvec_lanes(w, stride, n, x[0], out0);
+    matvec_lanes(w, stride, n, x[1], out1);
+}
+
+/// The matrix-vector product, on the widest SIMD the CPU has; the lane
+/// layout, and so every bit of the result, is the same on all of them.
+pub(super) fn matvec(w: &[f32], stride: usize, n: usize, x: &[f32], out: &mut [f32]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F, checked just above.
+            return unsafe { matvec_avx512(w, stride, n, x, out) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked just above.
+            return unsafe { matvec_avx2(w, stride, n, x, out) };
+        }
+    }
+    matvec_lanes(w, stride, n, x, out);
+}
