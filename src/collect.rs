@@ -131,7 +131,7 @@ pub fn record(
     teacher.reset_state();
     let mut stats = StageStats { steps, ..Default::default() };
     let stretch = steps.div_ceil(cfg.start_poses.max(1)).max(1);
-    let mut poses = Rng::stream(cfg.seed, 0x706f_7365 + behavior.index() as u64);
+    let mut poses = Rng::stream(cfg.seed, crate::rng::streams::START_POSES + behavior.index() as u64);
     for k in 0..steps {
         if k > 0 && k % stretch == 0 {
             world = world.with_pose(random_free_pose(arena, &cfg.robot, &mut poses))?;

@@ -10,6 +10,7 @@ pub mod controller;
 pub mod dataset;
 pub mod geometry;
 pub mod harvest;
+pub mod inputs;
 pub mod model;
 pub mod protocol;
 pub mod recna;

@@ -2,8 +2,9 @@
 //! JSON. The reservoir is stored as its parameters, seed and scale factor
 //! and rebuilt on load; its checksum must match. Writes are atomic.
 
+use crate::recna::TURN_SCALE_DEG;
 use crate::reservoir::{ParamError, Reservoir, ReservoirParams, N_INPUTS};
-use crate::training::{FitReport, Readout, TrainParams, TURN_SCALE_DEG};
+use crate::training::{FitReport, Readout, TrainParams};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -81,13 +82,7 @@ pub enum ModelError {
     Write { file: String, err: std::io::Error },
 }
 
-/// The input names, in order.
-pub fn input_names() -> Vec<String> {
-    let mut v: Vec<String> = (0..17).map(|i| format!("d{i}")).collect();
-    v.extend((0..17).map(|i| format!("c{i}")));
-    v.push("behavior".into());
-    v
-}
+pub use crate::inputs::input_names;
 
 /// A loaded, validated model.
 #[derive(Clone, Debug)]

@@ -6,9 +6,13 @@
 use crate::controller::{Behavior, Controller};
 use crate::reservoir::{Reservoir, N_INPUTS};
 use crate::rng::Rng;
-use crate::robot::{SensorFrame, N_SENSORS};
+use crate::robot::SensorFrame;
 use crate::split_update::SplitUpdate;
-use crate::training::{Readout, TURN_SCALE_DEG};
+use crate::training::Readout;
+
+/// The output's scale: the readout is trained on turn / 15°, and its output
+/// clamped to [-1, 1] and multiplied back (the robot's turn limit).
+pub const TURN_SCALE_DEG: f64 = 15.0;
 
 /// Number of reservoir units shown in plots and trajectories (Fig. 6).
 pub const N_PROBES: usize = 6;
@@ -39,20 +43,13 @@ impl Clone for TwoThreads {
 
 /// The input vector for a frame and behaviour.
 pub fn input_vector(frame: &SensorFrame, behavior: Behavior) -> [f32; N_INPUTS] {
-    let mut u = [0.0f32; N_INPUTS];
-    let colour = frame.colour_codes();
-    for i in 0..N_SENSORS {
-        u[i] = frame.distance[i] as f32;
-        u[N_SENSORS + i] = colour[i] as f32;
-    }
-    u[N_INPUTS - 1] = behavior.input() as f32;
-    u
+    crate::inputs::input_vector(&frame.distance, &frame.colour_codes(), behavior.input())
 }
 
 /// Six distinct units chosen by a seeded draw (the same for a given
 /// reservoir seed everywhere).
 pub fn probe_units(size: usize, seed: u64) -> [usize; N_PROBES] {
-    let mut rng = Rng::stream(seed, 0x7072_6f62_6573);
+    let mut rng = Rng::stream(seed, crate::rng::streams::PROBES);
     let mut chosen = [0usize; N_PROBES];
     let mut k = 0;
     while k < N_PROBES.min(size) {

@@ -17,17 +17,12 @@ use crate::rng::Rng;
 use crate::Fnv1a;
 use serde::{Deserialize, Serialize};
 
-/// Number of inputs: 17 distances, 17 colours, 1 behaviour.
-pub const N_INPUTS: usize = 35;
-/// Index of the behaviour input.
-pub const BEHAVIOR_INPUT: usize = 34;
+pub use crate::inputs::{BEHAVIOR_INPUT, N_INPUTS};
 /// Lanes of the fixed accumulator layout.
 const LANES: usize = 16;
 
 mod matvec;
 use matvec::{matvec, matvec_pair};
-/// ChaCha stream the reservoir is drawn from.
-const RESERVOIR_STREAM: u64 = 0x7265_7365_7276_6f69;
 
 /// Hyper-parameters of a reservoir (checked by [`ReservoirParams::validate`]).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -178,7 +173,7 @@ fn ternary(rng: &mut Rng, v: f64, p: f64) -> f64 {
 /// The raw draw: W from N(0, 1) (f64, row-major), then W_in, then b.
 fn draw(params: &ReservoirParams) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let n = params.size;
-    let mut rng = Rng::stream(params.seed, RESERVOIR_STREAM);
+    let mut rng = Rng::stream(params.seed, crate::rng::streams::RESERVOIR);
     let w: Vec<f64> = (0..n * n).map(|_| rng.normal()).collect();
     let mut w_in = Vec::with_capacity(n * N_INPUTS);
     for _ in 0..n {

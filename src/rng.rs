@@ -4,6 +4,21 @@
 use rand_chacha::rand_core::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+/// The ChaCha stream ids of the project's random draws, one per purpose, so
+/// that adding draws to one part of a run does not shift another. The values
+/// are fixed: changing one changes every result drawn from it.
+pub mod streams {
+    /// Reservoir generation: W, W_in and the bias (`reservoir`).
+    pub const RESERVOIR: u64 = 0x7265_7365_7276_6f69;
+    /// The probed units shown in plots and trajectories (`recna`).
+    pub const PROBES: u64 = 0x7072_6f62_6573;
+    /// Sensor noise of one world (`world`).
+    pub const SENSOR_NOISE: u64 = 0x5e75_0001;
+    /// Random start poses of a recorded stage; the behaviour's index is
+    /// added (`collect`).
+    pub const START_POSES: u64 = 0x706f_7365;
+}
+
 /// The project's one random generator.
 #[derive(Clone, Debug)]
 pub struct Rng {

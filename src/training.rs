@@ -30,9 +30,7 @@ use serde::{Deserialize, Serialize};
 /// Rows of states multiplied at a time.
 const BLOCK_ROWS: usize = 256;
 
-/// The output's scale: the readout is trained on turn / 15°, and its output
-/// clamped to [-1, 1] and multiplied back.
-pub const TURN_SCALE_DEG: f64 = 15.0;
+use crate::recna::TURN_SCALE_DEG;
 
 /// Training settings.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -90,13 +88,7 @@ pub struct FitReport {
 
 /// The reservoir input of a recorded sample.
 pub fn input_of(sample: &Sample) -> [f32; N_INPUTS] {
-    let mut u = [0.0f32; N_INPUTS];
-    for i in 0..N_SENSORS {
-        u[i] = sample.distance[i] as f32;
-        u[N_SENSORS + i] = sample.colour[i] as f32;
-    }
-    u[N_INPUTS - 1] = f32::from(sample.behavior);
-    u
+    crate::inputs::input_vector(&sample.distance, &sample.colour, f64::from(sample.behavior))
 }
 
 /// Accumulated normal equations.

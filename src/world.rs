@@ -68,7 +68,7 @@ impl World {
             steps: 0,
             captures: 0,
             collisions: 0,
-            noise: Rng::stream(seed, 0x5e75_0001),
+            noise: Rng::stream(seed, crate::rng::streams::SENSOR_NOISE),
         })
     }
 
