@@ -51,7 +51,7 @@ fn benches(c: &mut Criterion) {
             let mut world = World::new(arena.clone(), Default::default(), 1).expect("arena checked");
             let mut recna = Recna::new(r600.clone(), &readout);
             recna.use_two_threads();
-            evaluate(&mut world, &mut recna, &ProtocolConfig::default(), 1)
+            evaluate(world, recna, &ProtocolConfig::default(), 1)
         })
     });
     group.finish();

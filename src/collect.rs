@@ -5,6 +5,7 @@
 use crate::arena::{Arena, ArenaError, Pose};
 use crate::controller::Behavior;
 use crate::dataset::{Dataset, Sample};
+use crate::episode::{Driver, Episode, Schedule};
 use crate::geometry::Vec2;
 use crate::rng::Rng;
 use crate::robot::RobotConfig;
@@ -103,21 +104,27 @@ pub fn condition(arena: &Arc<Arena>, drive: Drive, cfg: &CollectConfig) -> Resul
         Drive::Explore => 1,
         Drive::SeekTargets => 2,
     };
-    let mut world = World::new(arena.clone(), cfg.robot, phase_seed(cfg.seed, phase))?;
-    let mut teacher = Teacher::naive(drive, cfg.teacher);
+    let world = World::new(arena.clone(), cfg.robot, phase_seed(cfg.seed, phase))?;
+    let teacher = Teacher::naive(drive, cfg.teacher);
+    let behavior = match drive {
+        Drive::Explore => Behavior::Ee,
+        Drive::SeekTargets => Behavior::Ts,
+    };
+    let mut episode = Episode::new(world, Driver::Teacher(Box::new(teacher)), Schedule::single(behavior));
     let mut curve = Curve::new(1000);
     for step in 0..cfg.conditioning_steps {
-        let frame = world.sense();
-        let turn = teacher.act(&frame);
-        let out = world.step(turn);
-        teacher.observe(&out);
-        curve.record(step, out.captured, out.collided);
+        let row = episode.step();
+        curve.record(step, row.captured, row.collided);
     }
-    Ok((teacher.frozen(), curve))
+    match episode.into_drivers().0 {
+        Driver::Teacher(t) => Ok((t.frozen(), curve)),
+        _ => unreachable!("the episode was built with a teacher"),
+    }
 }
 
 /// Runs a frozen teacher for `steps` steps from the arena's start pose and
-/// records what it saw and did.
+/// records what it saw and did (the teacher's short-term state is reset
+/// first; its weights are kept).
 pub fn record(
     arena: &Arc<Arena>,
     teacher: &mut Teacher,
@@ -127,36 +134,40 @@ pub fn record(
     cfg: &CollectConfig,
     out: &mut Vec<Sample>,
 ) -> Result<StageStats, ArenaError> {
-    let mut world = World::new(arena.clone(), cfg.robot, phase_seed(cfg.seed, 10 + behavior.index() as u64))?;
+    let world = World::new(arena.clone(), cfg.robot, phase_seed(cfg.seed, 10 + behavior.index() as u64))?;
     teacher.reset_state();
+    let mut episode = Episode::new(world, Driver::Teacher(Box::new(teacher.clone())), Schedule::single(behavior));
     let mut stats = StageStats { steps, ..Default::default() };
     let stretch = steps.div_ceil(cfg.start_poses.max(1)).max(1);
     let mut poses = Rng::stream(cfg.seed, crate::rng::streams::START_POSES + behavior.index() as u64);
+    let mut result = Ok(());
     for k in 0..steps {
         if k > 0 && k % stretch == 0 {
-            world = world.with_pose(random_free_pose(arena, &cfg.robot, &mut poses))?;
+            if let Err(e) = episode.place(random_free_pose(arena, &cfg.robot, &mut poses)) {
+                result = Err(e);
+                break;
+            }
         }
-        let pose = world.pose();
-        let frame = world.sense();
-        let turn = teacher.act(&frame);
-        let o = world.step(turn);
-        teacher.observe(&o);
-        stats.captures += u64::from(o.captured);
-        stats.collisions += u64::from(o.collided);
+        let row = episode.step();
+        stats.captures += u64::from(row.captured);
+        stats.collisions += u64::from(row.collided);
         out.push(Sample {
             step: first_step + k as u64,
             behavior: behavior.index() as u8,
-            distance: frame.distance,
-            colour: frame.colour_codes(),
-            turn_deg: turn.clamp(-cfg.robot.max_turn_deg, cfg.robot.max_turn_deg),
-            x: pose.position.x,
-            y: pose.position.y,
-            heading_deg: pose.heading_rad.to_degrees(),
-            captured: o.captured,
-            collided: o.collided,
+            distance: row.frame.distance,
+            colour: row.frame.colour_codes(),
+            turn_deg: row.turn_deg,
+            x: row.pose.position.x,
+            y: row.pose.position.y,
+            heading_deg: row.pose.heading_rad.to_degrees(),
+            captured: row.captured,
+            collided: row.collided,
         });
     }
-    Ok(stats)
+    if let Driver::Teacher(t) = episode.into_drivers().0 {
+        *teacher = *t;
+    }
+    result.map(|()| stats)
 }
 
 /// A uniformly drawn pose whose body is at least 5 d.u. clear of every

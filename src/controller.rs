@@ -2,6 +2,7 @@
 //! behaviour to a turn, and hears back what the step did.
 
 use crate::robot::SensorFrame;
+use crate::teacher::Teacher;
 use crate::world::StepOutcome;
 use serde::{Deserialize, Serialize};
 
@@ -69,7 +70,7 @@ pub trait Controller {
     /// The turn in degrees (left positive) for this frame and behaviour.
     fn act(&mut self, frame: &SensorFrame, behavior: Behavior) -> f64;
     /// What the last step did (teachers use it for the reflex and learning).
-    fn observe(&mut self, _outcome: &crate::world::StepOutcome) {}
+    fn observe(&mut self, _outcome: &StepOutcome) {}
     /// A step with the robot held still: the controller sees the frame and
     /// behaviour but its command is not executed.
     fn hold(&mut self, frame: &SensorFrame, behavior: Behavior) {
@@ -77,10 +78,14 @@ pub trait Controller {
     }
 }
 
-/// A pair of teachers, one per behaviour, as one controller.
+/// A pair of teachers, one per behaviour, as one controller. Both hear
+/// every step's outcome (each keeps its own reflex), whichever is selected.
+#[derive(Clone, Debug)]
 pub struct TeacherPair {
-    pub ee: crate::teacher::Teacher,
-    pub ts: crate::teacher::Teacher,
+    /// The Environment Exploration teacher.
+    pub ee: Teacher,
+    /// The Target Seeking teacher.
+    pub ts: Teacher,
 }
 
 impl Controller for TeacherPair {
@@ -95,4 +100,23 @@ impl Controller for TeacherPair {
         self.ee.observe(outcome);
         self.ts.observe(outcome);
     }
+
+    /// A teacher's state moves only with the robot: a held step leaves it
+    /// as it was.
+    fn hold(&mut self, _: &SensorFrame, _: Behavior) {}
+}
+
+/// One teacher as a controller, whatever the behaviour selected (a recorded
+/// stage, conditioning).
+impl Controller for Teacher {
+    fn act(&mut self, frame: &SensorFrame, _: Behavior) -> f64 {
+        Teacher::act(self, frame)
+    }
+
+    fn observe(&mut self, outcome: &StepOutcome) {
+        Teacher::observe(self, outcome);
+    }
+
+    /// As for the pair: a held step leaves the teacher as it was.
+    fn hold(&mut self, _: &SensorFrame, _: Behavior) {}
 }

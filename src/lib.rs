@@ -8,6 +8,7 @@ pub mod arena;
 pub mod collect;
 pub mod controller;
 pub mod dataset;
+pub mod episode;
 pub mod geometry;
 pub mod harvest;
 pub mod inputs;

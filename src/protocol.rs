@@ -9,10 +9,10 @@
 //! positions fit in a box of diagonal below `stuck_diagonal_du` (pinned
 //! against a wall, or spinning on the spot).
 
-use crate::controller::{Behavior, Controller};
+use crate::controller::Behavior;
+use crate::episode::{Driver, Episode, Schedule, StepRow, TrajectoryHash, SWITCH_PAUSE_STEPS};
 use crate::recna::{Recna, N_PROBES};
 use crate::world::World;
-use crate::Fnv1a;
 use serde::{Deserialize, Serialize};
 
 /// Protocol settings.
@@ -31,7 +31,7 @@ impl Default for ProtocolConfig {
         Self {
             steps: 20_000,
             switch_every: 5_000,
-            pause_steps: 15,
+            pause_steps: SWITCH_PAUSE_STEPS,
             first: Behavior::Ee,
             stuck_window: 1_000,
             stuck_diagonal_du: 10.0,
@@ -40,19 +40,9 @@ impl Default for ProtocolConfig {
 }
 
 impl ProtocolConfig {
-    /// The behaviour selected at step `t`.
-    pub fn behavior_at(&self, t: usize) -> Behavior {
-        if (t / self.switch_every.max(1)).is_multiple_of(2) {
-            self.first
-        } else {
-            self.first.other()
-        }
-    }
-
-    /// Whether step `t` is one of the held steps after a switch.
-    pub fn is_pause(&self, t: usize) -> bool {
-        let e = self.switch_every.max(1);
-        t >= e && t % e < self.pause_steps
+    /// The behaviour schedule of this protocol.
+    pub fn schedule(&self) -> Schedule {
+        Schedule::alternating(self.first, self.switch_every, self.pause_steps)
     }
 }
 
@@ -104,49 +94,37 @@ pub struct Run {
     pub trajectory: Vec<TrajectoryRow>,
 }
 
-/// Runs the protocol with any controller; `probe` reads the plotted units.
-pub fn run_protocol<C: Controller>(
-    world: &mut World,
-    controller: &mut C,
-    cfg: &ProtocolConfig,
-    mut probe: impl FnMut(&C) -> [f32; N_PROBES],
-) -> Vec<TrajectoryRow> {
-    let mut rows = Vec::with_capacity(cfg.steps);
-    for t in 0..cfg.steps {
-        let behavior = cfg.behavior_at(t);
-        let pose = world.pose();
-        let frame = world.sense();
-        let held = cfg.is_pause(t);
-        let (turn, out) = if held {
-            controller.hold(&frame, behavior);
-            world.hold();
-            (0.0, Default::default())
-        } else {
-            let turn = controller.act(&frame, behavior);
-            let out = world.step(turn);
-            controller.observe(&out);
-            (turn.clamp(-world.config().max_turn_deg, world.config().max_turn_deg), out)
-        };
-        rows.push(TrajectoryRow {
-            step: t,
-            x: pose.position.x,
-            y: pose.position.y,
-            heading_deg: pose.heading_rad.to_degrees(),
-            behavior,
-            turn_deg: turn,
-            held,
-            captured: out.captured,
-            collided: out.collided,
-            probes: probe(controller),
-        });
+impl From<&StepRow> for TrajectoryRow {
+    fn from(r: &StepRow) -> Self {
+        TrajectoryRow {
+            step: r.step,
+            x: r.pose.position.x,
+            y: r.pose.position.y,
+            heading_deg: r.pose.heading_rad.to_degrees(),
+            behavior: r.behavior,
+            turn_deg: r.turn_deg,
+            held: r.held,
+            captured: r.captured,
+            collided: r.collided,
+            probes: r.probes.unwrap_or_default(),
+        }
     }
-    rows
 }
 
-/// Runs RECNA through the protocol and summarises.
-pub fn evaluate(world: &mut World, recna: &mut Recna, cfg: &ProtocolConfig, seed: u64) -> Run {
-    let trajectory = run_protocol(world, recna, cfg, Recna::probe_values);
-    let summary = summarise(&trajectory, cfg, &world.arena().name, seed, recna.probes());
+/// Runs `steps` steps of an episode (whatever its driver and schedule) and
+/// returns its trajectory.
+pub fn run_protocol(episode: &mut Episode, steps: usize) -> Vec<TrajectoryRow> {
+    (0..steps).map(|_| TrajectoryRow::from(&episode.step())).collect()
+}
+
+/// Runs RECNA through the protocol from the world's current pose and
+/// x(0) = 0, and summarises.
+pub fn evaluate(world: World, recna: Recna, cfg: &ProtocolConfig, seed: u64) -> Run {
+    let arena = world.arena().name.clone();
+    let probes = recna.probes();
+    let mut episode = Episode::new(world, Driver::Recna(Box::new(recna)), cfg.schedule());
+    let trajectory = run_protocol(&mut episode, cfg.steps);
+    let summary = summarise(&trajectory, cfg, &arena, seed, probes);
     Run { summary, trajectory }
 }
 
@@ -178,7 +156,7 @@ pub fn summarise(
     let e = cfg.switch_every.max(1);
     for (k, chunk) in rows.chunks(e).enumerate() {
         phases.push(PhaseSummary {
-            behavior: cfg.behavior_at(k * e),
+            behavior: chunk[0].behavior,
             first_step: k * e,
             steps: chunk.len(),
             captures: chunk.iter().filter(|r| r.captured).count() as u64,
@@ -193,10 +171,9 @@ pub fn summarise(
                 Behavior::Ts => p.captures >= 1,
             }
     });
-    let mut h = Fnv1a::default();
+    let mut h = TrajectoryHash::default();
     for r in rows {
-        h.write_f64(r.x);
-        h.write_f64(r.y);
+        h.push(r.x, r.y);
     }
     RunSummary {
         arena: arena.into(),

@@ -24,7 +24,6 @@
 
 use crate::dataset::{Dataset, Sample};
 use crate::reservoir::{Reservoir, N_INPUTS};
-use crate::robot::N_SENSORS;
 use serde::{Deserialize, Serialize};
 
 /// Rows of states multiplied at a time.

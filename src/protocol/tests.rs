@@ -4,26 +4,38 @@ use crate::model::Model;
 use crate::reservoir::{Reservoir, ReservoirParams};
 use crate::robot::SensorFrame;
 use crate::training::{FitReport, Readout, TrainParams};
-use std::sync::Arc;
+use crate::controller::Controller;
+use std::sync::{Arc, Mutex};
 
-/// Records what the protocol asked of it.
+/// What the protocol asked of a controller.
 #[derive(Default)]
-struct Spy {
+struct SpyLog {
     acts: Vec<Behavior>,
     holds: Vec<(usize, Behavior)>,
     t: usize,
 }
 
+/// Records what the protocol asked of it into a shared log.
+struct Spy(Arc<Mutex<SpyLog>>);
+
 impl Controller for Spy {
     fn act(&mut self, _: &SensorFrame, b: Behavior) -> f64 {
-        self.acts.push(b);
-        self.t += 1;
+        let mut log = self.0.lock().unwrap();
+        log.acts.push(b);
+        log.t += 1;
         0.5
     }
     fn hold(&mut self, _: &SensorFrame, b: Behavior) {
-        self.holds.push((self.t, b));
-        self.t += 1;
+        let mut log = self.0.lock().unwrap();
+        let t = log.t;
+        log.holds.push((t, b));
+        log.t += 1;
     }
+}
+
+fn episode(driver: impl Controller + Send + 'static, cfg: &ProtocolConfig) -> Episode {
+    let world = World::new(e1(), Default::default(), 1).unwrap();
+    Episode::new(world, Driver::Custom(Box::new(driver)), cfg.schedule())
 }
 
 fn e1() -> Arc<Arena> {
@@ -34,9 +46,9 @@ fn e1() -> Arc<Arena> {
 #[test]
 fn behaviour_switches_every_phase_with_a_held_pause() {
     let cfg = ProtocolConfig::default();
-    let mut world = World::new(e1(), Default::default(), 1).unwrap();
-    let mut spy = Spy::default();
-    let rows = run_protocol(&mut world, &mut spy, &cfg, |_| [0.0; N_PROBES]);
+    let log = Arc::new(Mutex::new(SpyLog::default()));
+    let rows = run_protocol(&mut episode(Spy(log.clone()), &cfg), cfg.steps);
+    let spy = log.lock().unwrap();
     assert_eq!(rows.len(), 20_000);
     assert_eq!(spy.holds.len(), 3 * 15, "three switches, 15 held steps each");
     for (k, start) in [5000usize, 10000, 15000].iter().enumerate() {
@@ -66,8 +78,7 @@ fn a_robot_spinning_on_the_spot_is_stuck() {
         }
     }
     let cfg = ProtocolConfig { steps: 5000, ..Default::default() };
-    let mut world = World::new(e1(), Default::default(), 1).unwrap();
-    let rows = run_protocol(&mut world, &mut Spin, &cfg, |_| [0.0; N_PROBES]);
+    let rows = run_protocol(&mut episode(Spin, &cfg), cfg.steps);
     let s = summarise(&rows, &cfg, "E1", 1, [0; N_PROBES]);
     assert!(s.phases[0].stuck);
     assert!(!s.correct);
@@ -84,9 +95,8 @@ fn model_round_trips_and_evaluation_is_deterministic() {
     assert_eq!(back.reservoir.checksum(), model.reservoir.checksum());
     let cfg = ProtocolConfig { steps: 6000, ..Default::default() };
     let run = |m: &Model| {
-        let mut world = World::new(e1(), Default::default(), 4).unwrap();
-        let mut recna = Recna::new(m.reservoir.clone(), &m.readout);
-        evaluate(&mut world, &mut recna, &cfg, 4).summary
+        let world = World::new(e1(), Default::default(), 4).unwrap();
+        evaluate(world, Recna::new(m.reservoir.clone(), &m.readout), &cfg, 4).summary
     };
     assert_eq!(run(&model).trajectory_hash, run(&back).trajectory_hash);
 }
@@ -109,12 +119,12 @@ fn two_threaded_update_gives_the_same_run() {
     let weights: Vec<f64> = (0..=n).map(|i| ((i * 37 % 11) as f64 - 5.0) / 50.0).collect();
     let cfg = ProtocolConfig { steps: 5100, ..Default::default() };
     let run = |two: bool| {
-        let mut world = World::new(e1(), Default::default(), 3).unwrap();
+        let world = World::new(e1(), Default::default(), 3).unwrap();
         let mut recna = Recna::new(reservoir.clone(), &Readout { weights: weights.clone() });
         if two {
             recna.use_two_threads();
         }
-        evaluate(&mut world, &mut recna, &cfg, 3)
+        evaluate(world, recna, &cfg, 3)
     };
     let (one, two) = (run(false), run(true));
     assert_eq!(one.summary.trajectory_hash, two.summary.trajectory_hash);

@@ -1,6 +1,7 @@
 use super::*;
 use crate::reservoir::ReservoirParams;
 use crate::rng::Rng;
+use crate::robot::N_SENSORS;
 
 /// A small synthetic dataset whose turn is a known function of the inputs.
 fn synthetic(n: usize, seed: u64) -> Dataset {

@@ -144,7 +144,7 @@ fn e1_at_start() {
 #[test]
 fn e1_after_3000_ts_steps_with_trail_and_rays() {
     let mut a = app("e1");
-    a.behavior = Behavior::Ts;
+    a.reset_with(Behavior::Ts);
     for _ in 0..3000 {
         a.step();
     }

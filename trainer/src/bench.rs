@@ -67,12 +67,12 @@ pub fn run(quick: bool) -> Result<()> {
     let (readout, _) = train(&res, &data, &TrainParams::default())?;
     for two_threads in [true, false] {
         let (t, _) = best_of(reps, || {
-            let mut world = World::new(arena.clone(), Default::default(), 1).expect("arena checked");
+            let world = World::new(arena.clone(), Default::default(), 1).expect("arena checked");
             let mut recna = Recna::new(res.clone(), &readout);
             if two_threads {
                 recna.use_two_threads();
             }
-            evaluate(&mut world, &mut recna, &ProtocolConfig::default(), 1)
+            evaluate(world, recna, &ProtocolConfig::default(), 1)
         });
         let how = if two_threads { "update on both cores, as `recna eval`; target <= 0.5 s" } else { "one core" };
         println!("| eval n_r = 600, 20,000 closed-loop steps | {t:.3} | {how} |");

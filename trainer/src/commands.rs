@@ -153,12 +153,12 @@ pub fn eval(model: &Path, arena: &Path, seed: u64, steps: usize, out: &Path) -> 
     anyhow::ensure!(steps > 0, "--steps must be at least 1");
     let model = Model::load(model)?;
     let arena = load_arena(arena)?;
-    let mut world = World::new(arena, Default::default(), seed)?;
+    let world = World::new(arena, Default::default(), seed)?;
     let mut recna = Recna::new(model.reservoir.clone(), &model.readout);
     // One run alone: the update may have both cores (the same bits).
     recna.use_two_threads();
     let cfg = ProtocolConfig { steps, ..Default::default() };
-    let run = evaluate(&mut world, &mut recna, &cfg, seed);
+    let run = evaluate(world, recna, &cfg, seed);
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let summary = out.join("summary.json");
     write_atomic(&summary, serde_json::to_string_pretty(&run.summary)?.as_bytes())

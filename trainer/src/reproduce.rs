@@ -224,9 +224,9 @@ pub fn run(out: &Path, a: &ReproduceArgs) -> Result<()> {
             }
             let mut records = Vec::new();
             for arena in arenas {
-                let mut world = World::new(arena.clone(), Default::default(), job.seed)?;
-                let mut recna = Recna::new(model.reservoir.clone(), &model.readout);
-                let run = evaluate(&mut world, &mut recna, &protocol, job.seed);
+                let world = World::new(arena.clone(), Default::default(), job.seed)?;
+                let recna = Recna::new(model.reservoir.clone(), &model.readout);
+                let run = evaluate(world, recna, &protocol, job.seed);
                 let keep = (job.seed == 1).then_some(run.trajectory);
                 records.push((
                     RunRecord {

@@ -1,87 +1,100 @@
-//! The viewer's driver: it owns the core's simulator, a RECNA controller and
-//! the two teachers, steps them, and keeps what the screen shows (trail,
-//! switch marks, a sliding window of reservoir states and outputs). It has
-//! no simulation of its own and no GPU code.
+//! The viewer's driver: it holds one core [`Episode`] (RECNA and the
+//! conditioned teacher pair, one driving and the other labelling the same
+//! frames, under an on-demand or the paper's schedule) and keeps only what
+//! the screen shows: the trail, switch marks, a sliding window of reservoir
+//! states and turns, the speed. It has no simulation loop of its own and no
+//! GPU code.
 
 use recna::collect::{condition, CollectConfig};
-use recna::controller::{Behavior, Controller};
+use recna::controller::{Behavior, TeacherPair};
+use recna::episode::{Driver, Episode, Schedule, StepRow};
 use recna::geometry::Vec2;
 use recna::model::Model;
+use recna::protocol::ProtocolConfig;
 use recna::recna::{Recna, N_PROBES};
 use recna::robot::{Hit, SensorFrame, N_SENSORS};
 use recna::teacher::{Drive, Teacher};
 use recna::world::World;
-use recna::{Arena, Fnv1a};
+use recna::Arena;
 use std::collections::VecDeque;
 use std::sync::Arc;
 
-/// The paper's pause at a behaviour switch, steps.
-pub const SWITCH_PAUSE_STEPS: usize = 15;
-/// The paper's protocol: switch every so many steps.
-pub const PROTOCOL_PHASE_STEPS: u64 = 5_000;
 /// Steps kept in the plots' sliding window.
 pub const PLOT_WINDOW: usize = 2_000;
 /// Most trail points kept.
 const TRAIL_LIMIT: usize = 60_000;
 
-/// Who turns the robot.
+/// Who turns the robot (the other one labels: it is asked what it would do).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Driver {
+pub enum DriverKind {
+    /// RECNA drives; the selected teacher's turn is plotted beside it.
     Recna,
+    /// The selected teacher drives; RECNA runs on the same frames.
     Teacher,
 }
 
 /// One step of the plots' history.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlotSample {
+    /// The probed units' states after the step.
     pub probes: [f32; N_PROBES],
     /// RECNA's turn, degrees.
     pub recna_turn: f64,
     /// The selected teacher's turn on the same frame, degrees.
     pub teacher_turn: f64,
+    /// The selected behaviour.
     pub behavior: Behavior,
+    /// The robot was held (the pause after a switch).
     pub held: bool,
 }
 
 /// A trail point: where the robot was and which behaviour was selected.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TrailPoint {
+    /// The robot's position after the step.
     pub position: Vec2,
+    /// The behaviour selected during the step.
     pub behavior: Behavior,
 }
 
 /// Everything the viewer drives.
 pub struct App {
+    /// The arena the robot runs in.
     pub arena: Arc<Arena>,
     model: Model,
     seed: u64,
-    world: World,
-    recna: Recna,
-    ee_teacher: Teacher,
-    ts_teacher: Teacher,
-    pub behavior: Behavior,
-    pub driver: Driver,
+    episode: Episode,
+    /// No steps while paused.
     pub paused: bool,
+    /// Steps per drawn frame.
     pub steps_per_frame: usize,
-    pub protocol: bool,
+    /// Draw the sensor rays.
     pub show_rays: bool,
+    /// Draw the trail.
     pub show_trail: bool,
-    pause_left: usize,
     frame: SensorFrame,
+    /// Where the robot has been.
     pub trail: Vec<TrailPoint>,
+    /// Where each behaviour switch happened.
     pub switch_marks: Vec<Vec2>,
+    /// The plots' sliding window; the step at which sample `k` was taken is
+    /// `steps() - history.len() + k`.
     pub history: VecDeque<PlotSample>,
-    /// Steps since the start; the step at which each plotted sample was taken
-    /// is `steps - history.len() + k`.
-    pub steps: u64,
-    /// FNV-1a over the bits of (x, y) before every step: the same figure
-    /// `recna eval` reports as `trajectory_hash` for the same run.
-    trajectory_hash: Fnv1a,
 }
 
 fn conditioned(arena: &Arc<Arena>, drive: Drive, seed: u64) -> anyhow::Result<Teacher> {
     let cfg = CollectConfig { seed, ..Default::default() };
     Ok(condition(arena, drive, &cfg)?.0)
+}
+
+/// The schedule of a fresh run from `first`: the paper's protocol, or
+/// switches on demand.
+fn schedule(protocol: bool, first: Behavior) -> Schedule {
+    if protocol {
+        ProtocolConfig { first, ..Default::default() }.schedule()
+    } else {
+        Schedule::on_demand(first)
+    }
 }
 
 impl App {
@@ -90,44 +103,42 @@ impl App {
     pub fn new(model: Model, arena: Arc<Arena>, teacher_arena: &Arc<Arena>, seed: u64) -> anyhow::Result<App> {
         let world = World::new(arena.clone(), Default::default(), seed)?;
         let recna = Recna::new(model.reservoir.clone(), &model.readout);
-        let ee_teacher = conditioned(teacher_arena, Drive::Explore, seed)?;
-        let ts_teacher = conditioned(teacher_arena, Drive::SeekTargets, seed)?;
+        let teachers = TeacherPair {
+            ee: conditioned(teacher_arena, Drive::Explore, seed)?,
+            ts: conditioned(teacher_arena, Drive::SeekTargets, seed)?,
+        };
         let frame = world.sense_exact();
+        let episode = Episode::new(world, Driver::Recna(Box::new(recna)), schedule(false, Behavior::Ee))
+            .with_labeller(Driver::Teachers(Box::new(teachers)));
         Ok(App {
             arena,
             model,
             seed,
-            world,
-            recna,
-            ee_teacher,
-            ts_teacher,
-            behavior: Behavior::Ee,
-            driver: Driver::Recna,
+            episode,
             paused: false,
             steps_per_frame: 10,
-            protocol: false,
             show_rays: true,
             show_trail: true,
-            pause_left: 0,
             frame,
             trail: Vec::new(),
             switch_marks: Vec::new(),
             history: VecDeque::with_capacity(PLOT_WINDOW),
-            steps: 0,
-            trajectory_hash: Fnv1a::default(),
         })
     }
 
+    /// The model RECNA runs.
     pub fn model(&self) -> &Model {
         &self.model
     }
 
+    /// The simulator.
     pub fn world(&self) -> &World {
-        &self.world
+        self.episode.world()
     }
 
+    /// The reservoir controller (driving or labelling).
     pub fn recna(&self) -> &Recna {
-        &self.recna
+        self.episode.recna().expect("the viewer's episode always holds RECNA")
     }
 
     /// The last sensor frame (what the rays show).
@@ -135,89 +146,113 @@ impl App {
         &self.frame
     }
 
-    /// Whether the robot is in the pause after a switch.
-    pub fn holding(&self) -> bool {
-        self.pause_left > 0
+    /// Steps since the start.
+    pub fn steps(&self) -> u64 {
+        self.episode.steps() as u64
     }
 
-    /// Back to the start pose, x(0) = 0, empty trail; keeps the settings.
+    /// The behaviour selected now.
+    pub fn behavior(&self) -> Behavior {
+        self.episode.schedule().behavior()
+    }
+
+    /// Whether the robot is in the pause after a switch.
+    pub fn holding(&self) -> bool {
+        self.episode.schedule().holding()
+    }
+
+    /// Who drives.
+    pub fn driver(&self) -> DriverKind {
+        match self.episode.driver() {
+            Driver::Recna(_) => DriverKind::Recna,
+            _ => DriverKind::Teacher,
+        }
+    }
+
+    /// Lets RECNA or the teachers drive from the next step (the other labels).
+    pub fn set_driver(&mut self, kind: DriverKind) {
+        if kind != self.driver() {
+            self.episode.swap_driver_and_labeller();
+        }
+    }
+
+    /// Whether the paper's protocol switches the behaviour every 5,000 steps.
+    pub fn protocol(&self) -> bool {
+        self.episode.schedule().switch_every().is_some()
+    }
+
+    /// Turns the paper's periodic switching on or off (from the current
+    /// step; [`App::reset`] starts a protocol run from step 0).
+    pub fn set_protocol(&mut self, on: bool) {
+        let every = on.then(|| ProtocolConfig::default().switch_every);
+        self.episode.schedule_mut().set_switch_every(every);
+    }
+
+    /// Back to the start pose, x(0) = 0, empty trail, EE selected; keeps the
+    /// settings (driver, protocol, speed).
     pub fn reset(&mut self) {
-        self.world = World::new(self.arena.clone(), Default::default(), self.seed).expect("arena was checked at start");
-        self.recna.reset();
-        self.ee_teacher.reset_state();
-        self.ts_teacher.reset_state();
-        self.frame = self.world.sense_exact();
+        self.reset_with(Behavior::Ee);
+    }
+
+    /// As [`App::reset`], starting with `behavior` selected (no pause).
+    pub fn reset_with(&mut self, behavior: Behavior) {
+        let world = World::new(self.arena.clone(), Default::default(), self.seed).expect("arena was checked at start");
+        self.frame = world.sense_exact();
+        self.episode.restart(world, schedule(self.protocol(), behavior));
         self.trail.clear();
         self.switch_marks.clear();
         self.history.clear();
-        self.pause_left = 0;
-        self.steps = 0;
-        self.trajectory_hash = Fnv1a::default();
-        self.behavior = Behavior::Ee;
     }
 
-    /// The trajectory hash so far (16 hex digits).
+    /// The trajectory hash so far (16 hex digits): the figure `recna eval`
+    /// reports for the same run.
     pub fn trajectory_hash(&self) -> String {
-        self.trajectory_hash.hex()
+        self.episode.trajectory_hash()
     }
 
     /// Switches EE/TS, with the paper's 15-step pause.
     pub fn switch_behavior(&mut self) {
-        self.set_behavior(self.behavior.other());
+        self.set_behavior(self.behavior().other());
     }
 
+    /// Selects `b` (a change starts the pause and leaves a switch mark).
     pub fn set_behavior(&mut self, b: Behavior) {
-        if b != self.behavior {
-            self.behavior = b;
-            self.pause_left = SWITCH_PAUSE_STEPS;
-            self.switch_marks.push(self.world.pose().position);
+        if self.episode.schedule_mut().request(b) {
+            self.switch_marks.push(self.world().pose().position);
         }
     }
 
     /// One simulation step.
     pub fn step(&mut self) {
-        if self.protocol && self.steps > 0 && self.steps.is_multiple_of(PROTOCOL_PHASE_STEPS) {
-            self.switch_behavior();
+        let before = self.behavior();
+        let row = self.episode.step();
+        if row.behavior != before {
+            self.switch_marks.push(row.pose.position);
         }
-        let pose = self.world.pose();
-        self.trajectory_hash.write_f64(pose.position.x);
-        self.trajectory_hash.write_f64(pose.position.y);
-        let frame = self.world.sense();
-        let behavior = self.behavior;
-        let held = self.pause_left > 0;
-        let (recna_turn, teacher_turn) = if held {
-            self.recna.hold(&frame, behavior);
-            self.world.hold();
-            self.pause_left -= 1;
-            (0.0, 0.0)
-        } else {
-            let r = self.recna.act(&frame, behavior);
-            let t = match behavior {
-                Behavior::Ee => self.ee_teacher.act(&frame),
-                Behavior::Ts => self.ts_teacher.act(&frame),
-            };
-            let turn = if self.driver == Driver::Recna { r } else { t };
-            let out = self.world.step(turn);
-            self.ee_teacher.observe(&out);
-            self.ts_teacher.observe(&out);
-            (r, t)
-        };
-        self.frame = frame;
-        self.steps += 1;
+        self.record(&row);
+    }
+
+    /// Keeps what the screen shows of one step.
+    fn record(&mut self, row: &StepRow) {
+        self.frame = row.frame;
         if self.trail.len() == TRAIL_LIMIT {
             self.trail.drain(..TRAIL_LIMIT / 2);
         }
-        self.trail.push(TrailPoint { position: self.world.pose().position, behavior });
+        self.trail.push(TrailPoint { position: self.world().pose().position, behavior: row.behavior });
         if self.history.len() == PLOT_WINDOW {
             self.history.pop_front();
         }
-        let clamp = |v: f64| v.clamp(-15.0, 15.0);
+        let label = row.label_deg.unwrap_or(0.0);
+        let (recna_turn, teacher_turn) = match self.driver() {
+            DriverKind::Recna => (row.turn_deg, label),
+            DriverKind::Teacher => (label, row.turn_deg),
+        };
         self.history.push_back(PlotSample {
-            probes: self.recna.probe_values(),
-            recna_turn: clamp(recna_turn),
-            teacher_turn: clamp(teacher_turn),
-            behavior,
-            held,
+            probes: row.probes.unwrap_or_default(),
+            recna_turn,
+            teacher_turn,
+            behavior: row.behavior,
+            held: row.held,
         });
     }
 
@@ -233,10 +268,10 @@ impl App {
     /// Each ray from the current pose to what it hits (noiseless geometry;
     /// the noise shows in the plots), with the hit.
     pub fn rays(&self) -> [(Vec2, Vec2, Hit); N_SENSORS] {
-        let cfg = self.world.config();
-        let exact = self.world.sense_exact();
+        let cfg = self.world().config();
+        let exact = self.world().sense_exact();
         std::array::from_fn(|i| {
-            let (o, d) = self.world.sensor_ray(i);
+            let (o, d) = self.world().sensor_ray(i);
             let len = cfg.radius_du + exact.distance[i] * cfg.sensor_range_du;
             (o, o.plus(d.scale(len)), exact.hit[i])
         })

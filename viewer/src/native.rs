@@ -6,7 +6,8 @@ use clap::{Parser, Subcommand};
 use recna::controller::Behavior;
 use recna::model::Model;
 use recna::Arena;
-use recna_viewer::app::{App, Driver, PROTOCOL_PHASE_STEPS};
+use recna::protocol::ProtocolConfig;
+use recna_viewer::app::{App, DriverKind};
 use recna_viewer::offscreen::{write_png, Offscreen};
 use recna_viewer::render::Renderer;
 use recna_viewer::scene::build;
@@ -97,9 +98,9 @@ fn open(run: &RunArgs) -> Result<App> {
 
 /// Runs `app` as `shot` asks (steps, switch, behaviour).
 fn prepare_shot(app: &mut App, steps: u64, behavior: Behavior, switch_at: Option<u64>, teacher: bool) {
-    app.behavior = behavior;
+    app.reset_with(behavior);
     if teacher {
-        app.driver = Driver::Teacher;
+        app.set_driver(DriverKind::Teacher);
     }
     for t in 0..steps {
         if Some(t) == switch_at {
@@ -251,12 +252,16 @@ mod window {
                     "-" => app.steps_per_frame = (app.steps_per_frame / 2).max(1),
                     "r" => app.reset(),
                     "p" => {
-                        app.protocol = !app.protocol;
-                        if app.protocol {
+                        let on = !app.protocol();
+                        app.set_protocol(on);
+                        if on {
                             app.reset();
                         }
                     }
-                    "d" => app.driver = if app.driver == Driver::Recna { Driver::Teacher } else { Driver::Recna },
+                    "d" => app.set_driver(match app.driver() {
+                        DriverKind::Recna => DriverKind::Teacher,
+                        DriverKind::Teacher => DriverKind::Recna,
+                    }),
                     "y" => app.show_rays = !app.show_rays,
                     "l" => app.show_trail = !app.show_trail,
                     _ => {}
@@ -337,7 +342,7 @@ mod window {
     pub fn run(args: &RunArgs) -> Result<()> {
         let app = open(args)?;
         println!("{KEYS}");
-        println!("(the paper's protocol switches every {PROTOCOL_PHASE_STEPS} steps)");
+        println!("(the paper's protocol switches every {} steps)", ProtocolConfig::default().switch_every);
         let event_loop =
             EventLoop::new().context("no display to open a window on (use `recna-viewer shot` headless)")?;
         let mut viewer = Viewer { app, gpu: None, error: None };

@@ -4,7 +4,7 @@
 //! primitives (plots, panels) are in pixels. Building a scene needs no GPU,
 //! so it is tested directly.
 
-use crate::app::{App, Driver, PlotSample};
+use crate::app::{App, DriverKind, PlotSample};
 use recna::arena::TargetShape;
 use recna::controller::Behavior;
 use recna::robot::Hit;
@@ -264,7 +264,7 @@ fn plot_layer(app: &App, area: PixelRect, scene: &mut Scene) {
     let rect = PixelRect { x: area.x, y: area.y + 6.0 * (ph + gap), w: area.w, h: ph };
     let recna: Vec<f64> = history.iter().map(|s| s.recna_turn).collect();
     let mut series = vec![(recna, ROBOT)];
-    let title = if app.driver == Driver::Teacher {
+    let title = if app.driver() == DriverKind::Teacher {
         series.push((history.iter().map(|s| s.teacher_turn).collect(), EE_TRAIL));
         "turn: RECNA (red), teacher driving (black)"
     } else {
@@ -280,8 +280,8 @@ fn header_labels(app: &App, scene: &mut Scene) {
     let w = app.world();
     let line1 = format!(
         "step {}   behaviour {}{}   captures {}   collisions {}",
-        app.steps,
-        app.behavior.label(),
+        app.steps(),
+        app.behavior().label(),
         if app.holding() { " (switch pause)" } else { "" },
         w.captures(),
         w.collisions(),
@@ -290,12 +290,12 @@ fn header_labels(app: &App, scene: &mut Scene) {
         "{} steps/frame{}   driver {}   RECNA {} units{}",
         app.steps_per_frame,
         if app.paused { " (paused)" } else { "" },
-        match app.driver {
-            Driver::Recna => "RECNA",
-            Driver::Teacher => "teacher",
+        match app.driver() {
+            DriverKind::Recna => "RECNA",
+            DriverKind::Teacher => "teacher",
         },
         app.recna().reservoir().size(),
-        if app.protocol { "   paper's protocol" } else { "" }
+        if app.protocol() { "   paper's protocol" } else { "" }
     );
     scene.labels.push(Label { text: line1, x: 8.0, y: 3.0, size: 14.0, colour: TEXT });
     scene.labels.push(Label { text: line2, x: 8.0, y: 21.0, size: 12.0, colour: TEXT });

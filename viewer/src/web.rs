@@ -2,7 +2,7 @@
 //! owns the DOM and the controls; this owns the simulation, the GPU surface
 //! on the canvas and the renderer.
 
-use crate::app::{App, Driver};
+use crate::app::{App, DriverKind};
 use crate::render::Renderer;
 use crate::scene::build;
 use recna::controller::Behavior;
@@ -127,13 +127,16 @@ impl WebHandle {
         self.app.reset();
     }
 
+    /// Turns the paper's protocol (a switch every 5,000 steps) on or off
+    /// and restarts the run.
     pub fn set_protocol(&mut self, on: bool) {
-        self.app.protocol = on;
+        self.app.set_protocol(on);
         self.app.reset();
     }
 
+    /// Lets the teachers drive (RECNA runs beside them) or RECNA.
     pub fn set_teacher_drives(&mut self, on: bool) {
-        self.app.driver = if on { Driver::Teacher } else { Driver::Recna };
+        self.app.set_driver(if on { DriverKind::Teacher } else { DriverKind::Recna });
     }
 
     pub fn set_rays(&mut self, on: bool) {
@@ -162,30 +165,49 @@ impl WebHandle {
         app.show_rays = self.app.show_rays;
         app.show_trail = self.app.show_trail;
         app.paused = self.app.paused;
-        app.protocol = self.app.protocol;
-        app.driver = self.app.driver;
+        app.set_protocol(self.app.protocol());
+        app.set_driver(self.app.driver());
         self.app = app;
         Ok(())
     }
 
-    /// The counters as JSON: step, behavior, captures, collisions, paused,
-    /// units, arena, backend, trajectory_hash, holding, driver.
+    /// The counters as JSON (see [`Stats`]).
     pub fn stats(&self) -> String {
         let w = self.app.world();
-        format!(
-            r#"{{"step":{},"behavior":"{}","captures":{},"collisions":{},"paused":{},"units":{},"arena":"{}","backend":"{}","trajectory_hash":"{}","holding":{},"driver":"{}","steps_per_frame":{}}}"#,
-            self.app.steps,
-            if self.app.behavior == Behavior::Ee { "EE" } else { "TS" },
-            w.captures(),
-            w.collisions(),
-            self.app.paused,
-            self.app.recna().reservoir().size(),
-            self.app.arena.name.replace('"', "'"),
-            self.backend,
-            self.app.trajectory_hash(),
-            self.app.holding(),
-            if self.app.driver == Driver::Recna { "recna" } else { "teacher" },
-            self.app.steps_per_frame
-        )
+        let stats = Stats {
+            step: self.app.steps(),
+            behavior: self.app.behavior().label(),
+            captures: w.captures(),
+            collisions: w.collisions(),
+            paused: self.app.paused,
+            units: self.app.recna().reservoir().size(),
+            arena: &self.app.arena.name,
+            backend: &self.backend,
+            trajectory_hash: self.app.trajectory_hash(),
+            holding: self.app.holding(),
+            driver: match self.app.driver() {
+                DriverKind::Recna => "recna",
+                DriverKind::Teacher => "teacher",
+            },
+            steps_per_frame: self.app.steps_per_frame,
+        };
+        serde_json::to_string(&stats).unwrap_or_default()
     }
+}
+
+/// What the page reads of a run (`WebHandle::stats`).
+#[derive(serde::Serialize)]
+struct Stats<'a> {
+    step: u64,
+    behavior: &'static str,
+    captures: u64,
+    collisions: u64,
+    paused: bool,
+    units: usize,
+    arena: &'a str,
+    backend: &'a str,
+    trajectory_hash: String,
+    holding: bool,
+    driver: &'static str,
+    steps_per_frame: usize,
 }

@@ -85,16 +85,17 @@ fn arena_maps_into_its_viewport_with_aspect_kept() {
 fn protocol_run_matches_recna_eval() {
     use recna::protocol::{evaluate, ProtocolConfig};
     let mut a = app();
-    a.protocol = true;
+    a.set_protocol(true);
+    a.reset();
     let steps = 10_200;
     for _ in 0..steps {
         a.step();
     }
     let model = Model::load(&root().join("assets/models/recna-100.json")).unwrap();
     let e1 = Arc::new(recna::Arena::load(&root().join("assets/arenas/e1.json")).unwrap());
-    let mut world = recna::World::new(e1, Default::default(), 1).unwrap();
-    let mut recna = recna::recna::Recna::new(model.reservoir.clone(), &model.readout);
-    let run = evaluate(&mut world, &mut recna, &ProtocolConfig { steps, ..Default::default() }, 1);
+    let world = recna::World::new(e1, Default::default(), 1).unwrap();
+    let recna = recna::recna::Recna::new(model.reservoir.clone(), &model.readout);
+    let run = evaluate(world, recna, &ProtocolConfig { steps, ..Default::default() }, 1);
     assert_eq!(a.trajectory_hash(), run.summary.trajectory_hash);
     assert_eq!(a.world().captures(), run.summary.captures);
 }
