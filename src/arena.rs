@@ -7,6 +7,11 @@
 use crate::geometry::{point_in_polygon, polygon_area2, Disc, Segment, Vec2};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
+use std::sync::Arc;
+
+mod grid;
+pub use grid::RayHits;
+use grid::{nearest_segment_brute, Grid};
 
 /// An axis-aligned rectangle given by two corners.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -158,6 +163,10 @@ pub struct Arena {
     pub bounds_max: Vec2,
     /// The file this arena came from, for messages.
     pub source_name: String,
+    /// The spatial index over `segments` and `targets`, built on load; after
+    /// changing those fields call [`Arena::reindex`]. Shared, so cloning an
+    /// arena does not copy it.
+    grid: Arc<Grid>,
 }
 
 fn rect_edges(min: Vec2, max: Vec2) -> [Segment; 4] {
@@ -319,7 +328,9 @@ impl Arena {
             }
         }
         grow(start.position);
+        let grid = Arc::new(Grid::build(&segments, &targets, lo, hi));
         Ok(Arena {
+            grid,
             name: spec.name.clone(),
             description: spec.description.clone(),
             start,
@@ -349,9 +360,49 @@ impl Arena {
         Ok(())
     }
 
-    /// Smallest distance from `p` to any obstacle edge.
+    /// Rebuilds the spatial index after `segments`, `targets` or the bounds
+    /// were changed by hand.
+    pub fn reindex(&mut self) {
+        self.grid = Arc::new(Grid::build(&self.segments, &self.targets, self.bounds_min, self.bounds_max));
+    }
+
+    /// Smallest distance from `p` to any obstacle edge (infinite when there
+    /// are none); bit-identical to [`Arena::obstacle_distance_brute`].
     pub fn obstacle_distance(&self, p: Vec2) -> f64 {
+        self.grid.nearest_segment(&self.segments, p).map_or(f64::INFINITY, |(d, _)| d)
+    }
+
+    /// [`Arena::obstacle_distance`] by looking at every edge: the reference
+    /// the index is tested against.
+    pub fn obstacle_distance_brute(&self, p: Vec2) -> f64 {
         self.segments.iter().map(|s| s.distance_to(p)).fold(f64::INFINITY, f64::min)
+    }
+
+    /// The point of the obstacle edges nearest to `p` (of the first such edge
+    /// on a tie), or `p` itself when there is none; bit-identical to
+    /// [`Arena::closest_obstacle_point_brute`].
+    pub fn closest_obstacle_point(&self, p: Vec2) -> Vec2 {
+        match self.grid.nearest_segment(&self.segments, p) {
+            Some((_, k)) => self.segments[k].closest_point(p),
+            None => p,
+        }
+    }
+
+    /// [`Arena::closest_obstacle_point`] by looking at every edge.
+    pub fn closest_obstacle_point_brute(&self, p: Vec2) -> Vec2 {
+        match nearest_segment_brute(&self.segments, p) {
+            Some((_, k)) => self.segments[k].closest_point(p),
+            None => p,
+        }
+    }
+
+    /// The nearest obstacle-edge and present-target hits along the ray
+    /// `origin + t * dir` (`dir` a unit vector), looking only at the grid
+    /// cells the ray crosses. Exact whenever the nearer of the two is at most
+    /// `limit_t` (a NaN `limit_t` means no limit); beyond it both stay above
+    /// `limit_t`. See [`RayHits`].
+    pub fn ray_hits(&self, targets_present: &[bool], origin: Vec2, dir: Vec2, limit_t: f64) -> RayHits {
+        self.grid.cast(&self.segments, &self.targets, targets_present, origin, dir, limit_t)
     }
 
     /// Whether `p` lies inside a closed obstacle.
@@ -386,6 +437,7 @@ impl Arena {
         a.start = Pose { position: m(self.start.position), heading_rad: std::f64::consts::PI - self.start.heading_rad };
         a.bounds_min = Vec2::new(2.0 * axis_x - self.bounds_max.x, self.bounds_min.y);
         a.bounds_max = Vec2::new(2.0 * axis_x - self.bounds_min.x, self.bounds_max.y);
+        a.reindex();
         a
     }
 }

@@ -81,7 +81,44 @@ impl SensorFrame {
 
 /// Casts one ray from the robot centre and returns the noiseless reading and
 /// what it hit. `targets_present[k]` says whether target `k` is in the arena.
+/// Looks only at the arena's grid cells along the ray, out to the sensor
+/// range; bit-identical to [`cast_brute`].
 pub fn cast(arena: &Arena, targets_present: &[bool], origin: Vec2, dir: Vec2, cfg: &RobotConfig) -> (f64, Hit) {
+    let (range, radius) = (cfg.sensor_range_du, cfg.radius_du);
+    // Any hit beyond `limit` reads as nothing, so the walk may stop there: the
+    // relative margin keeps `t - radius >= range` true after rounding.
+    let limit = if range.is_finite() && range > 0.0 && radius.is_finite() && radius >= 0.0 {
+        (range + radius) * (1.0 + 1e-9)
+    } else {
+        f64::NAN
+    };
+    let h = arena.ray_hits(targets_present, origin, dir, limit);
+    // The same precedence as the brute-force loop: edges first, a target
+    // only when strictly nearer.
+    let (mut best, mut hit) = (f64::INFINITY, Hit::Nothing);
+    if h.obstacle_t < best {
+        best = h.obstacle_t;
+        hit = Hit::Obstacle;
+    }
+    if h.target_t < best {
+        best = h.target_t;
+        hit = Hit::Target;
+    }
+    reading(best, hit, cfg)
+}
+
+fn reading(best: f64, hit: Hit, cfg: &RobotConfig) -> (f64, Hit) {
+    let gap = best - cfg.radius_du;
+    if gap >= cfg.sensor_range_du {
+        (1.0, Hit::Nothing)
+    } else {
+        ((gap / cfg.sensor_range_du).clamp(0.0, 1.0), hit)
+    }
+}
+
+/// [`cast`] by looking at every edge and target: the reference the grid is
+/// tested against.
+pub fn cast_brute(arena: &Arena, targets_present: &[bool], origin: Vec2, dir: Vec2, cfg: &RobotConfig) -> (f64, Hit) {
     let mut best = f64::INFINITY;
     let mut hit = Hit::Nothing;
     for s in &arena.segments {
@@ -100,10 +137,5 @@ pub fn cast(arena: &Arena, targets_present: &[bool], origin: Vec2, dir: Vec2, cf
             }
         }
     }
-    let gap = best - cfg.radius_du;
-    if gap >= cfg.sensor_range_du {
-        (1.0, Hit::Nothing)
-    } else {
-        ((gap / cfg.sensor_range_du).clamp(0.0, 1.0), hit)
-    }
+    reading(best, hit, cfg)
 }

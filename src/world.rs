@@ -182,15 +182,7 @@ impl World {
     }
 
     fn closest_obstacle_point(&self, p: Vec2) -> Vec2 {
-        let mut best = (f64::INFINITY, p);
-        for s in &self.arena.segments {
-            let c = s.closest_point(p);
-            let d = c.minus(p).length();
-            if d < best.0 {
-                best = (d, c);
-            }
-        }
-        best.1
+        self.arena.closest_obstacle_point(p)
     }
 
     fn bearing_to(&self, p: Vec2) -> f64 {

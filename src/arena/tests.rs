@@ -95,3 +95,162 @@ fn malformed_json_reports_line_and_column() {
     let e = err("{\n  \"name\": \"x\",\n  oops\n}");
     assert!(e.contains("line 3"), "{e}");
 }
+
+fn shipped(name: &str) -> Arena {
+    let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("assets/arenas/{name}.json"));
+    Arena::load(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// A walled `size` x `size` room with `n` random obstacles (boxes, triangles,
+/// segments) and targets (discs, boxes, some flush against an obstacle), all
+/// on an integer lattice so that exact ties between hits are common.
+pub(crate) fn random_arena(seed: u64, n: usize, size: f64) -> Arena {
+    use crate::rng::Rng;
+    let mut rng = Rng::seed_from_u64(seed);
+    let mut at = |lo: f64, hi: f64| (lo + rng.uniform() * (hi - lo)).floor();
+    let (cx, cy) = (size / 2.0, size / 2.0);
+    let mut obstacles = vec![
+        ObstacleSpec::Box(BoxSpec { min: [-5.0, -5.0], max: [size + 5.0, 0.0] }),
+        ObstacleSpec::Box(BoxSpec { min: [-5.0, size], max: [size + 5.0, size + 5.0] }),
+        ObstacleSpec::Box(BoxSpec { min: [-5.0, 0.0], max: [0.0, size] }),
+        ObstacleSpec::Box(BoxSpec { min: [size, 0.0], max: [size + 5.0, size] }),
+    ];
+    let mut targets = Vec::new();
+    let clear_of_start =
+        |lo: [f64; 2], hi: [f64; 2]| hi[0] < cx - 10.0 || lo[0] > cx + 10.0 || hi[1] < cy - 10.0 || lo[1] > cy + 10.0;
+    while obstacles.len() < n + 4 {
+        let (x, y) = (at(1.0, size - 20.0), at(1.0, size - 20.0));
+        let (w, h) = (at(1.0, 15.0), at(1.0, 15.0));
+        if !clear_of_start([x, y], [x + w, y + h]) {
+            continue;
+        }
+        let kind = at(0.0, 10.0) as u32;
+        obstacles.push(match kind {
+            0..=5 => ObstacleSpec::Box(BoxSpec { min: [x, y], max: [x + w, y + h] }),
+            6 | 7 => ObstacleSpec::Polygon(vec![[x, y], [x + w, y], [x, y + h]]),
+            _ => ObstacleSpec::Segment([[x, y], [x + w, y + h]]),
+        });
+        if kind == 0 && targets.len() < 8 {
+            // Flush against the box's right side: ties between an edge hit
+            // and a target hit.
+            targets.push(TargetSpec::Box(BoxSpec { min: [x + w, y], max: [x + w + 3.0, y + h] }));
+        }
+    }
+    for _ in 0..4 {
+        let (x, y) = (at(5.0, size - 5.0), at(5.0, size - 5.0));
+        if clear_of_start([x - 3.0, y - 3.0], [x + 3.0, y + 3.0]) {
+            targets.push(TargetSpec::Disc(DiscSpec { center: [x, y], radius: at(1.0, 4.0) }));
+        }
+    }
+    targets.push(TargetSpec::Disc(DiscSpec { center: [cx + 20.0, cy], radius: 3.0 }));
+    let spec = ArenaSpec {
+        name: format!("random-{seed}"),
+        description: String::new(),
+        start: StartSpec { x: cx, y: cy, heading_deg: 0.0 },
+        obstacles,
+        targets,
+    };
+    Arena::from_spec(&spec, "random.json").unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Grid and brute force agree bit for bit on rays and nearest points drawn
+/// around `a`; returns how many rays hit each kind (so callers can check the
+/// draw exercised both).
+fn compare_with_brute(a: &Arena, seed: u64, n: usize) -> [usize; 3] {
+    use crate::robot::{cast, cast_brute, Hit, RobotConfig};
+    let mut rng = crate::rng::Rng::seed_from_u64(seed);
+    let (lo, hi) = (a.bounds_min, a.bounds_max);
+    let (w, h) = (hi.x - lo.x, hi.y - lo.y);
+    let vertices: Vec<Vec2> = a.segments.iter().map(|s| s.a).collect();
+    let configs = [
+        RobotConfig::default(),
+        RobotConfig { sensor_range_du: 20.0, ..Default::default() },
+        RobotConfig { sensor_range_du: 1e9, radius_du: 0.0, ..Default::default() },
+    ];
+    let mut kinds = [0usize; 3];
+    for i in 0..n {
+        let mut u = || rng.uniform();
+        let origin = match i % 4 {
+            0 => Vec2::new(lo.x + u() * w, lo.y + u() * h),
+            // On the lattice: rays through vertices and along edges.
+            1 => Vec2::new((lo.x + u() * w).floor(), (lo.y + u() * h).floor()),
+            2 => vertices[(u() * vertices.len() as f64) as usize],
+            // Outside the bounds too.
+            _ => Vec2::new(lo.x - 0.2 * w + u() * 1.4 * w, lo.y - 0.2 * h + u() * 1.4 * h),
+        };
+        let dir = match i % 3 {
+            0 => Vec2::from_angle(u() * std::f64::consts::TAU),
+            1 => [Vec2::new(1.0, 0.0), Vec2::new(-1.0, 0.0), Vec2::new(0.0, 1.0), Vec2::new(0.0, -1.0)][i % 4],
+            _ => Vec2::from_angle((u() * 8.0).floor() * std::f64::consts::FRAC_PI_4),
+        };
+        let present: Vec<bool> = a.targets.iter().map(|_| u() < 0.7).collect();
+        let cfg = &configs[i % configs.len()];
+        let (g, b) = (cast(a, &present, origin, dir, cfg), cast_brute(a, &present, origin, dir, cfg));
+        assert_eq!((g.0.to_bits(), g.1), (b.0.to_bits(), b.1), "{}: ray {i} from {origin:?} along {dir:?}", a.name);
+        kinds[match b.1 {
+            Hit::Nothing => 0,
+            Hit::Obstacle => 1,
+            Hit::Target => 2,
+        }] += 1;
+        let (gd, bd) = (a.obstacle_distance(origin), a.obstacle_distance_brute(origin));
+        assert_eq!(gd.to_bits(), bd.to_bits(), "{}: distance at {origin:?}", a.name);
+        let (gp, bp) = (a.closest_obstacle_point(origin), a.closest_obstacle_point_brute(origin));
+        assert_eq!((gp.x.to_bits(), gp.y.to_bits()), (bp.x.to_bits(), bp.y.to_bits()), "{}: point {origin:?}", a.name);
+    }
+    kinds
+}
+
+#[test]
+fn grid_matches_brute_force_in_the_shipped_arenas() {
+    for (k, name) in ["e1", "e2", "e3"].into_iter().enumerate() {
+        let a = shipped(name);
+        let kinds = compare_with_brute(&a, 100 + k as u64, 20_000);
+        assert!(kinds.iter().all(|&n| n > 100), "{name}: hits by kind {kinds:?}");
+        let m = a.mirrored_x(17.0);
+        compare_with_brute(&m, 200 + k as u64, 5_000);
+    }
+}
+
+#[test]
+fn grid_matches_brute_force_in_random_arenas() {
+    let mut total = [0usize; 3];
+    for (seed, n, size) in [(1, 10, 100.0), (2, 200, 300.0), (3, 1000, 600.0), (4, 3000, 800.0), (5, 50, 2000.0)] {
+        let a = random_arena(seed, n, size);
+        let kinds = compare_with_brute(&a, seed, 4000);
+        for (t, k) in total.iter_mut().zip(kinds) {
+            *t += k;
+        }
+    }
+    assert!(total.iter().all(|&n| n > 100), "hits by kind {total:?}");
+}
+
+/// Trajectory hashes of shipped models (and of a collection) recorded before
+/// the spatial index existed: the index must not change a single bit.
+#[test]
+fn shipped_trajectories_are_unchanged_by_the_index() {
+    use crate::protocol::{evaluate, ProtocolConfig};
+    let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let pinned = [
+        ("recna-100", "e1", "3fb521abc5a13b1e"),
+        ("recna-100", "e2", "9cd59a8becc82b25"),
+        ("recna-100", "e3", "be154bc19788fc0f"),
+        ("recna-600-e1e3", "e2", "7ae099048588b246"),
+    ];
+    for (m, a, hash) in pinned {
+        let model = crate::model::Model::load(&root.join(format!("assets/models/{m}.json"))).unwrap();
+        let mut world = crate::World::new(std::sync::Arc::new(shipped(a)), Default::default(), 1).unwrap();
+        let mut r = crate::recna::Recna::new(model.reservoir.clone(), &model.readout);
+        let run = evaluate(&mut world, &mut r, &ProtocolConfig::default(), 1);
+        assert_eq!(run.summary.trajectory_hash, hash, "{m} in {a}");
+    }
+    let cfg = crate::collect::CollectConfig {
+        steps_per_stage: 3000,
+        conditioning_steps: 5000,
+        seed: 7,
+        ..Default::default()
+    };
+    let csv = crate::collect::collect(&std::sync::Arc::new(shipped("e2")), &cfg).unwrap().dataset.to_csv();
+    let mut h = crate::Fnv1a::default();
+    h.write(csv.as_bytes());
+    assert_eq!(h.hex(), "75d511db27a6ab0b");
+}
