@@ -1,14 +1,19 @@
 //! Criterion benchmarks of the speed targets (`cargo bench -p recna`): the
 //! state update, training at 100 and 600 units on the 45,000 recorded samples
 //! of E1, and a closed-loop evaluation. `recna bench` prints the same figures
-//! as a table in one run; these give confidence intervals.
+//! as a table in one run; these give confidence intervals. `sense+step`
+//! measures one simulator step among 10, 1,000 and 10,000 obstacles (the
+//! grid), next to the brute-force queries it replaced.
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use recna::arena::{ArenaSpec, BoxSpec, DiscSpec, ObstacleSpec, StartSpec, TargetSpec};
 use recna::collect::{collect, CollectConfig};
 use recna::dataset::Dataset;
 use recna::protocol::{evaluate, ProtocolConfig};
 use recna::recna::Recna;
 use recna::reservoir::{Reservoir, ReservoirParams, N_INPUTS};
+use recna::rng::Rng;
+use recna::robot::{cast_brute, N_SENSORS};
 use recna::training::{train, TrainParams};
 use recna::{Arena, World};
 use std::hint::black_box;
@@ -57,5 +62,64 @@ fn benches(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(core, benches);
+/// A walled 3,000 x 3,000 d.u. room with `n` random boxes of 5-20 d.u. and
+/// a clear patch around the start at the centre.
+fn crowded_room(n: usize) -> Arc<Arena> {
+    let size = 3000.0;
+    let mut rng = Rng::seed_from_u64(n as u64);
+    let mut obstacles = vec![
+        ObstacleSpec::Box(BoxSpec { min: [-10.0, -10.0], max: [size + 10.0, 0.0] }),
+        ObstacleSpec::Box(BoxSpec { min: [-10.0, size], max: [size + 10.0, size + 10.0] }),
+        ObstacleSpec::Box(BoxSpec { min: [-10.0, 0.0], max: [0.0, size] }),
+        ObstacleSpec::Box(BoxSpec { min: [size, 0.0], max: [size + 10.0, size] }),
+    ];
+    let c = size / 2.0;
+    while obstacles.len() < n {
+        let (x, y) = (rng.uniform() * (size - 20.0), rng.uniform() * (size - 20.0));
+        let (w, h) = (5.0 + rng.uniform() * 15.0, 5.0 + rng.uniform() * 15.0);
+        if (x + w > c - 30.0 && x < c + 30.0) && (y + h > c - 30.0 && y < c + 30.0) {
+            continue;
+        }
+        obstacles.push(ObstacleSpec::Box(BoxSpec { min: [x, y], max: [x + w, y + h] }));
+    }
+    let spec = ArenaSpec {
+        name: format!("crowded-{n}"),
+        description: String::new(),
+        start: StartSpec { x: c, y: c, heading_deg: 0.0 },
+        obstacles,
+        targets: vec![TargetSpec::Disc(DiscSpec { center: [c + 20.0, c + 20.0], radius: 3.0 })],
+    };
+    Arc::new(Arena::from_spec(&spec, "crowded.json").expect("the crowded room is valid"))
+}
+
+fn sense_step(c: &mut Criterion) {
+    let mut group = c.benchmark_group("sense+step");
+    group.measurement_time(std::time::Duration::from_secs(2)).warm_up_time(std::time::Duration::from_millis(500));
+    for n in [10, 1_000, 10_000] {
+        let arena = crowded_room(n);
+        let mut world = World::new(arena.clone(), Default::default(), 1).expect("start is clear");
+        group.bench_function(format!("{n} obstacles, grid"), |b| {
+            b.iter(|| {
+                let f = world.sense();
+                black_box(world.step(if f.distance[8] < 0.1 { 15.0 } else { 2.0 }))
+            })
+        });
+        // The same queries by brute force, as every step did before the grid.
+        let world = World::new(arena.clone(), Default::default(), 1).expect("start is clear");
+        group.bench_function(format!("{n} obstacles, brute-force queries"), |b| {
+            b.iter(|| {
+                for i in 0..N_SENSORS {
+                    let (o, d) = world.sensor_ray(i);
+                    black_box(cast_brute(&arena, world.targets_present(), o, d, world.config()));
+                }
+                let p = world.pose().position;
+                black_box(arena.obstacle_distance_brute(p));
+                black_box(arena.obstacle_distance_brute(p));
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(core, sense_step, benches);
 criterion_main!(core);

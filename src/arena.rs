@@ -9,7 +9,16 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::sync::Arc;
 
+/// Largest coordinate magnitude (and disc radius) an arena may use, d.u.; an
+/// arena is thus at most 2e6 d.u. across.
+pub const MAX_COORDINATE_DU: f64 = 1e6;
+
+/// Largest arena file [`Arena::load`] reads, bytes (16 MiB).
+pub const MAX_ARENA_FILE_BYTES: u64 = 16 << 20;
+
+mod checks;
 mod grid;
+pub use checks::{ReachMap, MAX_POLYGON_VERTICES};
 pub use grid::RayHits;
 use grid::{nearest_segment_brute, Grid};
 
@@ -71,6 +80,7 @@ pub struct ArenaSpec {
 
 /// What is wrong with an arena; `source` names the file (or "<memory>").
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum ArenaError {
     #[error("{source_name}: cannot read arena file: {err}")]
     Io { source_name: String, err: std::io::Error },
@@ -88,6 +98,12 @@ pub enum ArenaError {
     StartInsideObstacle { source_name: String, index: usize },
     #[error("{source_name}: field `start`: a robot of radius {radius} d.u. there overlaps `{what}`")]
     StartOverlaps { source_name: String, radius: f64, what: String },
+    #[error("{source_name}: field `{field}` is {value}, beyond the limit of {limit} d.u.")]
+    OutOfRange { source_name: String, field: String, value: f64, limit: f64 },
+    #[error("{source_name}: field `start`: the obstacles do not enclose the start: {why}")]
+    StartNotEnclosed { source_name: String, why: String },
+    #[error("{source_name}: cannot draw a start pose: {why}")]
+    NoFreePose { source_name: String, why: String },
 }
 
 /// A target shape, ready for queries.
@@ -183,10 +199,25 @@ struct Checker<'a> {
 
 impl Checker<'_> {
     fn point(&self, p: [f64; 2], field: impl Fn() -> String) -> Result<Vec2, ArenaError> {
-        if p[0].is_finite() && p[1].is_finite() {
-            Ok(Vec2::new(p[0], p[1]))
+        if !(p[0].is_finite() && p[1].is_finite()) {
+            return Err(ArenaError::NonFinite { source_name: self.source_name.into(), field: field() });
+        }
+        for (k, v) in p.into_iter().enumerate() {
+            self.in_range(v, || format!("{}[{k}]", field()))?;
+        }
+        Ok(Vec2::new(p[0], p[1]))
+    }
+
+    fn in_range(&self, v: f64, field: impl Fn() -> String) -> Result<(), ArenaError> {
+        if v.abs() <= MAX_COORDINATE_DU {
+            Ok(())
         } else {
-            Err(ArenaError::NonFinite { source_name: self.source_name.into(), field: field() })
+            Err(ArenaError::OutOfRange {
+                source_name: self.source_name.into(),
+                field: field(),
+                value: v,
+                limit: MAX_COORDINATE_DU,
+            })
         }
     }
 
@@ -205,11 +236,11 @@ impl Checker<'_> {
 }
 
 impl Arena {
-    /// Reads and validates an arena file.
+    /// Reads and validates an arena file of at most [`MAX_ARENA_FILE_BYTES`].
     pub fn load(path: &Path) -> Result<Arena, ArenaError> {
         let source_name = path.display().to_string();
-        let text =
-            std::fs::read_to_string(path).map_err(|err| ArenaError::Io { source_name: source_name.clone(), err })?;
+        let text = crate::read_text_capped(path, MAX_ARENA_FILE_BYTES)
+            .map_err(|err| ArenaError::Io { source_name: source_name.clone(), err })?;
         Arena::from_json(&text, &source_name)
     }
 
@@ -244,11 +275,18 @@ impl Arena {
                     if v.len() < 3 {
                         return Err(ck.degenerate(field, "a polygon needs at least 3 vertices"));
                     }
+                    if v.len() > MAX_POLYGON_VERTICES {
+                        return Err(ck.degenerate(field, &format!("more than {MAX_POLYGON_VERTICES} vertices")));
+                    }
                     if polygon_area2(&v).abs() <= 1e-9 {
                         return Err(ck.degenerate(field, "the polygon has no area"));
                     }
                     let n = v.len();
-                    let edges = (0..n).map(|k| Segment::new(v[k], v[(k + 1) % n])).collect();
+                    let edges: Vec<Segment> = (0..n).map(|k| Segment::new(v[k], v[(k + 1) % n])).collect();
+                    if let Some((a, b)) = checks::self_intersection(&edges) {
+                        let why = format!("edges {a} and {b} meet: the polygon intersects itself");
+                        return Err(ck.degenerate(field, &why));
+                    }
                     Obstacle { edges, polygon: v }
                 }
                 ObstacleSpec::Segment([a, b]) => {
@@ -281,6 +319,7 @@ impl Arena {
                     if d.radius <= 0.0 {
                         return Err(ck.degenerate(format!("{field}.radius"), "must be positive"));
                     }
+                    ck.in_range(d.radius, || format!("{field}.radius"))?;
                     TargetShape::Disc(Disc { center, radius: d.radius })
                 }
                 TargetSpec::Box(b) => {
@@ -298,6 +337,8 @@ impl Arena {
                 return Err(ArenaError::NonFinite { source_name: source_name.into(), field: f.into() });
             }
         }
+        ck.in_range(s.x, || "start.x".into())?;
+        ck.in_range(s.y, || "start.y".into())?;
         let start = Pose { position: Vec2::new(s.x, s.y), heading_rad: s.heading_deg.to_radians() };
         if let Some(index) =
             obstacles.iter().position(|o| o.polygon.len() >= 3 && point_in_polygon(start.position, &o.polygon))
@@ -329,7 +370,7 @@ impl Arena {
         }
         grow(start.position);
         let grid = Arc::new(Grid::build(&segments, &targets, lo, hi));
-        Ok(Arena {
+        let arena = Arena {
             grid,
             name: spec.name.clone(),
             description: spec.description.clone(),
@@ -340,7 +381,9 @@ impl Arena {
             bounds_min: lo,
             bounds_max: hi,
             source_name: source_name.into(),
-        })
+        };
+        checks::check_enclosed(&arena)?;
+        Ok(arena)
     }
 
     /// Checks that a robot body of `radius` at the start pose touches nothing.

@@ -134,7 +134,7 @@ pub fn record(
     let mut poses = Rng::stream(cfg.seed, crate::rng::streams::START_POSES + behavior.index() as u64);
     for k in 0..steps {
         if k > 0 && k % stretch == 0 {
-            world = world.with_pose(random_free_pose(arena, &cfg.robot, &mut poses))?;
+            world = world.with_pose(random_free_pose(arena, &cfg.robot, &mut poses)?)?;
         }
         let pose = world.pose();
         let frame = world.sense();
@@ -159,21 +159,33 @@ pub fn record(
     Ok(stats)
 }
 
-/// A uniformly drawn pose whose body is at least 5 d.u. clear of every
-/// obstacle and target, with a uniform heading.
-pub fn random_free_pose(arena: &Arena, robot: &RobotConfig, rng: &mut Rng) -> Pose {
-    let (lo, hi) = (arena.bounds_min, arena.bounds_max);
+/// A pose whose body is at least 5 d.u. clear of every obstacle and target,
+/// with a uniform heading, drawn only where the robot can get to from the
+/// arena's start: a uniformly chosen cell of [`Arena::reachable_cells`]
+/// (cells of half the margin, so no wall passes between neighbours), then a
+/// uniform point in it, checked for clearance. Gives up with
+/// [`ArenaError::NoFreePose`] when no cell is reachable or after 10,000 draws.
+pub fn random_free_pose(arena: &Arena, robot: &RobotConfig, rng: &mut Rng) -> Result<Pose, ArenaError> {
     let margin = robot.radius_du + 5.0;
-    loop {
-        let p = Vec2::new(lo.x + rng.uniform() * (hi.x - lo.x), lo.y + rng.uniform() * (hi.y - lo.y));
+    let fail = |why: &str| ArenaError::NoFreePose { source_name: arena.source_name.clone(), why: why.into() };
+    let reach = arena.reachable_cells(margin, margin / 2.0);
+    if reach.cells.is_empty() {
+        return Err(fail(&format!("no place {margin} d.u. clear of the obstacles is reachable from the start")));
+    }
+    for _ in 0..10_000 {
+        let k = ((rng.uniform() * reach.cells.len() as f64) as usize).min(reach.cells.len() - 1);
+        let c = reach.cells[k];
+        let h = reach.cell_du / 2.0;
+        let p = Vec2::new(c.x - h + rng.uniform() * reach.cell_du, c.y - h + rng.uniform() * reach.cell_du);
         let heading_rad = (rng.uniform() * 2.0 - 1.0) * std::f64::consts::PI;
         if arena.obstacle_distance(p) >= margin
             && !arena.inside_obstacle(p)
             && arena.targets.iter().all(|t| t.distance_to(p) >= margin)
         {
-            return Pose { position: p, heading_rad };
+            return Ok(Pose { position: p, heading_rad });
         }
     }
+    Err(fail(&format!("10,000 draws found no place {margin} d.u. clear of every obstacle and target")))
 }
 
 /// Conditioning, then the two recorded stages.

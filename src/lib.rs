@@ -30,12 +30,32 @@ pub use world::World;
 /// offending field (e.g. `readout[0][3]: invalid type: null`).
 pub(crate) fn parse_json<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, (usize, usize, String)> {
     let mut de = serde_json::Deserializer::from_str(text);
-    serde_path_to_error::deserialize(&mut de).map_err(|e| {
+    let value = serde_path_to_error::deserialize(&mut de).map_err(|e| {
         let path = e.path().to_string();
         let inner = e.into_inner();
         let msg = if path == "." { inner.to_string() } else { format!("field `{path}`: {inner}") };
         (inner.line(), inner.column(), msg)
-    })
+    })?;
+    // Only whitespace may follow the value.
+    de.end().map_err(|e| (e.line(), e.column(), format!("text after the JSON value: {e}")))?;
+    Ok(value)
+}
+
+/// Reads a UTF-8 text file of at most `limit` bytes; a longer one (or an
+/// endless one such as `/dev/zero`) is refused with an error of kind
+/// [`std::io::ErrorKind::FileTooLarge`] naming the limit, after reading at
+/// most `limit + 1` bytes.
+pub fn read_text_capped(path: &std::path::Path, limit: u64) -> std::io::Result<String> {
+    use std::io::Read;
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)?.take(limit.saturating_add(1)).read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > limit {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::FileTooLarge,
+            format!("the file is larger than the limit of {limit} bytes"),
+        ));
+    }
+    String::from_utf8(bytes).map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))
 }
 
 /// A 64-bit FNV-1a hasher, the project's fingerprint for reservoirs,

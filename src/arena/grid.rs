@@ -48,7 +48,7 @@ pub struct RayHits {
 
 /// Whether the segment comes within `pad` of the box `[lo, hi]`
 /// (Liang-Barsky clip of the segment against the padded box).
-fn segment_touches_box(s: &Segment, lo: Vec2, hi: Vec2, pad: f64) -> bool {
+pub(super) fn segment_touches_box(s: &Segment, lo: Vec2, hi: Vec2, pad: f64) -> bool {
     let d = s.b.minus(s.a);
     let (mut t0, mut t1) = (0.0f64, 1.0f64);
     for (p, q) in [
