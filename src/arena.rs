@@ -98,10 +98,13 @@ pub enum ArenaError {
     StartInsideObstacle { source_name: String, index: usize },
     #[error("{source_name}: field `start`: a robot of radius {radius} d.u. there overlaps `{what}`")]
     StartOverlaps { source_name: String, radius: f64, what: String },
-    #[error("{source_name}: field `{field}` is {value}, beyond the limit of {limit} d.u.")]
+    /// A coordinate or radius beyond [`MAX_COORDINATE_DU`].
+    #[error("{source_name}: field `{field}` is {value:e}, beyond the limit of ±{limit:e} d.u.")]
     OutOfRange { source_name: String, field: String, value: f64, limit: f64 },
+    /// The start is not walled in: a path leads out of the arena's bounds.
     #[error("{source_name}: field `start`: the obstacles do not enclose the start: {why}")]
     StartNotEnclosed { source_name: String, why: String },
+    /// No random start pose can be drawn (see `collect::random_free_pose`).
     #[error("{source_name}: cannot draw a start pose: {why}")]
     NoFreePose { source_name: String, why: String },
 }
@@ -278,14 +281,14 @@ impl Arena {
                     if v.len() > MAX_POLYGON_VERTICES {
                         return Err(ck.degenerate(field, &format!("more than {MAX_POLYGON_VERTICES} vertices")));
                     }
-                    if polygon_area2(&v).abs() <= 1e-9 {
-                        return Err(ck.degenerate(field, "the polygon has no area"));
-                    }
                     let n = v.len();
                     let edges: Vec<Segment> = (0..n).map(|k| Segment::new(v[k], v[(k + 1) % n])).collect();
                     if let Some((a, b)) = checks::self_intersection(&edges) {
                         let why = format!("edges {a} and {b} meet: the polygon intersects itself");
                         return Err(ck.degenerate(field, &why));
+                    }
+                    if polygon_area2(&v).abs() <= 1e-9 {
+                        return Err(ck.degenerate(field, "the polygon has no area"));
                     }
                     Obstacle { edges, polygon: v }
                 }

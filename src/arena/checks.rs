@@ -124,7 +124,7 @@ pub(super) fn check_enclosed(arena: &Arena) -> Result<(), ArenaError> {
     // below that distance).
     let near = arena.obstacle_distance(p);
     let cell = (extent / 1024.0).max(0.5).min(0.7 * near).max(extent / MAX_FLOOD_CELLS_PER_SIDE as f64);
-    if !(cell > 0.0) || 0.7 * near < cell {
+    if cell.is_nan() || cell <= 0.0 || 0.7 * near < cell {
         return Err(fail("the start lies on or too close to an obstacle edge to tell"));
     }
     let g = FloodGrid::new(arena, p, cell);

@@ -266,7 +266,7 @@ impl Grid {
             };
             let exit = tx.min(ty);
             let best = hits.obstacle_t.min(hits.target_t).min(limit_t);
-            if !(exit <= best + self.pad) {
+            if exit.is_nan() || exit > best + self.pad {
                 break;
             }
             if tx <= ty {

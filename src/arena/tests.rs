@@ -254,3 +254,134 @@ fn shipped_trajectories_are_unchanged_by_the_index() {
     h.write(csv.as_bytes());
     assert_eq!(h.hex(), "75d511db27a6ab0b");
 }
+
+#[test]
+fn trailing_text_after_the_json_is_refused() {
+    let e = err(&format!("{SQUARE}\n{{}}"));
+    assert!(e.contains("bad.json") && e.contains("text after the JSON value"), "{e}");
+    // Trailing whitespace is fine.
+    Arena::from_json(&format!("{SQUARE}\n\n  "), "ok.json").unwrap();
+}
+
+#[test]
+fn absurd_coordinates_are_refused() {
+    let e = err(&with(|v| v["obstacles"][3] = serde_json::json!({"box": {"min": [100, 0], "max": [1e308, 100]}})));
+    assert!(e.contains("bad.json: field `obstacles[3].box.max[0]` is 1e308") && e.contains("±1e6 d.u."), "{e}");
+    let e = err(&with(|v| v["targets"][0] = serde_json::json!({"disc": {"center": [80, 80], "radius": 2e6}})));
+    assert!(e.contains("`targets[0].disc.radius`"), "{e}");
+    let e = err(&with(|v| v["start"]["y"] = serde_json::json!(-1.5e6)));
+    assert!(e.contains("`start.y`"), "{e}");
+    // At the limit is fine.
+    let e = err(&with(|v| v["obstacles"][3] = serde_json::json!({"box": {"min": [100, 0], "max": [1e6, 100]}})));
+    assert!(!e.contains("limit"), "{e}");
+}
+
+#[test]
+fn a_start_the_walls_do_not_enclose_is_refused() {
+    // Without the right wall the robot could drive out.
+    let e = err(&with(|v| {
+        v["obstacles"].as_array_mut().unwrap().remove(3);
+    }));
+    assert!(e.contains("bad.json: field `start`") && e.contains("do not enclose"), "{e}");
+    // A 1 d.u. gap in the bottom wall is a way out too.
+    let e = err(&with(|v| {
+        v["obstacles"][0] = serde_json::json!({"box": {"min": [-5, -5], "max": [49, 0]}});
+        v["obstacles"].as_array_mut().unwrap().push(serde_json::json!({"box": {"min": [50, -5], "max": [105, 0]}}));
+    }));
+    assert!(e.contains("do not enclose"), "{e}");
+    // Walls drawn as thin segments enclose as well as boxes.
+    let segs = with(|v| {
+        v["obstacles"] = serde_json::json!([
+            {"segment": [[0, 0], [100, 0]]}, {"segment": [[100, 0], [100, 100]]},
+            {"segment": [[100, 100], [0, 100]]}, {"segment": [[0, 100], [0, 0]]}
+        ]);
+    });
+    Arena::from_json(&segs, "segments.json").unwrap();
+    // A start outside the room.
+    let e = err(&with(|v| v["start"] = serde_json::json!({"x": 150, "y": 50, "heading_deg": 0})));
+    assert!(e.contains("do not enclose"), "{e}");
+}
+
+#[test]
+fn a_self_intersecting_polygon_is_refused() {
+    let bowtie = serde_json::json!({"polygon": [[10, 10], [30, 30], [30, 10], [10, 30]]});
+    let e = err(&with(|v| v["obstacles"].as_array_mut().unwrap().push(bowtie)));
+    assert!(e.contains("bad.json: field `obstacles[4].polygon`") && e.contains("intersects itself"), "{e}");
+    // A vertex touching a non-adjacent edge counts.
+    let touch = serde_json::json!({"polygon": [[10, 10], [30, 10], [30, 30], [20, 10], [10, 30]]});
+    let e = err(&with(|v| v["obstacles"].as_array_mut().unwrap().push(touch)));
+    assert!(e.contains("intersects itself"), "{e}");
+    // A simple concave polygon is fine.
+    let ell = serde_json::json!({"polygon": [[10, 10], [30, 10], [30, 15], [15, 15], [15, 30], [10, 30]]});
+    Arena::from_json(&with(|v| v["obstacles"].as_array_mut().unwrap().push(ell)), "ok.json").unwrap();
+}
+
+#[test]
+fn reading_is_capped() {
+    let dir = std::env::temp_dir().join(format!("recna-arena-cap-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("big.json");
+    std::fs::write(&path, format!("{SQUARE}{}", " ".repeat(100))).unwrap();
+    let e = crate::read_text_capped(&path, 64).unwrap_err();
+    assert_eq!(e.kind(), std::io::ErrorKind::FileTooLarge);
+    assert!(e.to_string().contains("64 bytes"), "{e}");
+    assert_eq!(crate::read_text_capped(&path, 10_000).unwrap().len(), SQUARE.len() + 100);
+    std::fs::remove_dir_all(&dir).unwrap();
+    #[cfg(unix)]
+    {
+        let e = Arena::load(Path::new("/dev/zero")).unwrap_err().to_string();
+        assert!(e.contains("/dev/zero") && e.contains(&MAX_ARENA_FILE_BYTES.to_string()), "{e}");
+    }
+}
+
+#[test]
+fn random_poses_are_reachable_or_refused() {
+    use crate::collect::random_free_pose;
+    use crate::rng::Rng;
+    let robot = crate::robot::RobotConfig::default();
+    // A room too narrow for a body 8 d.u. clear of the walls.
+    let narrow = with(|v| {
+        v["obstacles"] = serde_json::json!([
+            {"box": {"min": [-5, -5], "max": [105, 0]}}, {"box": {"min": [-5, 12], "max": [105, 17]}},
+            {"box": {"min": [-5, 0], "max": [0, 12]}}, {"box": {"min": [100, 0], "max": [105, 12]}}
+        ]);
+        v["start"] = serde_json::json!({"x": 50, "y": 6, "heading_deg": 0});
+        v["targets"] = serde_json::json!([{"disc": {"center": [80, 6], "radius": 1}}]);
+    });
+    let a = Arena::from_json(&narrow, "narrow.json").unwrap();
+    let t = std::time::Instant::now();
+    let e = random_free_pose(&a, &robot, &mut Rng::seed_from_u64(1)).unwrap_err().to_string();
+    assert!(e.contains("narrow.json") && e.contains("reachable"), "{e}");
+    assert!(t.elapsed().as_secs_f64() < 1.0);
+    // E1: every pose inside the outer walls, clear, and on the start's side
+    // of them (the flood from the start reaches its cell).
+    let e1 = shipped("e1");
+    let reach = e1.reachable_cells(robot.radius_du + 5.0, (robot.radius_du + 5.0) / 2.0);
+    let mut rng = Rng::seed_from_u64(3);
+    for _ in 0..500 {
+        let p = random_free_pose(&e1, &robot, &mut rng).unwrap().position;
+        assert!(p.x > e1.bounds_min.x && p.x < e1.bounds_max.x && p.y > e1.bounds_min.y && p.y < e1.bounds_max.y);
+        assert!(!e1.inside_obstacle(p) && e1.obstacle_distance(p) >= robot.radius_du + 5.0, "{p:?}");
+        let h = reach.cell_du / 2.0;
+        assert!(reach.cells.iter().any(|c| (p.x - c.x).abs() <= h && (p.y - c.y).abs() <= h), "{p:?}");
+    }
+}
+
+#[test]
+fn random_poses_never_leave_a_room_with_a_sealed_annex() {
+    // A sealed box room beside the main one: big and free, but unreachable.
+    use crate::collect::random_free_pose;
+    let text = with(|v| {
+        let o = v["obstacles"].as_array_mut().unwrap();
+        o.push(serde_json::json!({"segment": [[200, 0], [400, 0]]}));
+        o.push(serde_json::json!({"segment": [[400, 0], [400, 200]]}));
+        o.push(serde_json::json!({"segment": [[400, 200], [200, 200]]}));
+        o.push(serde_json::json!({"segment": [[200, 200], [200, 0]]}));
+    });
+    let a = Arena::from_json(&text, "annex.json").unwrap();
+    let mut rng = crate::rng::Rng::seed_from_u64(5);
+    for _ in 0..300 {
+        let p = random_free_pose(&a, &Default::default(), &mut rng).unwrap().position;
+        assert!(p.x > 0.0 && p.x < 100.0 && p.y > 0.0 && p.y < 100.0, "{p:?} left the start's room");
+    }
+}
