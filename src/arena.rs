@@ -7,6 +7,20 @@
 use crate::geometry::{point_in_polygon, polygon_area2, Disc, Segment, Vec2};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
+use std::sync::Arc;
+
+/// Largest coordinate magnitude (and disc radius) an arena may use, d.u.; an
+/// arena is thus at most 2e6 d.u. across.
+pub const MAX_COORDINATE_DU: f64 = 1e6;
+
+/// Largest arena file [`Arena::load`] reads, bytes (16 MiB).
+pub const MAX_ARENA_FILE_BYTES: u64 = 16 << 20;
+
+mod checks;
+mod grid;
+pub use checks::{ReachMap, MAX_POLYGON_VERTICES};
+pub use grid::RayHits;
+use grid::{nearest_segment_brute, Grid};
 
 /// An axis-aligned rectangle given by two corners.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -66,6 +80,7 @@ pub struct ArenaSpec {
 
 /// What is wrong with an arena; `source` names the file (or "<memory>").
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum ArenaError {
     #[error("{source_name}: cannot read arena file: {err}")]
     Io { source_name: String, err: std::io::Error },
@@ -83,6 +98,15 @@ pub enum ArenaError {
     StartInsideObstacle { source_name: String, index: usize },
     #[error("{source_name}: field `start`: a robot of radius {radius} d.u. there overlaps `{what}`")]
     StartOverlaps { source_name: String, radius: f64, what: String },
+    /// A coordinate or radius beyond [`MAX_COORDINATE_DU`].
+    #[error("{source_name}: field `{field}` is {value:e}, beyond the limit of ±{limit:e} d.u.")]
+    OutOfRange { source_name: String, field: String, value: f64, limit: f64 },
+    /// The start is not walled in: a path leads out of the arena's bounds.
+    #[error("{source_name}: field `start`: the obstacles do not enclose the start: {why}")]
+    StartNotEnclosed { source_name: String, why: String },
+    /// No random start pose can be drawn (see `collect::random_free_pose`).
+    #[error("{source_name}: cannot draw a start pose: {why}")]
+    NoFreePose { source_name: String, why: String },
 }
 
 /// A target shape, ready for queries.
@@ -158,6 +182,10 @@ pub struct Arena {
     pub bounds_max: Vec2,
     /// The file this arena came from, for messages.
     pub source_name: String,
+    /// The spatial index over `segments` and `targets`, built on load; after
+    /// changing those fields call [`Arena::reindex`]. Shared, so cloning an
+    /// arena does not copy it.
+    grid: Arc<Grid>,
 }
 
 fn rect_edges(min: Vec2, max: Vec2) -> [Segment; 4] {
@@ -174,10 +202,25 @@ struct Checker<'a> {
 
 impl Checker<'_> {
     fn point(&self, p: [f64; 2], field: impl Fn() -> String) -> Result<Vec2, ArenaError> {
-        if p[0].is_finite() && p[1].is_finite() {
-            Ok(Vec2::new(p[0], p[1]))
+        if !(p[0].is_finite() && p[1].is_finite()) {
+            return Err(ArenaError::NonFinite { source_name: self.source_name.into(), field: field() });
+        }
+        for (k, v) in p.into_iter().enumerate() {
+            self.in_range(v, || format!("{}[{k}]", field()))?;
+        }
+        Ok(Vec2::new(p[0], p[1]))
+    }
+
+    fn in_range(&self, v: f64, field: impl Fn() -> String) -> Result<(), ArenaError> {
+        if v.abs() <= MAX_COORDINATE_DU {
+            Ok(())
         } else {
-            Err(ArenaError::NonFinite { source_name: self.source_name.into(), field: field() })
+            Err(ArenaError::OutOfRange {
+                source_name: self.source_name.into(),
+                field: field(),
+                value: v,
+                limit: MAX_COORDINATE_DU,
+            })
         }
     }
 
@@ -196,11 +239,11 @@ impl Checker<'_> {
 }
 
 impl Arena {
-    /// Reads and validates an arena file.
+    /// Reads and validates an arena file of at most [`MAX_ARENA_FILE_BYTES`].
     pub fn load(path: &Path) -> Result<Arena, ArenaError> {
         let source_name = path.display().to_string();
-        let text =
-            std::fs::read_to_string(path).map_err(|err| ArenaError::Io { source_name: source_name.clone(), err })?;
+        let text = crate::read_text_capped(path, MAX_ARENA_FILE_BYTES)
+            .map_err(|err| ArenaError::Io { source_name: source_name.clone(), err })?;
         Arena::from_json(&text, &source_name)
     }
 
@@ -235,11 +278,18 @@ impl Arena {
                     if v.len() < 3 {
                         return Err(ck.degenerate(field, "a polygon needs at least 3 vertices"));
                     }
+                    if v.len() > MAX_POLYGON_VERTICES {
+                        return Err(ck.degenerate(field, &format!("more than {MAX_POLYGON_VERTICES} vertices")));
+                    }
+                    let n = v.len();
+                    let edges: Vec<Segment> = (0..n).map(|k| Segment::new(v[k], v[(k + 1) % n])).collect();
+                    if let Some((a, b)) = checks::self_intersection(&edges) {
+                        let why = format!("edges {a} and {b} meet: the polygon intersects itself");
+                        return Err(ck.degenerate(field, &why));
+                    }
                     if polygon_area2(&v).abs() <= 1e-9 {
                         return Err(ck.degenerate(field, "the polygon has no area"));
                     }
-                    let n = v.len();
-                    let edges = (0..n).map(|k| Segment::new(v[k], v[(k + 1) % n])).collect();
                     Obstacle { edges, polygon: v }
                 }
                 ObstacleSpec::Segment([a, b]) => {
@@ -272,6 +322,7 @@ impl Arena {
                     if d.radius <= 0.0 {
                         return Err(ck.degenerate(format!("{field}.radius"), "must be positive"));
                     }
+                    ck.in_range(d.radius, || format!("{field}.radius"))?;
                     TargetShape::Disc(Disc { center, radius: d.radius })
                 }
                 TargetSpec::Box(b) => {
@@ -289,6 +340,8 @@ impl Arena {
                 return Err(ArenaError::NonFinite { source_name: source_name.into(), field: f.into() });
             }
         }
+        ck.in_range(s.x, || "start.x".into())?;
+        ck.in_range(s.y, || "start.y".into())?;
         let start = Pose { position: Vec2::new(s.x, s.y), heading_rad: s.heading_deg.to_radians() };
         if let Some(index) =
             obstacles.iter().position(|o| o.polygon.len() >= 3 && point_in_polygon(start.position, &o.polygon))
@@ -319,7 +372,9 @@ impl Arena {
             }
         }
         grow(start.position);
-        Ok(Arena {
+        let grid = Arc::new(Grid::build(&segments, &targets, lo, hi));
+        let arena = Arena {
+            grid,
             name: spec.name.clone(),
             description: spec.description.clone(),
             start,
@@ -329,7 +384,9 @@ impl Arena {
             bounds_min: lo,
             bounds_max: hi,
             source_name: source_name.into(),
-        })
+        };
+        checks::check_enclosed(&arena)?;
+        Ok(arena)
     }
 
     /// Checks that a robot body of `radius` at the start pose touches nothing.
@@ -349,9 +406,49 @@ impl Arena {
         Ok(())
     }
 
-    /// Smallest distance from `p` to any obstacle edge.
+    /// Rebuilds the spatial index after `segments`, `targets` or the bounds
+    /// were changed by hand.
+    pub fn reindex(&mut self) {
+        self.grid = Arc::new(Grid::build(&self.segments, &self.targets, self.bounds_min, self.bounds_max));
+    }
+
+    /// Smallest distance from `p` to any obstacle edge (infinite when there
+    /// are none); bit-identical to [`Arena::obstacle_distance_brute`].
     pub fn obstacle_distance(&self, p: Vec2) -> f64 {
+        self.grid.nearest_segment(&self.segments, p).map_or(f64::INFINITY, |(d, _)| d)
+    }
+
+    /// [`Arena::obstacle_distance`] by looking at every edge: the reference
+    /// the index is tested against.
+    pub fn obstacle_distance_brute(&self, p: Vec2) -> f64 {
         self.segments.iter().map(|s| s.distance_to(p)).fold(f64::INFINITY, f64::min)
+    }
+
+    /// The point of the obstacle edges nearest to `p` (of the first such edge
+    /// on a tie), or `p` itself when there is none; bit-identical to
+    /// [`Arena::closest_obstacle_point_brute`].
+    pub fn closest_obstacle_point(&self, p: Vec2) -> Vec2 {
+        match self.grid.nearest_segment(&self.segments, p) {
+            Some((_, k)) => self.segments[k].closest_point(p),
+            None => p,
+        }
+    }
+
+    /// [`Arena::closest_obstacle_point`] by looking at every edge.
+    pub fn closest_obstacle_point_brute(&self, p: Vec2) -> Vec2 {
+        match nearest_segment_brute(&self.segments, p) {
+            Some((_, k)) => self.segments[k].closest_point(p),
+            None => p,
+        }
+    }
+
+    /// The nearest obstacle-edge and present-target hits along the ray
+    /// `origin + t * dir` (`dir` a unit vector), looking only at the grid
+    /// cells the ray crosses. Exact whenever the nearer of the two is at most
+    /// `limit_t` (a NaN `limit_t` means no limit); beyond it both stay above
+    /// `limit_t`. See [`RayHits`].
+    pub fn ray_hits(&self, targets_present: &[bool], origin: Vec2, dir: Vec2, limit_t: f64) -> RayHits {
+        self.grid.cast(&self.segments, &self.targets, targets_present, origin, dir, limit_t)
     }
 
     /// Whether `p` lies inside a closed obstacle.
@@ -386,6 +483,7 @@ impl Arena {
         a.start = Pose { position: m(self.start.position), heading_rad: std::f64::consts::PI - self.start.heading_rad };
         a.bounds_min = Vec2::new(2.0 * axis_x - self.bounds_max.x, self.bounds_min.y);
         a.bounds_max = Vec2::new(2.0 * axis_x - self.bounds_min.x, self.bounds_max.y);
+        a.reindex();
         a
     }
 }
