@@ -391,7 +391,12 @@ impl Arena {
 
     /// Checks that a robot body of `radius` at the start pose touches nothing.
     pub fn check_start_clearance(&self, radius: f64) -> Result<(), ArenaError> {
-        let p = self.start.position;
+        self.check_clearance_at(self.start.position, radius)
+    }
+
+    /// Checks that a body of `radius` at `p` overlaps no obstacle or target
+    /// (the error names the first one it touches).
+    pub fn check_clearance_at(&self, p: Vec2, radius: f64) -> Result<(), ArenaError> {
         let overlap = |what: String| ArenaError::StartOverlaps { source_name: self.source_name.clone(), radius, what };
         for (i, o) in self.obstacles.iter().enumerate() {
             if o.edges.iter().any(|s| s.distance_to(p) < radius) {

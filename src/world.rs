@@ -74,9 +74,7 @@ impl World {
 
     /// Same world, robot placed at `pose` (checked for clearance).
     pub fn with_pose(mut self, pose: Pose) -> Result<World, ArenaError> {
-        let mut probe = (*self.arena).clone();
-        probe.start = pose;
-        probe.check_start_clearance(self.config.radius_du)?;
+        self.arena.check_clearance_at(pose.position, self.config.radius_du)?;
         self.pose = pose;
         Ok(self)
     }

@@ -1,10 +1,10 @@
 use super::*;
 use crate::arena::Arena;
+use crate::controller::Controller;
 use crate::model::Model;
 use crate::reservoir::{Reservoir, ReservoirParams};
 use crate::robot::SensorFrame;
 use crate::training::{FitReport, Readout, TrainParams};
-use crate::controller::Controller;
 use std::sync::{Arc, Mutex};
 
 /// What the protocol asked of a controller.
