@@ -250,47 +250,20 @@ impl Grid {
                 }
             }
             // Where the ray leaves this cell, and through which side.
-            let tx = if dir.x > 0.0 {
-                (self.x_at(ix + 1) - origin.x) / dir.x
-            } else if dir.x < 0.0 {
-                (self.x_at(ix) - origin.x) / dir.x
-            } else {
-                f64::INFINITY
-            };
-            let ty = if dir.y > 0.0 {
-                (self.y_at(iy + 1) - origin.y) / dir.y
-            } else if dir.y < 0.0 {
-                (self.y_at(iy) - origin.y) / dir.y
-            } else {
-                f64::INFINITY
-            };
+            let tx = exit_t(self.x_at(ix), self.x_at(ix + 1), origin.x, dir.x);
+            let ty = exit_t(self.y_at(iy), self.y_at(iy + 1), origin.y, dir.y);
             let exit = tx.min(ty);
             let best = hits.obstacle_t.min(hits.target_t).min(limit_t);
             if exit.is_nan() || exit > best + self.pad {
                 break;
             }
-            if tx <= ty {
-                if dir.x > 0.0 {
-                    if ix + 1 == self.nx {
-                        break;
-                    }
-                    ix += 1;
-                } else {
-                    if ix == 0 {
-                        break;
-                    }
-                    ix -= 1;
-                }
-            } else if dir.y > 0.0 {
-                if iy + 1 == self.ny {
-                    break;
-                }
-                iy += 1;
+            let moved = if tx <= ty {
+                step_cell(&mut ix, self.nx, dir.x > 0.0)
             } else {
-                if iy == 0 {
-                    break;
-                }
-                iy -= 1;
+                step_cell(&mut iy, self.ny, dir.y > 0.0)
+            };
+            if !moved {
+                break;
             }
         }
         hits
@@ -393,4 +366,33 @@ pub fn nearest_segment_brute(segments: &[Segment], p: Vec2) -> Option<(f64, usiz
         }
     }
     (best.1 != usize::MAX).then_some(best)
+}
+
+/// The ray parameter at which a ray from `o` with direction component `d`
+/// leaves the cell span [lo, hi] along one axis (infinite when parallel).
+fn exit_t(lo: f64, hi: f64, o: f64, d: f64) -> f64 {
+    if d > 0.0 {
+        (hi - o) / d
+    } else if d < 0.0 {
+        (lo - o) / d
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// Moves a cell index one step up or down an axis of `n` cells; false when
+/// that would leave the grid.
+fn step_cell(i: &mut usize, n: usize, up: bool) -> bool {
+    if up {
+        if *i + 1 == n {
+            return false;
+        }
+        *i += 1;
+    } else {
+        if *i == 0 {
+            return false;
+        }
+        *i -= 1;
+    }
+    true
 }

@@ -238,9 +238,9 @@ fn shipped_trajectories_are_unchanged_by_the_index() {
     ];
     for (m, a, hash) in pinned {
         let model = crate::model::Model::load(&root.join(format!("assets/models/{m}.json"))).unwrap();
-        let mut world = crate::World::new(std::sync::Arc::new(shipped(a)), Default::default(), 1).unwrap();
-        let mut r = crate::recna::Recna::new(model.reservoir.clone(), &model.readout);
-        let run = evaluate(&mut world, &mut r, &ProtocolConfig::default(), 1);
+        let world = crate::World::new(std::sync::Arc::new(shipped(a)), Default::default(), 1).unwrap();
+        let r = crate::recna::Recna::new(model.reservoir.clone(), &model.readout);
+        let run = evaluate(world, r, &ProtocolConfig::default(), 1);
         assert_eq!(run.summary.trajectory_hash, hash, "{m} in {a}");
     }
     let cfg = crate::collect::CollectConfig {
