@@ -270,7 +270,8 @@ fn plot_layer(app: &App, area: PixelRect, scene: &mut Scene) {
     } else {
         "turn (deg): RECNA"
     };
-    plot(scene, rect, &history, &series, -15.0, 15.0, title);
+    let max = app.world().config().max_turn_deg;
+    plot(scene, rect, &history, &series, -max, max, title);
     let rect = PixelRect { x: area.x, y: area.y + 7.0 * (ph + gap), w: area.w, h: ph };
     let input: Vec<f64> = history.iter().map(|s| s.behavior.input()).collect();
     plot(scene, rect, &history, &[(input, TS_TRAIL)], -0.1, 1.1, "behaviour input (0 EE, 1 TS)");
