@@ -26,7 +26,10 @@ use grid::{nearest_segment_brute, Grid};
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BoxSpec {
+    /// The lower-left corner `[x, y]`, d.u.; must be strictly below and left
+    /// of `max`.
     pub min: [f64; 2],
+    /// The upper-right corner `[x, y]`, d.u.
     pub max: [f64; 2],
 }
 
@@ -34,10 +37,14 @@ pub struct BoxSpec {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum ObstacleSpec {
+    /// An axis-aligned solid box (`{"box": {"min": .., "max": ..}}`).
     Box(BoxSpec),
-    /// A closed polygon: at least three vertices, in either winding order.
+    /// A closed polygon: at least three vertices (at most
+    /// [`MAX_POLYGON_VERTICES`]), `[x, y]` in d.u., in either winding order,
+    /// with non-zero area and no self-intersection.
     Polygon(Vec<[f64; 2]>),
-    /// A thin wall from one point to another.
+    /// A thin wall from one point to another (`[[x0, y0], [x1, y1]]`, d.u.,
+    /// non-zero length).
     Segment([[f64; 2]; 2]),
 }
 
@@ -45,7 +52,9 @@ pub enum ObstacleSpec {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DiscSpec {
+    /// The centre `[x, y]`, d.u.
     pub center: [f64; 2],
+    /// The radius, d.u.; positive and at most [`MAX_COORDINATE_DU`].
     pub radius: f64,
 }
 
@@ -53,7 +62,9 @@ pub struct DiscSpec {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum TargetSpec {
+    /// A round target (`{"disc": {"center": .., "radius": ..}}`).
     Disc(DiscSpec),
+    /// A rectangular target (`{"box": {"min": .., "max": ..}}`).
     Box(BoxSpec),
 }
 
@@ -61,8 +72,12 @@ pub enum TargetSpec {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StartSpec {
+    /// Start position, x in d.u.
     pub x: f64,
+    /// Start position, y in d.u. (y points up).
     pub y: f64,
+    /// Start heading, degrees counter-clockwise from +x (any finite value;
+    /// stored in radians as [`Pose::heading_rad`]).
     pub heading_deg: f64,
 }
 
@@ -70,50 +85,141 @@ pub struct StartSpec {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ArenaSpec {
+    /// Short name shown in reports and the viewer (e.g. `"E1"`).
     pub name: String,
+    /// Free text; optional in the file (empty when absent).
     #[serde(default)]
     pub description: String,
+    /// Where the robot starts.
     pub start: StartSpec,
+    /// The walls and blocks (blue); at least one.
     pub obstacles: Vec<ObstacleSpec>,
+    /// The targets (yellow); at least one.
     pub targets: Vec<TargetSpec>,
 }
 
-/// What is wrong with an arena; `source` names the file (or "<memory>").
+/// What is wrong with an arena; `source_name` names the file (or whatever
+/// name the caller gave in-memory JSON), and `field` the JSON path of the
+/// offending value (e.g. `obstacles[1].box.min`).
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ArenaError {
+    /// The file could not be read (missing, unreadable, or larger than
+    /// [`MAX_ARENA_FILE_BYTES`]).
     #[error("{source_name}: cannot read arena file: {err}")]
-    Io { source_name: String, err: std::io::Error },
+    Io {
+        /// The file.
+        source_name: String,
+        /// The underlying I/O error.
+        err: std::io::Error,
+    },
+    /// The text is not valid JSON or does not match the format (unknown or
+    /// missing field, wrong type, trailing text).
     #[error("{source_name}: invalid arena JSON at line {line}, column {column}: {msg}")]
-    Parse { source_name: String, line: usize, column: usize, msg: String },
+    Parse {
+        /// The file.
+        source_name: String,
+        /// 1-based line of the error.
+        line: usize,
+        /// 1-based column of the error.
+        column: usize,
+        /// The parser's message.
+        msg: String,
+    },
+    /// A coordinate, radius or heading is NaN or infinite.
     #[error("{source_name}: field `{field}` is not a finite number")]
-    NonFinite { source_name: String, field: String },
+    NonFinite {
+        /// The file.
+        source_name: String,
+        /// JSON path of the value.
+        field: String,
+    },
+    /// A shape has no extent or is malformed: an inverted or flat box, a
+    /// polygon with under 3 (or too many) vertices, no area or crossing
+    /// edges, a zero-length segment, a non-positive radius.
     #[error("{source_name}: field `{field}` is degenerate: {why}")]
-    Degenerate { source_name: String, field: String, why: String },
+    Degenerate {
+        /// The file.
+        source_name: String,
+        /// JSON path of the shape.
+        field: String,
+        /// What is wrong with it.
+        why: String,
+    },
+    /// `targets` is empty.
     #[error("{source_name}: field `targets` is empty: an arena needs at least one target")]
-    NoTargets { source_name: String },
+    NoTargets {
+        /// The file.
+        source_name: String,
+    },
+    /// `obstacles` is empty.
     #[error("{source_name}: field `obstacles` is empty: an arena needs walls")]
-    NoObstacles { source_name: String },
+    NoObstacles {
+        /// The file.
+        source_name: String,
+    },
+    /// The start position lies inside a closed obstacle (box or polygon).
     #[error("{source_name}: field `start` lies inside obstacle `obstacles[{index}]`")]
-    StartInsideObstacle { source_name: String, index: usize },
+    StartInsideObstacle {
+        /// The file.
+        source_name: String,
+        /// Index of that obstacle in `obstacles`.
+        index: usize,
+    },
+    /// A robot body placed at the start (or at a pose given to
+    /// [`Arena::check_clearance_at`]) would touch an obstacle or a target.
     #[error("{source_name}: field `start`: a robot of radius {radius} d.u. there overlaps `{what}`")]
-    StartOverlaps { source_name: String, radius: f64, what: String },
+    StartOverlaps {
+        /// The file.
+        source_name: String,
+        /// The robot's body radius, d.u.
+        radius: f64,
+        /// The first thing touched, e.g. `obstacles[2]` or `targets[0]`.
+        what: String,
+    },
     /// A coordinate or radius beyond [`MAX_COORDINATE_DU`].
     #[error("{source_name}: field `{field}` is {value:e}, beyond the limit of ±{limit:e} d.u.")]
-    OutOfRange { source_name: String, field: String, value: f64, limit: f64 },
+    OutOfRange {
+        /// The file.
+        source_name: String,
+        /// JSON path of the value.
+        field: String,
+        /// The value found.
+        value: f64,
+        /// The limit it broke ([`MAX_COORDINATE_DU`]).
+        limit: f64,
+    },
     /// The start is not walled in: a path leads out of the arena's bounds.
     #[error("{source_name}: field `start`: the obstacles do not enclose the start: {why}")]
-    StartNotEnclosed { source_name: String, why: String },
+    StartNotEnclosed {
+        /// The file.
+        source_name: String,
+        /// What the flood fill found: a path out of the bounds, or a start
+        /// too close to an edge to tell.
+        why: String,
+    },
     /// No random start pose can be drawn (see `collect::random_free_pose`).
     #[error("{source_name}: cannot draw a start pose: {why}")]
-    NoFreePose { source_name: String, why: String },
+    NoFreePose {
+        /// The file.
+        source_name: String,
+        /// Why no pose could be found.
+        why: String,
+    },
 }
 
 /// A target shape, ready for queries.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum TargetShape {
+    /// A round target.
     Disc(Disc),
-    Rect { min: Vec2, max: Vec2 },
+    /// An axis-aligned rectangular target.
+    Rect {
+        /// Lower-left corner, d.u.
+        min: Vec2,
+        /// Upper-right corner, d.u.
+        max: Vec2,
+    },
 }
 
 impl TargetShape {
@@ -155,6 +261,8 @@ impl TargetShape {
 /// vertices (for inside tests).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Obstacle {
+    /// The outline: 4 edges for a box, one per side for a polygon (closing
+    /// edge included), the segment itself for a wall.
     pub edges: Vec<Segment>,
     /// Vertices of a closed shape; empty for a lone segment.
     pub polygon: Vec<Vec2>,
@@ -163,22 +271,34 @@ pub struct Obstacle {
 /// The robot's pose: position in d.u. and heading in radians from +x.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Pose {
+    /// Centre of the robot's body, d.u.
     pub position: Vec2,
+    /// Heading, radians counter-clockwise from +x; each step wraps it to
+    /// (-pi, pi] (see [`crate::world::wrap_angle`]), a start pose may lie
+    /// outside that range.
     pub heading_rad: f64,
 }
 
 /// A validated arena.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Arena {
+    /// The file's `name` (e.g. `"E1"`).
     pub name: String,
+    /// The file's `description` (empty when absent).
     pub description: String,
+    /// The start pose, heading converted to radians.
     pub start: Pose,
+    /// The obstacles, in file order (error messages index them).
     pub obstacles: Vec<Obstacle>,
+    /// The targets, in file order; the world's `targets_present` flags
+    /// index this list.
     pub targets: Vec<TargetShape>,
     /// All obstacle edges, flattened for ray casting.
     pub segments: Vec<Segment>,
-    /// Bounding box of all geometry.
+    /// Lower-left corner of the bounding box of all geometry (obstacles,
+    /// targets and the start position), d.u.
     pub bounds_min: Vec2,
+    /// Upper-right corner of that bounding box, d.u.
     pub bounds_max: Vec2,
     /// The file this arena came from, for messages.
     pub source_name: String,

@@ -19,10 +19,16 @@ use std::sync::Arc;
 pub struct CollectConfig {
     /// Recorded steps in each stage (the paper: 22,500).
     pub steps_per_stage: usize,
-    /// Conditioning steps for each teacher before recording.
+    /// Conditioning steps for each teacher before recording, each teacher
+    /// starting naive from the arena's start pose.
     pub conditioning_steps: usize,
+    /// The robot (Table I) used in every phase.
     pub robot: RobotConfig,
+    /// Hyper-parameters of both teachers.
     pub teacher: TeacherParams,
+    /// The run's seed: the sensor noise of each phase (the two conditionings
+    /// and the two recorded stages) and the random start poses derive from
+    /// it, each on its own stream.
     pub seed: u64,
     /// Start poses per recorded stage: 1 is the paper's single run from the
     /// arena's start; k > 1 splits each stage into k stretches, the later ones
@@ -52,8 +58,11 @@ impl Default for CollectConfig {
 /// Captures and collisions in each block of steps (the learning curve).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Curve {
+    /// Steps per block (1,000 for the conditioning curves).
     pub block_steps: usize,
+    /// Targets captured in each block, block 0 first.
     pub captures: Vec<u64>,
+    /// New obstacle contacts (collisions) in each block.
     pub collisions: Vec<u64>,
 }
 
@@ -76,20 +85,32 @@ impl Curve {
 /// Totals for one recorded stage.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct StageStats {
+    /// Steps recorded in the stage.
     pub steps: usize,
+    /// Targets captured over the stage.
     pub captures: u64,
+    /// Collisions (new obstacle contacts) over the stage.
     pub collisions: u64,
 }
 
 /// Everything a collection produces.
 #[derive(Clone, Debug)]
 pub struct Collection {
+    /// The recorded samples: stage 1 (EE, steps `0..n`), then stage 2 (TS,
+    /// steps `n..2n`), `n` being [`CollectConfig::steps_per_stage`].
     pub dataset: Dataset,
+    /// The conditioned EE teacher, frozen (learning off), as it was at the
+    /// end of stage 1.
     pub ee_teacher: Teacher,
+    /// The conditioned TS teacher, frozen, as it was at the end of stage 2.
     pub ts_teacher: Teacher,
+    /// The EE teacher's learning curve while conditioning, per 1,000 steps.
     pub ee_curve: Curve,
+    /// The TS teacher's learning curve while conditioning, per 1,000 steps.
     pub ts_curve: Curve,
+    /// Totals of stage 1 (EE).
     pub ee_stats: StageStats,
+    /// Totals of stage 2 (TS).
     pub ts_stats: StageStats,
 }
 

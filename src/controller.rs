@@ -17,6 +17,7 @@ pub enum Behavior {
 }
 
 impl Behavior {
+    /// The value of RECNA's behaviour input unit: 0.0 for EE, 1.0 for TS.
     pub fn input(self) -> f64 {
         match self {
             Behavior::Ee => 0.0,
@@ -24,6 +25,8 @@ impl Behavior {
         }
     }
 
+    /// 0 for EE, 1 for TS: the `behavior` column of a dataset sample, and
+    /// the offset of the behaviour's seed streams.
     pub fn index(self) -> usize {
         match self {
             Behavior::Ee => 0,
@@ -31,6 +34,7 @@ impl Behavior {
         }
     }
 
+    /// The behaviour of [`Behavior::index`] `i`; `None` unless `i` is 0 or 1.
     pub fn from_index(i: usize) -> Option<Behavior> {
         match i {
             0 => Some(Behavior::Ee),
@@ -39,6 +43,7 @@ impl Behavior {
         }
     }
 
+    /// The behaviour a switch selects: TS for EE and EE for TS.
     pub fn other(self) -> Behavior {
         match self {
             Behavior::Ee => Behavior::Ts,
@@ -46,6 +51,7 @@ impl Behavior {
         }
     }
 
+    /// The paper's abbreviation, `"EE"` or `"TS"`, for reports and displays.
     pub fn label(self) -> &'static str {
         match self {
             Behavior::Ee => "EE",

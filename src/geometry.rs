@@ -8,11 +8,14 @@ use serde::{Deserialize, Serialize};
 /// A point or vector in the arena plane.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Vec2 {
+    /// Horizontal coordinate, d.u.
     pub x: f64,
+    /// Vertical coordinate, d.u. (y points up).
     pub y: f64,
 }
 
 impl Vec2 {
+    /// The point `(x, y)`.
     pub const fn new(x: f64, y: f64) -> Self {
         Self { x, y }
     }
@@ -22,31 +25,38 @@ impl Vec2 {
         Self::new(libm::cos(angle_rad), libm::sin(angle_rad))
     }
 
+    /// Component-wise sum `self + o`.
     pub fn plus(self, o: Vec2) -> Vec2 {
         Vec2::new(self.x + o.x, self.y + o.y)
     }
 
+    /// Component-wise difference `self - o` (the vector from `o` to `self`).
     pub fn minus(self, o: Vec2) -> Vec2 {
         Vec2::new(self.x - o.x, self.y - o.y)
     }
 
+    /// The vector multiplied by `k`.
     pub fn scale(self, k: f64) -> Vec2 {
         Vec2::new(self.x * k, self.y * k)
     }
 
+    /// The dot product `x * o.x + y * o.y`.
     pub fn dot(self, o: Vec2) -> f64 {
         self.x * o.x + self.y * o.y
     }
 
-    /// The z component of the 3D cross product.
+    /// The z component of the 3D cross product: positive when `o` lies
+    /// counter-clockwise of `self`.
     pub fn cross(self, o: Vec2) -> f64 {
         self.x * o.y - self.y * o.x
     }
 
+    /// Euclidean length, `sqrt(x * x + y * y)`.
     pub fn length(self) -> f64 {
         self.dot(self).sqrt()
     }
 
+    /// Whether both coordinates are finite (neither NaN nor infinite).
     pub fn is_finite(self) -> bool {
         self.x.is_finite() && self.y.is_finite()
     }
@@ -55,15 +65,19 @@ impl Vec2 {
 /// A line segment from `a` to `b`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Segment {
+    /// First end point, d.u.
     pub a: Vec2,
+    /// Second end point, d.u.
     pub b: Vec2,
 }
 
 impl Segment {
+    /// The segment from `a` to `b`.
     pub const fn new(a: Vec2, b: Vec2) -> Self {
         Self { a, b }
     }
 
+    /// Distance from `a` to `b`, d.u.
     pub fn length(&self) -> f64 {
         self.b.minus(self.a).length()
     }
@@ -117,7 +131,9 @@ impl Segment {
 /// A disc with its centre and radius.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Disc {
+    /// Centre, d.u.
     pub center: Vec2,
+    /// Radius, d.u. (positive in a validated arena).
     pub radius: f64,
 }
 

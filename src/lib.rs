@@ -71,6 +71,7 @@ impl Default for Fnv1a {
 }
 
 impl Fnv1a {
+    /// Feeds `bytes`, one at a time (xor, then multiply by the FNV prime).
     pub fn write(&mut self, bytes: &[u8]) {
         for b in bytes {
             self.0 ^= u64::from(*b);
@@ -78,16 +79,20 @@ impl Fnv1a {
         }
     }
 
+    /// Feeds each value's bit pattern, little-endian, so `-0.0` and `0.0`
+    /// (and NaN payloads) hash differently.
     pub fn write_f32s(&mut self, xs: &[f32]) {
         for x in xs {
             self.write(&x.to_bits().to_le_bytes());
         }
     }
 
+    /// Feeds the value's bit pattern, little-endian.
     pub fn write_f64(&mut self, x: f64) {
         self.write(&x.to_bits().to_le_bytes());
     }
 
+    /// The hash of everything fed so far (the hasher stays usable).
     pub fn finish(&self) -> u64 {
         self.0
     }

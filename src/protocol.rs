@@ -18,11 +18,20 @@ use serde::{Deserialize, Serialize};
 /// Protocol settings.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ProtocolConfig {
+    /// Length of the run, steps (the paper: 20,000).
     pub steps: usize,
+    /// Steps per phase: the behaviour switches at every multiple of this
+    /// (the paper: 5,000); also the length of the phases summarised.
     pub switch_every: usize,
+    /// Steps the robot is held still at each switch (the paper: 15); they
+    /// count towards the new phase.
     pub pause_steps: usize,
+    /// The behaviour of the first phase (the paper: EE).
     pub first: Behavior,
+    /// Moving steps per block of the stuck test (default 1,000).
     pub stuck_window: usize,
+    /// A block whose positions fit in a box of diagonal below this, d.u., is
+    /// stuck (default 10).
     pub stuck_diagonal_du: f64,
 }
 
@@ -49,48 +58,83 @@ impl ProtocolConfig {
 /// One step of a protocol run.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TrajectoryRow {
+    /// The step's index, from 0.
     pub step: usize,
+    /// Position before the step, x in d.u.
     pub x: f64,
+    /// Position before the step, y in d.u.
     pub y: f64,
+    /// Heading before the step, degrees counter-clockwise from +x.
     pub heading_deg: f64,
+    /// The behaviour selected for the step.
     pub behavior: Behavior,
+    /// The turn the robot made, degrees, left positive: the command clamped
+    /// to the robot's limit (±15° by default; 0 on a held step).
     pub turn_deg: f64,
+    /// The robot was held still (the pause after a switch).
     pub held: bool,
+    /// A target was captured this step.
     pub captured: bool,
+    /// A new contact with an obstacle began this step.
     pub collided: bool,
+    /// The probed reservoir units after the step (Fig. 6); zeros when no
+    /// RECNA drove or labelled the run.
     pub probes: [f32; N_PROBES],
 }
 
 /// Totals of one phase.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PhaseSummary {
+    /// The behaviour selected in the phase (that of its first step).
     pub behavior: Behavior,
+    /// Index of the phase's first step (a multiple of
+    /// [`ProtocolConfig::switch_every`]).
     pub first_step: usize,
+    /// Steps in the phase, the held ones included (the last phase may be
+    /// short).
     pub steps: usize,
+    /// Targets captured in the phase: 0 for a correct EE phase, at least 1
+    /// for a correct TS phase.
     pub captures: u64,
+    /// Collisions (new obstacle contacts) in the phase.
     pub collisions: u64,
+    /// The robot got stuck in the phase (see the module docs).
     pub stuck: bool,
 }
 
 /// What `summary.json` holds.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunSummary {
+    /// The arena's name (e.g. `"E1"`).
     pub arena: String,
+    /// Steps run.
     pub steps: usize,
+    /// The seed given to [`evaluate`], recorded for reproduction (`recna
+    /// eval` also seeds the world's sensor noise with it).
     pub seed: u64,
+    /// One summary per phase of [`ProtocolConfig::switch_every`] steps, in
+    /// order.
     pub phases: Vec<PhaseSummary>,
+    /// Targets captured over the run (all phases).
     pub captures: u64,
+    /// Collisions over the run.
     pub collisions: u64,
+    /// Every EE phase without a capture, every TS phase with at least one,
+    /// and no phase stuck (see the module docs).
     pub correct: bool,
     /// FNV-1a over the bits of (x, y) at every step.
     pub trajectory_hash: String,
+    /// Indices of the probed reservoir units whose states the trajectory
+    /// records.
     pub probe_units: [usize; N_PROBES],
 }
 
 /// A finished run.
 #[derive(Clone, Debug)]
 pub struct Run {
+    /// The totals, as written to `summary.json`.
     pub summary: RunSummary,
+    /// Every step, in order (see [`trajectory_csv`]).
     pub trajectory: Vec<TrajectoryRow>,
 }
 

@@ -63,6 +63,10 @@ pub fn probe_units(size: usize, seed: u64) -> [usize; N_PROBES] {
 }
 
 impl Recna {
+    /// RECNA with `reservoir` and its fitted `readout` (n_r weights, then
+    /// the bias: at least n_r + 1 entries; rounded to `f32`), at x(0) = 0.
+    /// The probed units are drawn from the reservoir's seed
+    /// ([`probe_units`]).
     pub fn new(reservoir: Reservoir, readout: &Readout) -> Recna {
         let n = reservoir.size();
         let probes = probe_units(n, reservoir.params.seed);
@@ -89,6 +93,7 @@ impl Recna {
         self.two_threads.0.is_some()
     }
 
+    /// The reservoir it runs (W, W_in, the bias and their parameters).
     pub fn reservoir(&self) -> &Reservoir {
         &self.reservoir
     }

@@ -27,6 +27,8 @@ pub struct Rng {
 }
 
 impl Rng {
+    /// A ChaCha8 generator on the default stream (0) of `seed`; prefer
+    /// [`Rng::stream`] with one of [`streams`] for the project's draws.
     pub fn seed_from_u64(seed: u64) -> Self {
         Self { inner: ChaCha8Rng::seed_from_u64(seed), spare_normal: None }
     }
@@ -39,6 +41,7 @@ impl Rng {
         Self { inner, spare_normal: None }
     }
 
+    /// The next 64 uniformly random bits.
     pub fn next_u64(&mut self) -> u64 {
         self.inner.next_u64()
     }

@@ -83,12 +83,21 @@ impl Default for TeacherParams {
 /// whether US moments change them.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Teacher {
+    /// What a target means to this teacher: the EE teacher (`Explore`)
+    /// or the TS teacher (`SeekTargets`).
     pub drive: Drive,
+    /// Its hyper-parameters.
     pub params: TeacherParams,
-    /// Aversive association of each feature, in [0, 1].
+    /// Aversive association of each feature, in [0, 1]; [`N_FEATURES`]
+    /// entries: blue near for sensors 0..17, then yellow near, then yellow
+    /// at any range.
     pub aversive: Vec<f64>,
-    /// Appetitive association of each feature, in [0, 1].
+    /// Appetitive association of each feature, in [0, 1]; laid out as
+    /// `aversive`.
     pub appetitive: Vec<f64>,
+    /// Whether collisions and captures change `aversive` and `appetitive`:
+    /// on while conditioning, off once [`Teacher::frozen`] (as it is while
+    /// it drives the recorded stages).
     pub learning: bool,
     #[serde(skip)]
     trace: Vec<f64>,

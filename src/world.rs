@@ -79,30 +79,39 @@ impl World {
         Ok(self)
     }
 
+    /// The arena (shared: worlds on one arena hold a single copy).
     pub fn arena(&self) -> &Arc<Arena> {
         &self.arena
     }
 
+    /// The robot's physical parameters (Table I).
     pub fn config(&self) -> &RobotConfig {
         &self.config
     }
 
+    /// Where the robot is now (the pose the next step starts from).
     pub fn pose(&self) -> Pose {
         self.pose
     }
 
+    /// For each of the arena's targets (same order), whether it is present;
+    /// a captured one is absent until another is captured.
     pub fn targets_present(&self) -> &[bool] {
         &self.targets_present
     }
 
+    /// Steps taken since the world was made, held steps included.
     pub fn steps(&self) -> u64 {
         self.steps
     }
 
+    /// Targets captured since the world was made.
     pub fn captures(&self) -> u64 {
         self.captures
     }
 
+    /// Collisions since the world was made: new contacts, a blocked stretch
+    /// along a wall counting once.
     pub fn collisions(&self) -> u64 {
         self.collisions
     }

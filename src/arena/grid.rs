@@ -35,7 +35,8 @@ pub struct Grid {
     tgt_items: Vec<u32>,
 }
 
-/// The nearest hits along a ray, as found by [`Grid::cast`].
+/// The nearest hits along a ray, as found by
+/// [`Arena::ray_hits`](super::Arena::ray_hits) (which walks the grid).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RayHits {
     /// Smallest `t` at which the ray meets an obstacle edge (infinite if none
