@@ -53,7 +53,7 @@ fn benches(c: &mut Criterion) {
     group.sample_size(10);
     group.bench_function("update on both cores (target <= 0.5 s)", |b| {
         b.iter(|| {
-            let mut world = World::new(arena.clone(), Default::default(), 1).expect("arena checked");
+            let world = World::new(arena.clone(), Default::default(), 1).expect("arena checked");
             let mut recna = Recna::new(r600.clone(), &readout);
             recna.use_two_threads();
             evaluate(world, recna, &ProtocolConfig::default(), 1)
