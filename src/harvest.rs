@@ -8,24 +8,27 @@
 //! threads (each reads the whole previous states and writes its half of the
 //! new ones; a spinning barrier keeps them in step), and each thread visits
 //! one of the two sequences, so the visitors' work (the Gram products of
-//! training) is shared too. Below 256 units a step is too short to be worth
-//! a barrier, and each thread runs one sequence on its own.
+//! training) is shared too. Below
+//! [`SPLIT_UNITS_FROM`] (256) units a
+//! step is too short to be worth a barrier, and each thread runs one
+//! sequence on its own.
+//!
+//! A panic on either thread (in a visitor, say) reaches the caller as that
+//! panic: the other thread stops waiting at the barrier (see
+//! [`crate::two_threads`]) and the helper's panic is re-raised on the
+//! calling thread.
 //!
 //! Each unit's arithmetic is the same in every path (one thread or two,
 //! paired or alone), so all give the same bits, and each visitor sees its
 //! sequence's states in order.
 
 use crate::reservoir::{Reservoir, N_INPUTS};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use crate::two_threads::{split_point, Poison, SharedBuf, SpinBarrier, SPLIT_UNITS_FROM};
+use std::thread::ScopedJoinHandle;
 
-/// Below this many units each thread runs a sequence of its own.
-const SPLIT_UNITS_FROM: usize = 256;
-
-/// Whether to use two threads: the machine has two cores or more, and this
-/// is not wasm.
-pub fn two_cores_available() -> bool {
-    !cfg!(target_arch = "wasm32") && std::thread::available_parallelism().map(|p| p.get() >= 2).unwrap_or(false)
-}
+/// Whether to use two threads (re-exported from [`crate::two_threads`],
+/// where it lives with the rest of the two-thread machinery).
+pub use crate::two_threads::two_cores_available;
 
 /// Harvests sequences `a` and `b` (either may be empty), each from x(0) = 0:
 /// calls `visit_a(t, x_a(t+1))` for each input of `a`, in order, on the
@@ -49,9 +52,12 @@ pub fn harvest_pair<A, B>(
     } else if b.is_empty() {
         harvest_serial(reservoir, a, visit_a);
     } else {
+        // Neither thread waits for the other: a panic on one lets the other
+        // finish its sequence, then reaches the caller.
         std::thread::scope(|s| {
-            s.spawn(|| harvest_serial(reservoir, b, &mut visit_b));
+            let helper = s.spawn(|| harvest_serial(reservoir, b, &mut visit_b));
             harvest_serial(reservoir, a, &mut visit_a);
+            rejoin(helper);
         });
     }
 }
@@ -97,66 +103,17 @@ fn harvest_pair_serial(
     }
 }
 
-/// A two-party barrier that spins (the wait is a few microseconds).
-struct SpinBarrier {
-    arrived: AtomicUsize,
-    generation: AtomicUsize,
-}
-
-impl SpinBarrier {
-    fn wait(&self) {
-        let gen = self.generation.load(Ordering::Acquire);
-        if self.arrived.fetch_add(1, Ordering::AcqRel) == 1 {
-            self.arrived.store(0, Ordering::Relaxed);
-            self.generation.fetch_add(1, Ordering::Release);
-        } else {
-            spin_until(|| self.generation.load(Ordering::Acquire) != gen);
-        }
-    }
-}
-
-/// Spins until `cond` holds (the waits here are microseconds), yielding to
-/// the OS now and then.
-pub(crate) fn spin_until(cond: impl Fn() -> bool) {
-    let mut spins = 0u32;
-    while !cond() {
-        spins = spins.wrapping_add(1);
-        if spins.is_multiple_of(4096) {
-            std::thread::yield_now();
-        } else {
-            std::hint::spin_loop();
-        }
+/// Joins a scoped helper, re-raising its panic (with its own payload, not
+/// the scope's "a scoped thread panicked").
+fn rejoin(helper: ScopedJoinHandle<'_, ()>) {
+    if let Err(payload) = helper.join() {
+        std::panic::resume_unwind(payload);
     }
 }
 
 /// The state buffers shared by the threads: two (step parities) for each of
-/// the two sequences.
-struct Buffers {
-    ptr: [[*mut f32; 2]; 2],
-    len: usize,
-}
-
-// SAFETY: the threads write disjoint unit ranges of one buffer of each
-// sequence while only reading the other, and the barrier orders every write
-// before any read of the same buffer (see `harvest_pair_split`).
-unsafe impl Sync for Buffers {}
-
-impl Buffers {
-    /// The whole buffer `k` of sequence `s`, read-only.
-    ///
-    /// SAFETY: no thread may be writing that buffer while the slice lives.
-    unsafe fn read(&self, s: usize, k: usize) -> &[f32] {
-        unsafe { std::slice::from_raw_parts(self.ptr[s][k], self.len) }
-    }
-
-    /// Units `rows` of buffer `k` of sequence `s`, writable.
-    ///
-    /// SAFETY: no other slice of these units of that buffer may live.
-    #[allow(clippy::mut_from_ref)]
-    unsafe fn write(&self, s: usize, k: usize, rows: std::ops::Range<usize>) -> &mut [f32] {
-        unsafe { std::slice::from_raw_parts_mut(self.ptr[s][k].add(rows.start), rows.len()) }
-    }
-}
+/// the two sequences, `[sequence][parity]`.
+type Buffers = [[SharedBuf<f32>; 2]; 2];
 
 /// One step of the units `rows` of both sequences: step t reads buffer t % 2
 /// of each sequence still running and writes those units of buffer
@@ -173,22 +130,19 @@ unsafe fn split_step(
     scratch: &mut [f32],
 ) {
     let (p, q) = (t % 2, (t + 1) % 2);
+    let [a, b] = bufs;
     // SAFETY: as the caller promises.
     unsafe {
         match (t < inputs[0].len(), t < inputs[1].len()) {
             (true, true) => reservoir.update_rows_pair(
-                [bufs.read(0, p), bufs.read(1, p)],
+                [a[p].read(), b[p].read()],
                 [&inputs[0][t], &inputs[1][t]],
                 rows.clone(),
-                [bufs.write(0, q, rows.clone()), bufs.write(1, q, rows)],
+                [a[q].write(rows.clone()), b[q].write(rows)],
                 scratch,
             ),
-            (true, false) => {
-                reservoir.update_rows(bufs.read(0, p), &inputs[0][t], rows.clone(), bufs.write(0, q, rows), scratch)
-            }
-            (false, true) => {
-                reservoir.update_rows(bufs.read(1, p), &inputs[1][t], rows.clone(), bufs.write(1, q, rows), scratch)
-            }
+            (true, false) => reservoir.update_rows(a[p].read(), &inputs[0][t], rows.clone(), a[q].write(rows), scratch),
+            (false, true) => reservoir.update_rows(b[p].read(), &inputs[1][t], rows.clone(), b[q].write(rows), scratch),
             (false, false) => {}
         }
     }
@@ -200,6 +154,11 @@ unsafe fn split_step(
 /// and the helper `b`'s, each while the other may already be in step t + 1,
 /// which writes only buffers t % 2; the next barrier comes before buffers
 /// (t + 1) % 2 are written again.
+///
+/// If either thread panics, its poison guard raises the flag, the other
+/// stops at its next barrier, and the caller gets the panic: the calling
+/// thread's own directly (the scope joins the helper first), the helper's
+/// through [`rejoin`].
 fn harvest_pair_split<A, B>(
     reservoir: &Reservoir,
     a: &[[f32; N_INPUTS]],
@@ -211,50 +170,56 @@ fn harvest_pair_split<A, B>(
     B: FnMut(usize, &[f32]) + Send,
 {
     let n = reservoir.size();
-    let split = (n / 2).div_ceil(4) * 4;
+    let split = split_point(n);
     let (lower, upper) = (0..split, split..n);
     let steps = a.len().max(b.len());
-    let mut states: [[Vec<f32>; 2]; 2] = std::array::from_fn(|_| std::array::from_fn(|_| reservoir.zero_state()));
-    let len = states[0][0].len();
-    let [[a0, a1], [b0, b1]] = &mut states;
-    let bufs = Buffers { ptr: [[a0.as_mut_ptr(), a1.as_mut_ptr()], [b0.as_mut_ptr(), b1.as_mut_ptr()]], len };
-    let barrier = SpinBarrier { arrived: AtomicUsize::new(0), generation: AtomicUsize::new(0) };
+    let bufs: Buffers = std::array::from_fn(|_| std::array::from_fn(|_| SharedBuf::new(reservoir.zero_state())));
+    let barrier = SpinBarrier::default();
+    let poison = Poison::default();
     let inputs = [a, b];
     std::thread::scope(|s| {
-        let (bufs, barrier, upper) = (&bufs, &barrier, upper.clone());
+        let (bufs, barrier, poison, upper) = (&bufs, &barrier, &poison, upper.clone());
         let visit_b = &mut visit_b;
-        s.spawn(move || {
+        let helper = s.spawn(move || {
+            let _guard = poison.guard();
             let mut scratch = vec![0.0f32; 3 * upper.len()];
             for t in 0..steps {
                 // SAFETY: buffers t % 2 are only read during step t; this
                 // thread alone writes the upper units.
                 unsafe { split_step(reservoir, bufs, inputs, t, upper.clone(), &mut scratch) };
-                barrier.wait();
+                if barrier.wait(poison).is_err() {
+                    // The calling thread panicked; the scope re-raises that.
+                    return;
+                }
                 if t < inputs[1].len() {
                     // SAFETY: see the function's docs.
-                    visit_b(t, unsafe { &bufs.read(1, (t + 1) % 2)[..n] });
+                    visit_b(t, unsafe { &bufs[1][(t + 1) % 2].read()[..n] });
                 }
             }
         });
+        let _guard = poison.guard();
         let mut scratch = vec![0.0f32; 3 * lower.len()];
         for t in 0..steps {
             // SAFETY: as above, for the lower units.
             unsafe { split_step(reservoir, bufs, inputs, t, lower.clone(), &mut scratch) };
-            barrier.wait();
+            if barrier.wait(poison).is_err() {
+                // The helper panicked: `rejoin` re-raises it.
+                break;
+            }
             if t < inputs[0].len() {
                 // SAFETY: see the function's docs.
-                visit_a(t, unsafe { &bufs.read(0, (t + 1) % 2)[..n] });
+                visit_a(t, unsafe { &bufs[0][(t + 1) % 2].read()[..n] });
             }
         }
+        rejoin(helper);
     });
-    // `states`, which the raw pointers point into, lives until here, after
-    // the scope has joined the helper.
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::reservoir::ReservoirParams;
+    use crate::two_threads::tests::panic_within_20_s;
 
     fn inputs(len: usize, salt: usize) -> Vec<[f32; N_INPUTS]> {
         (0..len).map(|t| std::array::from_fn(|k| ((t * 13 + k * 7 + salt) % 17) as f32 / 17.0)).collect()
@@ -289,6 +254,39 @@ mod tests {
                 let mut alone = Vec::new();
                 harvest_pair(&r, &a, &[], bits(&mut alone), |_, _| panic!("b is empty"), two_threads);
                 assert!(alone == ref_a, "n = {n}, alone, two threads: {two_threads}");
+            }
+        }
+    }
+
+    /// A visitor that panics at step k, on the helper thread (b's, when two
+    /// threads) or on the calling thread (a's), reaches the caller as that
+    /// panic on every path, rather than leaving the other thread waiting.
+    #[test]
+    fn a_panicking_visitor_reaches_the_caller() {
+        // 150 units: a thread per sequence; 300: units split.
+        for n in [150, 300] {
+            let r = Reservoir::generate(ReservoirParams::recna(n, 4)).unwrap();
+            for two_threads in [false, true] {
+                for (in_b, ks) in [(false, [0, 7, 299, 399]), (true, [0, 7, 298, 299])] {
+                    for k in ks {
+                        let r = r.clone();
+                        let message = panic_within_20_s(move || {
+                            let (a, b) = (inputs(400, 0), inputs(300, 5));
+                            let boom = move |t: usize, _: &[f32]| {
+                                if t == k {
+                                    panic!("visitor panic at step {k}");
+                                }
+                            };
+                            if in_b {
+                                harvest_pair(&r, &a, &b, |_, _| {}, boom, two_threads);
+                            } else {
+                                harvest_pair(&r, &a, &b, boom, |_, _| {}, two_threads);
+                            }
+                        });
+                        let want = format!("visitor panic at step {k}");
+                        assert_eq!(message, Some(want), "n = {n}, two threads: {two_threads}, in b: {in_b}");
+                    }
+                }
             }
         }
     }

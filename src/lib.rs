@@ -20,6 +20,7 @@ pub mod robot;
 pub mod split_update;
 pub mod teacher;
 pub mod training;
+pub mod two_threads;
 pub mod world;
 
 pub use arena::Arena;

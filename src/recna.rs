@@ -79,11 +79,14 @@ impl Recna {
     }
 
     /// Splits the state update over two threads from now on (see
-    /// `split_update`: for runs that keep stepping and leave a core free),
-    /// where the machine has two cores and the reservoir 256 units or more;
-    /// returns whether it did. The states are the same bits either way.
+    /// [`crate::split_update`]: for runs that keep stepping and leave a core
+    /// free), where the machine has two cores and the reservoir
+    /// [`SPLIT_UNITS_FROM`](crate::two_threads::SPLIT_UNITS_FROM) units or
+    /// more; returns whether it did. The states are the same bits either way;
+    /// if the helper thread panics, the next step panics.
     pub fn use_two_threads(&mut self) -> bool {
-        if self.two_threads.0.is_none() && self.reservoir.size() >= 256 && crate::harvest::two_cores_available() {
+        use crate::two_threads::{two_cores_available, SPLIT_UNITS_FROM};
+        if self.two_threads.0.is_none() && self.reservoir.size() >= SPLIT_UNITS_FROM && two_cores_available() {
             self.two_threads.0 = Some(SplitUpdate::new(&self.reservoir));
         }
         self.two_threads.0.is_some()

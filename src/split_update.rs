@@ -9,32 +9,36 @@
 //! a controller that sits idle, and not for runs that already keep every
 //! core busy (`recna reproduce` runs one evaluation per core).
 
-use crate::harvest::spin_until;
 use crate::reservoir::{Reservoir, N_INPUTS};
-use std::cell::UnsafeCell;
+use crate::two_threads::{panic_message, spin_until, split_point, Poison, SharedBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 
-/// What the two threads share.
+/// What the two threads share. The step protocol (see [`SharedBuf`]): the
+/// calling thread writes `u` and `x` only while the helper waits for
+/// `started` to move, and publishes them with its Release store of
+/// `started`; during a step both threads only read `u` and `x`, and the
+/// helper alone writes `upper`, which it publishes with its Release store of
+/// `finished`.
 struct Shared {
-    /// The input of the step in progress.
-    u: UnsafeCell<[f32; N_INPUTS]>,
+    /// The input of the step in progress (one element).
+    u: SharedBuf<[f32; N_INPUTS]>,
     /// The state the step reads (length: the reservoir's stride).
-    x: UnsafeCell<Vec<f32>>,
+    x: SharedBuf<f32>,
     /// The helper's units of the new state.
-    upper: UnsafeCell<Vec<f32>>,
+    upper: SharedBuf<f32>,
     /// Steps started (by the calling thread) and finished (by the helper).
     started: AtomicUsize,
     finished: AtomicUsize,
+    /// Set by the owner's drop: the helper returns at the next step.
     quit: AtomicBool,
+    /// Raised if the helper panics, so that the calling thread stops
+    /// waiting for it.
+    poison: Poison,
+    /// The step at which the helper panics, for the tests.
+    #[cfg(test)]
+    panic_at_step: AtomicUsize,
 }
-
-// SAFETY: `u` and `x` are written only by the calling thread while the helper
-// waits for `started` to move (the Release store of `started` publishes them,
-// the helper's Acquire load sees them), and read by both during a step;
-// `upper` is written only by the helper during a step and read by the calling
-// thread after `finished` shows the step done (Release/Acquire again).
-unsafe impl Sync for Shared {}
 
 /// The helper thread and the calling thread's half of the work.
 pub struct SplitUpdate {
@@ -48,32 +52,51 @@ pub struct SplitUpdate {
 
 impl SplitUpdate {
     /// Starts a helper thread for `reservoir` (which it keeps a copy of).
+    /// The helper runs until this is dropped.
     pub fn new(reservoir: &Reservoir) -> SplitUpdate {
         let n = reservoir.size();
-        let split = (n / 2).div_ceil(4) * 4;
+        let split = split_point(n);
         let shared = Arc::new(Shared {
-            u: UnsafeCell::new([0.0; N_INPUTS]),
-            x: UnsafeCell::new(reservoir.zero_state()),
-            upper: UnsafeCell::new(vec![0.0; n - split]),
+            u: SharedBuf::new(vec![[0.0; N_INPUTS]]),
+            x: SharedBuf::new(reservoir.zero_state()),
+            upper: SharedBuf::new(vec![0.0; n - split]),
             started: AtomicUsize::new(0),
             finished: AtomicUsize::new(0),
             quit: AtomicBool::new(false),
+            poison: Poison::default(),
+            #[cfg(test)]
+            panic_at_step: AtomicUsize::new(usize::MAX),
         });
         let (link, res) = (shared.clone(), reservoir.clone());
         let helper = std::thread::spawn(move || {
+            let _guard = link.poison.guard();
             let mut scratch = vec![0.0f32; 2 * (n - split)];
             let mut seen = 0;
             loop {
-                spin_until(|| link.started.load(Ordering::Acquire) != seen);
+                // Only this thread raises the flag, so the wait ends with a
+                // new step (or the owner's quit).
+                if spin_until(&link.poison, || link.started.load(Ordering::Acquire) != seen).is_err() {
+                    return;
+                }
                 seen = link.started.load(Ordering::Acquire);
                 if link.quit.load(Ordering::Acquire) {
                     return;
+                }
+                #[cfg(test)]
+                if seen == link.panic_at_step.load(Ordering::Relaxed) {
+                    panic!("injected helper panic at step {seen}");
                 }
                 // SAFETY: between `started` moving and this thread's Release
                 // of `finished`, the calling thread only reads `u` and `x` and
                 // does not touch `upper` (see `Shared`).
                 unsafe {
-                    res.update_rows(&*link.x.get(), &*link.u.get(), split..n, &mut *link.upper.get(), &mut scratch);
+                    res.update_rows(
+                        link.x.read(),
+                        &link.u.read()[0],
+                        split..n,
+                        link.upper.write(0..n - split),
+                        &mut scratch,
+                    );
                 }
                 link.finished.store(seen, Ordering::Release);
             }
@@ -90,27 +113,50 @@ impl SplitUpdate {
 
     /// [`Reservoir::update`] of `x` (length: the stride) for input `u`, the
     /// units shared between the two threads.
+    ///
+    /// # Panics
+    ///
+    /// If the helper thread has panicked (this step or before), with its
+    /// panic's message; and if `reservoir` is not the size of the one this
+    /// was started for.
     pub fn update(&mut self, reservoir: &Reservoir, x: &mut [f32], u: &[f32; N_INPUTS]) {
         let (n, split) = (self.size, self.split);
         assert_eq!(reservoir.size(), n, "the reservoir this helper was started for");
+        if self.shared.poison.is_set() {
+            self.helper_panicked();
+        }
         let sh = &*self.shared;
         let step = sh.started.load(Ordering::Relaxed) + 1;
         // SAFETY: the helper is waiting for `started` to move (it finished
         // the previous step, which this thread waited for), so nothing reads
         // `u` or `x` while they are written here.
         unsafe {
-            (*sh.x.get()).copy_from_slice(x);
-            *sh.u.get() = *u;
+            sh.x.write(0..sh.x.len()).copy_from_slice(x);
+            sh.u.write(0..1)[0] = *u;
         }
         sh.started.store(step, Ordering::Release);
         // SAFETY: during the step both threads only read `u` and `x`.
         unsafe {
-            reservoir.update_rows(&*sh.x.get(), &*sh.u.get(), 0..split, &mut self.lower, &mut self.scratch);
+            reservoir.update_rows(sh.x.read(), &sh.u.read()[0], 0..split, &mut self.lower, &mut self.scratch);
         }
-        spin_until(|| sh.finished.load(Ordering::Acquire) == step);
+        if spin_until(&sh.poison, || sh.finished.load(Ordering::Acquire) == step).is_err() {
+            self.helper_panicked();
+        }
         x[..split].copy_from_slice(&self.lower);
         // SAFETY: the helper finished this step and waits for the next one.
-        x[split..n].copy_from_slice(unsafe { &*sh.upper.get() });
+        x[split..n].copy_from_slice(unsafe { sh.upper.read() });
+    }
+
+    /// Panics on the calling thread because the helper did, with the
+    /// helper's message the first time (its thread is joined then).
+    #[cold]
+    fn helper_panicked(&mut self) -> ! {
+        match self.helper.take().map(std::thread::JoinHandle::join) {
+            Some(Err(payload)) => {
+                panic!("the split update's helper thread panicked: {}", panic_message(&*payload))
+            }
+            _ => panic!("the split update's helper thread panicked (reported by an earlier update)"),
+        }
     }
 }
 
@@ -134,6 +180,7 @@ impl std::fmt::Debug for SplitUpdate {
 mod tests {
     use super::*;
     use crate::reservoir::ReservoirParams;
+    use crate::two_threads::tests::panic_within_20_s;
 
     #[test]
     fn split_update_gives_the_bits_of_one_thread() {
@@ -149,5 +196,59 @@ mod tests {
                 assert!(a.iter().zip(&b).all(|(p, q)| p.to_bits() == q.to_bits()), "n = {n}, t = {t}");
             }
         }
+    }
+
+    fn input(t: usize) -> [f32; N_INPUTS] {
+        std::array::from_fn(|k| ((t * 11 + k * 5) % 13) as f32 / 13.0)
+    }
+
+    /// A helper that panics at step 5 makes that update panic on the calling
+    /// thread with the helper's message (not spin for ever), and every later
+    /// update panic too; dropping the owner then returns.
+    #[test]
+    fn a_helper_panic_reaches_the_caller() {
+        let r = Reservoir::generate(ReservoirParams::recna(300, 6)).unwrap();
+        let message = panic_within_20_s(move || {
+            let mut split = SplitUpdate::new(&r);
+            split.shared.panic_at_step.store(5, Ordering::Relaxed);
+            let (mut a, mut b) = (r.zero_state(), r.zero_state());
+            let mut scratch = Vec::new();
+            for t in 1..5 {
+                r.update(&mut a, &input(t), &mut scratch);
+                split.update(&r, &mut b, &input(t));
+                assert!(a.iter().zip(&b).all(|(p, q)| p.to_bits() == q.to_bits()), "t = {t}");
+            }
+            let step = |split: &mut SplitUpdate, x: &mut Vec<f32>| {
+                let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| split.update(&r, x, &input(5))));
+                caught.err().map(|p| crate::two_threads::panic_message(&*p).to_owned())
+            };
+            assert_eq!(
+                step(&mut split, &mut b).as_deref(),
+                Some("the split update's helper thread panicked: injected helper panic at step 5")
+            );
+            assert_eq!(
+                step(&mut split, &mut b).as_deref(),
+                Some("the split update's helper thread panicked (reported by an earlier update)")
+            );
+            drop(split);
+        });
+        assert_eq!(message, None);
+    }
+
+    /// Dropping the owner stops the helper (the drop joins it), whether or
+    /// not it has stepped.
+    #[test]
+    fn dropping_the_owner_stops_the_helper() {
+        let r = Reservoir::generate(ReservoirParams::recna(300, 6)).unwrap();
+        let message = panic_within_20_s(move || {
+            drop(SplitUpdate::new(&r));
+            let mut split = SplitUpdate::new(&r);
+            let mut x = r.zero_state();
+            for t in 0..10 {
+                split.update(&r, &mut x, &input(t));
+            }
+            drop(split);
+        });
+        assert_eq!(message, None);
     }
 }
