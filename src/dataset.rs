@@ -34,6 +34,7 @@ pub struct Dataset {
 
 /// What is wrong with a dataset file.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum DatasetError {
     #[error("{file}: cannot read data file: {err}")]
     Io { file: String, err: std::io::Error },
@@ -100,10 +101,12 @@ impl Dataset {
         out
     }
 
-    /// Reads a dataset written by [`Dataset::to_csv`].
+    /// Reads a dataset written by [`Dataset::to_csv`], of at most
+    /// [`crate::io::DATA_LIMIT_BYTES`].
     pub fn load(path: &Path) -> Result<Dataset, DatasetError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|err| DatasetError::Io { file: file.clone(), err })?;
+        let text = crate::io::read_text_capped(path, crate::io::DATA_LIMIT_BYTES)
+            .map_err(|err| DatasetError::Io { file: file.clone(), err })?;
         Dataset::from_csv(&text, &file)
     }
 

@@ -11,6 +11,7 @@ pub mod dataset;
 pub mod geometry;
 pub mod harvest;
 pub mod inputs;
+pub mod io;
 pub mod model;
 pub mod protocol;
 pub mod recna;

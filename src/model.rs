@@ -8,36 +8,71 @@ use crate::training::{FitReport, Readout, TrainParams};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
+/// The `format` field of every model file.
 pub const FORMAT: &str = "recna-model";
-pub const VERSION: u32 = 1;
+/// The version this build writes. Version 1 files (their checksum covers the
+/// matrices only; `training.arena`) still load, by version 1's rules.
+pub const VERSION: u32 = 2;
 
 /// Where the model was trained and how well.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrainingInfo {
-    pub arena: String,
+    /// Version 1 only: the data's source, an arena name or data file paths
+    /// joined by `+` (version 2 splits it into `data_files` and
+    /// `demo_arenas`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub arena: Option<String>,
+    /// Version 2: the data (CSV) files trained on, in order (empty when the
+    /// data never was a file, e.g. collected in memory).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub data_files: Option<Vec<String>>,
+    /// Version 2: the arenas the demonstrations were recorded in, where known
+    /// (a CSV file does not say).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub demo_arenas: Option<Vec<String>>,
+    /// Samples in the fit (after the washout).
     pub samples: usize,
+    /// Samples left out at the start of each run of the state.
     pub washout: usize,
     /// Whether the state restarted from 0 at each recorded stage (files
     /// written before this field ran one state through all the data).
     #[serde(default)]
     pub state_reset_each_stage: bool,
+    /// The relative ridge factor asked for.
     pub ridge_factor: f64,
+    /// The absolute ridge λ used.
     pub ridge_used: f64,
+    /// Training NMSE (eq. 7).
     pub nmse: f64,
     /// Harvest plus solve, seconds (the paper's training time).
     pub seconds: f64,
     /// FNV-1a of the training data's CSV text.
     pub data_hash: String,
+    /// The `recna` crate version that wrote the file.
     pub crate_version: String,
+}
+
+/// What a model was trained on (version 2's `training.data_files` and
+/// `training.demo_arenas`).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TrainingSource {
+    /// The data files, in order (empty when the data was not read from files).
+    pub data_files: Vec<String>,
+    /// The arenas the demonstrations were recorded in, where known.
+    pub demo_arenas: Vec<String>,
 }
 
 /// The reservoir as stored.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ReservoirInfo {
+    /// Everything needed to redraw the reservoir.
     pub params: ReservoirParams,
+    /// What the raw W was multiplied by (saves the eigenvalue problem).
     pub scale_factor: f64,
+    /// Version 2: [`Reservoir::settings_checksum`]; version 1:
+    /// [`Reservoir::checksum`] (the matrices only).
     pub checksum: String,
 }
 
@@ -45,6 +80,7 @@ pub struct ReservoirInfo {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OutputInfo {
+    /// What the output is (`turn`).
     pub name: String,
     /// Degrees for a readout output of 1 (outputs are clamped to [-1, 1]).
     pub scale_deg: f64,
@@ -54,19 +90,28 @@ pub struct OutputInfo {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ModelFile {
+    /// Always [`FORMAT`].
     pub format: String,
+    /// The file's version (1 or [`VERSION`]).
     pub version: u32,
+    /// The behaviour inputs' meanings, `["ee", "ts"]`.
     pub behaviors: Vec<String>,
+    /// The reservoir's input names, in order.
     pub inputs: Vec<String>,
+    /// The output's meaning.
     pub output: OutputInfo,
+    /// The reservoir.
     pub reservoir: ReservoirInfo,
     /// n_o rows of n_r + 1 weights, the last the bias.
     pub readout: Vec<Vec<f64>>,
+    /// How it was trained.
     pub training: TrainingInfo,
 }
 
 /// What is wrong with a model file.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+#[allow(missing_docs)] // the messages say what each field holds
 pub enum ModelError {
     #[error("{file}: cannot read model: {err}")]
     Io { file: String, err: std::io::Error },
@@ -76,10 +121,12 @@ pub enum ModelError {
     Field { file: String, field: String, why: String },
     #[error("{file}: field `reservoir.{}`: {}", .err.field, .err)]
     Param { file: String, err: ParamError },
-    #[error("{file}: field `reservoir.checksum`: the file says {stored} but the reservoir rebuilt from its seed is {rebuilt}")]
-    Checksum { file: String, stored: String, rebuilt: String },
+    #[error("{file}: field `reservoir.checksum`: the file says {stored} but the reservoir rebuilt from its {what} gives {rebuilt}")]
+    Checksum { file: String, what: &'static str, stored: String, rebuilt: String },
     #[error("{file}: cannot write model: {err}")]
     Write { file: String, err: std::io::Error },
+    #[error("{file}: the model's training NMSE is {nmse}: the fit failed; refusing to write it")]
+    NotFinite { file: String, nmse: f64 },
 }
 
 pub use crate::inputs::input_names;
@@ -87,19 +134,37 @@ pub use crate::inputs::input_names;
 /// A loaded, validated model.
 #[derive(Clone, Debug)]
 pub struct Model {
+    /// The file as read or to be written.
     pub file: ModelFile,
+    /// The rebuilt reservoir.
     pub reservoir: Reservoir,
+    /// The readout.
     pub readout: Readout,
 }
 
 impl Model {
-    /// Assembles the file for a freshly trained reservoir.
+    /// Assembles the file for a freshly trained reservoir whose
+    /// demonstrations were recorded in `arena` (no data file).
     pub fn new(
         reservoir: Reservoir,
         readout: Readout,
         fit: &FitReport,
         train: &TrainParams,
         arena: &str,
+        seconds: f64,
+        data_hash: String,
+    ) -> Model {
+        let source = TrainingSource { data_files: Vec::new(), demo_arenas: vec![arena.into()] };
+        Model::trained(reservoir, readout, fit, train, source, seconds, data_hash)
+    }
+
+    /// Assembles the file for a freshly trained reservoir.
+    pub fn trained(
+        reservoir: Reservoir,
+        readout: Readout,
+        fit: &FitReport,
+        train: &TrainParams,
+        source: TrainingSource,
         seconds: f64,
         data_hash: String,
     ) -> Model {
@@ -112,11 +177,13 @@ impl Model {
             reservoir: ReservoirInfo {
                 params: reservoir.params,
                 scale_factor: reservoir.scale_factor,
-                checksum: reservoir.checksum(),
+                checksum: reservoir.settings_checksum(),
             },
             readout: vec![readout.weights.clone()],
             training: TrainingInfo {
-                arena: arena.into(),
+                arena: None,
+                data_files: Some(source.data_files),
+                demo_arenas: Some(source.demo_arenas),
                 samples: fit.samples,
                 washout: train.washout,
                 state_reset_each_stage: train.reset_each_stage,
@@ -131,6 +198,7 @@ impl Model {
         Model { file, reservoir, readout }
     }
 
+    /// The file's JSON text.
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(&self.file).expect("a model serialises")
     }
@@ -147,11 +215,36 @@ impl Model {
         if mf.format != FORMAT {
             return Err(field("format", format!("expected \"{FORMAT}\", found \"{}\"", mf.format)));
         }
-        if mf.version != VERSION {
+        if !(1..=VERSION).contains(&mf.version) {
             return Err(field(
                 "version",
-                format!("this build reads version {VERSION}, the file is version {}", mf.version),
+                format!("this build reads versions 1 to {VERSION}, the file is version {}", mf.version),
             ));
+        }
+        // Each version has its own fields for the training data.
+        let t = &mf.training;
+        match mf.version {
+            1 if t.arena.is_none() => return Err(field("training.arena", "is missing (a version 1 file)".into())),
+            1 if t.data_files.is_some() || t.demo_arenas.is_some() => {
+                return Err(field(
+                    "training.data_files",
+                    "belongs to version 2 (the file says version 1, which has `training.arena`)".into(),
+                ))
+            }
+            1 => {}
+            _ if t.arena.is_some() => {
+                return Err(field(
+                    "training.arena",
+                    format!("belongs to version 1 (version {} has `data_files` and `demo_arenas`)", mf.version),
+                ))
+            }
+            _ if t.data_files.is_none() => {
+                return Err(field("training.data_files", "is missing".into()));
+            }
+            _ if t.demo_arenas.is_none() => {
+                return Err(field("training.demo_arenas", "is missing".into()));
+            }
+            _ => {}
         }
         if mf.behaviors != ["ee", "ts"] {
             return Err(field("behaviors", format!("expected [\"ee\", \"ts\"], found {:?}", mf.behaviors)));
@@ -182,42 +275,45 @@ impl Model {
         }
         let reservoir = Reservoir::with_scale(p, mf.reservoir.scale_factor)
             .map_err(|err| ModelError::Param { file: file.into(), err })?;
-        let rebuilt = reservoir.checksum();
+        // Version 2's checksum also covers the settings that the matrices do
+        // not show (leak rate, target spectral radius), so a file cannot
+        // misstate them; version 1's covers the matrices only.
+        let (rebuilt, what) = if mf.version == 1 {
+            (reservoir.checksum(), "seed (matrices)")
+        } else {
+            (reservoir.settings_checksum(), "parameters (matrices and settings)")
+        };
         if rebuilt != mf.reservoir.checksum {
-            return Err(ModelError::Checksum { file: file.into(), stored: mf.reservoir.checksum.clone(), rebuilt });
+            return Err(ModelError::Checksum {
+                file: file.into(),
+                what,
+                stored: mf.reservoir.checksum.clone(),
+                rebuilt,
+            });
         }
         let readout = Readout { weights: row.clone() };
         Ok(Model { file: mf, reservoir, readout })
     }
 
+    /// Reads and validates a model file of at most
+    /// [`crate::io::MODEL_LIMIT_BYTES`].
     pub fn load(path: &Path) -> Result<Model, ModelError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|err| ModelError::Io { file: file.clone(), err })?;
+        let text = crate::io::read_text_capped(path, crate::io::MODEL_LIMIT_BYTES)
+            .map_err(|err| ModelError::Io { file: file.clone(), err })?;
         Model::from_json(&text, &file)
     }
 
+    /// Writes the model atomically; a model whose fit failed (a non-finite
+    /// NMSE, which every reader refuses) is not written.
     pub fn save(&self, path: &Path) -> Result<(), ModelError> {
+        let nmse = self.file.training.nmse;
+        if !nmse.is_finite() {
+            return Err(ModelError::NotFinite { file: path.display().to_string(), nmse });
+        }
         write_atomic(path, self.to_json().as_bytes())
             .map_err(|err| ModelError::Write { file: path.display().to_string(), err })
     }
 }
 
-/// Writes `bytes` to a temporary file beside `path`, then renames it over
-/// `path`, so a reader never sees half a file and a failed write loses
-/// nothing that was there.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    use std::io::Write as _;
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
-    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
-}
+pub use crate::io::write_atomic;

@@ -30,6 +30,7 @@ use matvec::{matvec, matvec_pair};
 pub struct ReservoirParams {
     /// Number of reservoir units n_r.
     pub size: usize,
+    /// Seed of the reservoir's random stream.
     pub seed: u64,
     /// Target spectral radius of W (the paper: 0.9).
     pub spectral_radius: f64,
@@ -45,6 +46,14 @@ pub struct ReservoirParams {
     pub behavior_density: f64,
     /// Leak rate a in (0, 1] (the paper: 1, no leak).
     pub leak_rate: f64,
+}
+
+/// RECNA's default ([`ReservoirParams::recna`]) at 600 units, seed 1: the
+/// one place the CLI's defaults come from.
+impl Default for ReservoirParams {
+    fn default() -> Self {
+        Self::recna(600, 1)
+    }
 }
 
 impl ReservoirParams {
@@ -68,6 +77,7 @@ impl ReservoirParams {
         Self { behavior_scale: 3.0, behavior_density: 0.5, ..Self::paper(size, seed) }
     }
 
+    /// Checks every parameter's range.
     pub fn validate(&self) -> Result<(), ParamError> {
         let check = |ok: bool, field: &'static str, value: f64, rule: &'static str| {
             if ok {
@@ -97,8 +107,11 @@ impl ReservoirParams {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("reservoir parameter `{field}` = {value} must be {rule}")]
 pub struct ParamError {
+    /// The parameter's field name.
     pub field: &'static str,
+    /// Its value.
     pub value: f64,
+    /// What it must be.
     pub rule: &'static str,
 }
 
@@ -251,6 +264,35 @@ impl Reservoir {
 
     /// FNV-1a over the bits of W, W_in and b (row-major, unpadded).
     pub fn checksum(&self) -> String {
+        self.matrix_hash().hex()
+    }
+
+    /// [`Reservoir::checksum`]'s hash carried on over every parameter and
+    /// the scale factor, in the order of [`ReservoirParams`]' fields (size
+    /// and seed as little-endian `u64`, the others as `f64` bits). The
+    /// matrices do not show the leak rate or the target spectral radius (the
+    /// stored scale factor decides W); this covers them too, so a model file
+    /// cannot misstate a setting that shapes its runs (model format 2).
+    pub fn settings_checksum(&self) -> String {
+        let mut h = self.matrix_hash();
+        let p = &self.params;
+        h.write(&(p.size as u64).to_le_bytes());
+        h.write(&p.seed.to_le_bytes());
+        for v in [
+            p.spectral_radius,
+            p.input_value,
+            p.input_probability,
+            p.behavior_scale,
+            p.behavior_density,
+            p.leak_rate,
+            self.scale_factor,
+        ] {
+            h.write_f64(v);
+        }
+        h.hex()
+    }
+
+    fn matrix_hash(&self) -> Fnv1a {
         let mut h = Fnv1a::default();
         let n = self.size();
         for i in 0..n {
@@ -258,7 +300,7 @@ impl Reservoir {
         }
         h.write_f32s(&self.w_in);
         h.write_f32s(&self.bias);
-        h.hex()
+        h
     }
 
     /// W as rows (for export).

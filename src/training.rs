@@ -24,7 +24,6 @@
 
 use crate::dataset::{Dataset, Sample};
 use crate::reservoir::{Reservoir, N_INPUTS};
-use crate::robot::N_SENSORS;
 use serde::{Deserialize, Serialize};
 
 /// Rows of states multiplied at a time.
@@ -61,24 +60,130 @@ impl Default for TrainParams {
 
 /// What can go wrong in training.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum TrainError {
+    /// The ridge factor is negative or not finite.
     #[error("training parameter `ridge` = {0} must be non-negative and finite")]
     BadRidge(f64),
+    /// The washout leaves nothing to fit.
     #[error("washout of {washout} leaves no samples out of {samples}")]
-    WashoutTooLong { washout: usize, samples: usize },
+    WashoutTooLong {
+        /// Samples left out at the start of each run of the state.
+        washout: usize,
+        /// Samples in the data.
+        samples: usize,
+    },
+    /// Cholesky failed however large the ridge.
     #[error("the normal equations could not be solved even with ridge {0}")]
     Singular(f64),
+    /// Every fitted turn is the same: the NMSE (eq. 7) divides by the
+    /// targets' variance, and a readout fitted to a constant learns nothing.
+    #[error(
+        "the recorded turn (column `turn`) is the same in all {samples} fitted samples: its variance is zero, so the fit's NMSE is undefined and the readout would learn nothing; record more varied data"
+    )]
+    ConstantTarget {
+        /// Samples in the fit.
+        samples: usize,
+    },
+    /// The fit gave a non-finite NMSE (the data or parameters overflowed).
+    #[error("the fit's NMSE is {nmse}, not a finite number; no model is written")]
+    NotFinite {
+        /// The NMSE computed.
+        nmse: f64,
+    },
+}
+
+/// Something in the data that makes a fit doubtful but not impossible.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum DataWarning {
+    /// Recorded turns beyond the readout's ±`TURN_SCALE_DEG` range, which the
+    /// controller can never output (it clamps).
+    #[error(
+        "{count} recorded turns (column `turn`) lie outside ±{limit_deg}°, the largest {largest_deg}°: the controller's output is clamped to ±{limit_deg}°"
+    )]
+    TurnOutOfRange {
+        /// How many samples.
+        count: usize,
+        /// The largest |turn|, degrees.
+        largest_deg: f64,
+        /// The readout's range, degrees.
+        limit_deg: f64,
+    },
+    /// All samples have the same behaviour input.
+    #[error(
+        "the data holds one behaviour only (column `behavior` is always {behavior}): the model cannot learn to switch"
+    )]
+    OneBehavior {
+        /// The one behaviour input, 0 (EE) or 1 (TS).
+        behavior: u8,
+    },
+    /// Fewer fitted samples than reservoir units: the readout is
+    /// underdetermined, only the ridge decides it.
+    #[error(
+        "the washout of {washout} leaves {samples} samples, fewer than the reservoir's {units} units: the fit is underdetermined"
+    )]
+    FewSamples {
+        /// Samples left to fit.
+        samples: usize,
+        /// Reservoir units.
+        units: usize,
+        /// The washout.
+        washout: usize,
+    },
+}
+
+/// How far a training run is, for a progress display.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum TrainProgress {
+    /// States harvested so far, of `total`.
+    Harvest {
+        /// Samples driven through the reservoir.
+        done: usize,
+        /// Samples in all.
+        total: usize,
+    },
+    /// Harvesting done; solving the normal equations.
+    Solve,
+}
+
+/// Doubts about fitting `data` with a reservoir of `units` units (a fit
+/// still runs; a caller shows these).
+pub fn data_warnings(data: &Dataset, params: &TrainParams, units: usize) -> Vec<DataWarning> {
+    let mut warnings = Vec::new();
+    let outside: Vec<f64> = data.samples.iter().map(|s| s.turn_deg.abs()).filter(|t| *t > TURN_SCALE_DEG).collect();
+    if !outside.is_empty() {
+        warnings.push(DataWarning::TurnOutOfRange {
+            count: outside.len(),
+            largest_deg: outside.iter().copied().fold(0.0, f64::max),
+            limit_deg: TURN_SCALE_DEG,
+        });
+    }
+    if let Some(first) = data.samples.first() {
+        if data.samples.iter().all(|s| s.behavior == first.behavior) {
+            warnings.push(DataWarning::OneBehavior { behavior: first.behavior });
+        }
+    }
+    let samples: usize =
+        state_runs(&data.samples, params.reset_each_stage).iter().map(|r| r.len().saturating_sub(params.washout)).sum();
+    if samples < units {
+        warnings.push(DataWarning::FewSamples { samples, units, washout: params.washout });
+    }
+    warnings
 }
 
 /// The fitted readout: n_r weights and the bias, in that order.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Readout {
+    /// n_r weights, then the bias.
     pub weights: Vec<f64>,
 }
 
 /// Figures of a fit.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FitReport {
+    /// Samples in the fit.
     pub samples: usize,
     /// Training NMSE (eq. 7) on the fitted samples.
     pub nmse: f64,
@@ -199,6 +304,18 @@ impl Normal {
         Err(TrainError::Singular(lambda))
     }
 
+    /// Refuses targets without variance (constant turns, or one row): the
+    /// NMSE would be 0/0. "Zero" allows for the rounding of yᵀy/n - mean².
+    fn check_variance(&self) -> Result<(), TrainError> {
+        let n = self.rows as f64;
+        let mean = self.y_sum / n;
+        let var = self.yy / n - mean * mean;
+        if self.rows < 2 || !(var > 1e-12 * (self.yy / n)) {
+            return Err(TrainError::ConstantTarget { samples: self.rows });
+        }
+        Ok(())
+    }
+
     /// NMSE from the normal equations: SSE = yᵀy - 2 wᵀ(Mᵀy) + wᵀ(MᵀM)w.
     fn report(&self, w: &[f64], lambda: f64) -> FitReport {
         let n1 = self.n1;
@@ -278,6 +395,17 @@ fn state_runs(samples: &[Sample], reset_each_stage: bool) -> Vec<&[Sample]> {
 
 /// Drives `reservoir` with the dataset and fits the readout.
 pub fn train(reservoir: &Reservoir, data: &Dataset, params: &TrainParams) -> Result<(Readout, FitReport), TrainError> {
+    train_with_progress(reservoir, data, params, &|_| {})
+}
+
+/// [`train`], calling `progress` as the harvest goes on (every 256
+/// samples, from whichever thread harvests them) and before the solve.
+pub fn train_with_progress(
+    reservoir: &Reservoir,
+    data: &Dataset,
+    params: &TrainParams,
+    progress: &(dyn Fn(TrainProgress) + Sync),
+) -> Result<(Readout, FitReport), TrainError> {
     if !(params.ridge.is_finite() && params.ridge >= 0.0) {
         return Err(TrainError::BadRidge(params.ridge));
     }
@@ -289,6 +417,11 @@ pub fn train(reservoir: &Reservoir, data: &Dataset, params: &TrainParams) -> Res
     let n1 = reservoir.size() + 1;
     let two_threads = !params.single_thread && crate::harvest::two_cores_available();
     let mut total = Normal::new(n1);
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let tick = |n: usize| {
+        let d = done.fetch_add(n, std::sync::atomic::Ordering::Relaxed) + n;
+        progress(TrainProgress::Harvest { done: d, total: samples });
+    };
     for pair in runs.chunks(2) {
         let (a, b) = (pair[0], pair.get(1).copied().unwrap_or(&[]));
         let (ua, ub): (Vec<_>, Vec<_>) = (a.iter().map(input_of).collect(), b.iter().map(input_of).collect());
@@ -298,15 +431,32 @@ pub fn train(reservoir: &Reservoir, data: &Dataset, params: &TrainParams) -> Res
             reservoir,
             &ua,
             &ub,
-            |t, x| acc_a.visit(t, x),
-            |t, x| acc_b.visit(t, x),
+            |t, x| {
+                acc_a.visit(t, x);
+                if t % BLOCK_ROWS == BLOCK_ROWS - 1 {
+                    tick(BLOCK_ROWS);
+                }
+            },
+            |t, x| {
+                acc_b.visit(t, x);
+                if t % BLOCK_ROWS == BLOCK_ROWS - 1 {
+                    tick(BLOCK_ROWS);
+                }
+            },
             two_threads,
         );
+        tick(a.len() % BLOCK_ROWS + b.len() % BLOCK_ROWS);
         total.add(&acc_a.finish());
         total.add(&acc_b.finish());
     }
     total.mirror();
-    total.solve(params.ridge)
+    progress(TrainProgress::Solve);
+    total.check_variance()?;
+    let (readout, report) = total.solve(params.ridge)?;
+    if !report.nmse.is_finite() {
+        return Err(TrainError::NotFinite { nmse: report.nmse });
+    }
+    Ok((readout, report))
 }
 
 /// An all-`f64` reference fit (f64 states with `libm` tanh, exact f64 Gram,

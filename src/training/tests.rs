@@ -1,6 +1,7 @@
 use super::*;
 use crate::reservoir::ReservoirParams;
 use crate::rng::Rng;
+use crate::robot::N_SENSORS;
 
 /// A small synthetic dataset whose turn is a known function of the inputs.
 fn synthetic(n: usize, seed: u64) -> Dataset {
@@ -140,4 +141,59 @@ fn bad_training_parameters_are_refused() {
     let data = synthetic(50, 1);
     assert!(matches!(train(&r, &data, &params(-1.0, 0, true)), Err(TrainError::BadRidge(_))));
     assert!(matches!(train(&r, &data, &params(0.0, 25, true)), Err(TrainError::WashoutTooLong { .. })));
+}
+
+#[test]
+fn constant_or_single_targets_are_refused() {
+    let r = Reservoir::generate(ReservoirParams::recna(20, 1)).unwrap();
+    let mut data = synthetic(300, 2);
+    for s in &mut data.samples {
+        s.turn_deg = 4.0;
+    }
+    let e = train(&r, &data, &params(0.02, 0, true)).unwrap_err();
+    assert!(matches!(e, TrainError::ConstantTarget { samples: 300 }), "{e}");
+    assert!(e.to_string().contains("turn"), "{e}");
+    let one = Dataset { samples: synthetic(10, 3).samples[..1].to_vec() };
+    assert!(matches!(train(&r, &one, &params(0.02, 0, true)), Err(TrainError::ConstantTarget { samples: 1 })));
+    // Varied targets still fit.
+    assert!(train(&r, &synthetic(300, 2), &params(0.02, 0, true)).is_ok());
+}
+
+#[test]
+fn doubtful_data_gives_warnings() {
+    let params = params(0.02, 0, true);
+    assert_eq!(data_warnings(&synthetic(300, 4), &params, 20), vec![]);
+    let mut data = synthetic(300, 4);
+    data.samples[7].turn_deg = 40.0;
+    data.samples[9].turn_deg = -20.0;
+    for s in &mut data.samples {
+        s.behavior = 1;
+    }
+    let w = data_warnings(&data, &params, 400);
+    assert_eq!(
+        w,
+        vec![
+            DataWarning::TurnOutOfRange { count: 2, largest_deg: 40.0, limit_deg: TURN_SCALE_DEG },
+            DataWarning::OneBehavior { behavior: 1 },
+            DataWarning::FewSamples { samples: 300, units: 400, washout: 0 },
+        ]
+    );
+}
+
+#[test]
+fn progress_counts_every_sample_then_solves() {
+    use std::sync::Mutex;
+    let r = Reservoir::generate(ReservoirParams::recna(20, 1)).unwrap();
+    let data = synthetic(1000, 5);
+    let seen = Mutex::new(Vec::new());
+    let fit = train_with_progress(&r, &data, &params(0.02, 0, true), &|p| seen.lock().unwrap().push(p)).unwrap();
+    assert_eq!(fit, train(&r, &data, &params(0.02, 0, true)).unwrap(), "progress changes nothing");
+    let seen = seen.into_inner().unwrap();
+    assert_eq!(seen.last(), Some(&TrainProgress::Solve));
+    let done: Vec<usize> = seen
+        .iter()
+        .filter_map(|p| if let TrainProgress::Harvest { done, .. } = p { Some(*done) } else { None })
+        .collect();
+    assert_eq!(done.iter().max(), Some(&1000), "{done:?}");
+    assert!(done.len() >= 3, "{done:?}");
 }

@@ -1,116 +1,80 @@
 //! The single-step commands: collect, train, eval, export-reservoir.
 
+use crate::args::{CollectArgs, EvalArgs, ExportArgs, TrainArgs};
+use crate::memory::{count, Need, DATA_CSV_ROW_BYTES, TRAJECTORY_CSV_ROW_BYTES};
 use anyhow::{Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
 use recna::arena::Arena;
 use recna::collect::{collect as run_collect, CollectConfig};
-use recna::dataset::Dataset;
-use recna::model::{write_atomic, Model};
-use recna::protocol::{evaluate, trajectory_csv, ProtocolConfig};
+use recna::dataset::{Dataset, Sample};
+use recna::io::write_atomic;
+use recna::model::{Model, TrainingSource};
+use recna::protocol::{evaluate, trajectory_csv, ProtocolConfig, TrajectoryRow};
 use recna::recna::Recna;
 use recna::reservoir::{Reservoir, ReservoirParams};
-use recna::training::{train as fit, TrainParams};
+use recna::training::{data_warnings, train_with_progress, TrainParams, TrainProgress};
 use recna::World;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Arc;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
-/// Reservoir and training options shared by `train` and `reproduce`.
-#[derive(clap::Args, Clone, Debug)]
-pub struct ReservoirArgs {
-    /// Target spectral radius of W.
-    #[arg(long, default_value_t = 0.9)]
-    pub spectral_radius: f64,
-    /// Magnitude of the non-zero input and bias weights.
-    #[arg(long, default_value_t = 0.2)]
-    pub input_value: f64,
-    /// Probability of each sign for an input or bias weight.
-    #[arg(long, default_value_t = 0.1)]
-    pub input_probability: f64,
-    /// Magnitude of the behaviour input's weights (the paper: 0.2).
-    #[arg(long, default_value_t = 3.0)]
-    pub behavior_scale: f64,
-    /// Non-zero fraction of the behaviour input's weights (the paper: 0.2).
-    #[arg(long, default_value_t = 0.5)]
-    pub behavior_density: f64,
-    /// Leak rate in (0, 1].
-    #[arg(long, default_value_t = 1.0)]
-    pub leak_rate: f64,
-    /// Ridge factor of the least-squares solve, relative to the mean diagonal
-    /// of MᵀM (1e-8 is the paper's plain least squares, numerically guarded).
-    #[arg(long, default_value_t = 0.02)]
-    pub ridge: f64,
-    /// Samples left out of the fit at the start of each run of the state.
-    #[arg(long, default_value_t = 0)]
-    pub washout: usize,
-    /// Run one state through all the data, without restarting it from 0 at
-    /// each recorded stage.
-    #[arg(long)]
-    pub continuous_state: bool,
-    /// Use the paper's behaviour column (scale 0.2, density 0.2).
-    #[arg(long)]
-    pub paper_behavior_column: bool,
-}
-
-impl ReservoirArgs {
-    pub fn params(&self, size: usize, seed: u64) -> ReservoirParams {
-        let (behavior_scale, behavior_density) = if self.paper_behavior_column {
-            (self.input_value, 2.0 * self.input_probability)
-        } else {
-            (self.behavior_scale, self.behavior_density)
-        };
-        ReservoirParams {
-            size,
-            seed,
-            spectral_radius: self.spectral_radius,
-            input_value: self.input_value,
-            input_probability: self.input_probability,
-            behavior_scale,
-            behavior_density,
-            leak_rate: self.leak_rate,
-        }
-    }
-
-    pub fn train_params(&self) -> TrainParams {
-        TrainParams {
-            ridge: self.ridge,
-            washout: self.washout,
-            reset_each_stage: !self.continuous_state,
-            single_thread: false,
-        }
-    }
-}
-
+/// Loads an arena, shared between runs.
 pub fn load_arena(path: &Path) -> Result<Arc<Arena>> {
     Ok(Arc::new(Arena::load(path)?))
 }
 
-pub fn collect(
-    arena: &Path,
-    seed: u64,
-    steps: usize,
-    conditioning: usize,
-    start_poses: usize,
-    out: &Path,
-    curves: Option<&Path>,
+/// Bytes a recorded sample takes while collecting: the row, its copy in the
+/// stage's buffer, and its CSV text.
+pub fn sample_bytes() -> u64 {
+    2 * count(std::mem::size_of::<Sample>()) + DATA_CSV_ROW_BYTES
+}
+
+/// Bytes an evaluation step takes: the trajectory row and its CSV text.
+pub fn trajectory_row_bytes() -> u64 {
+    count(std::mem::size_of::<TrajectoryRow>()) + TRAJECTORY_CSV_ROW_BYTES
+}
+
+/// Bytes of the conditioning curves per conditioning step (two teachers,
+/// two `u64` counters a block of 1,000 steps, rounded up to one byte).
+pub const CURVE_BYTES_PER_STEP: u64 = 1;
+
+/// Checks that collecting `stage_steps` per stage (two stages, `arenas`
+/// times) and conditioning `conditioning_steps` fits in memory.
+pub fn check_collect_memory(
+    steps_flag: &str,
+    stage_steps: usize,
+    conditioning_flag: &str,
+    conditioning_steps: usize,
+    arenas: u64,
 ) -> Result<()> {
-    anyhow::ensure!(steps > 0, "--steps must be at least 1");
-    anyhow::ensure!(start_poses > 0, "--start-poses must be at least 1");
-    let arena = load_arena(arena)?;
+    let rows = count(stage_steps).saturating_mul(2).saturating_mul(arenas);
+    Need::default()
+        .add(steps_flag, rows, sample_bytes())
+        .add(conditioning_flag, count(conditioning_steps).saturating_mul(arenas), CURVE_BYTES_PER_STEP)
+        .check()
+}
+
+/// `recna collect`.
+pub fn collect(a: &CollectArgs) -> Result<()> {
+    anyhow::ensure!(a.steps > 0, "--steps must be at least 1");
+    anyhow::ensure!(a.start_poses > 0, "--start-poses must be at least 1");
+    check_collect_memory("--steps", a.steps, "--conditioning-steps", a.conditioning_steps, 1)?;
+    let arena = load_arena(&a.arena)?;
     let cfg = CollectConfig {
-        steps_per_stage: steps,
-        conditioning_steps: conditioning,
-        seed,
-        start_poses,
+        steps_per_stage: a.steps,
+        conditioning_steps: a.conditioning_steps,
+        seed: a.seed,
+        start_poses: a.start_poses,
         ..Default::default()
     };
     let c = run_collect(&arena, &cfg)?;
-    write_atomic(out, c.dataset.to_csv().as_bytes()).with_context(|| format!("writing {}", out.display()))?;
-    if let Some(path) = curves {
+    write_atomic(&a.out, c.dataset.to_csv().as_bytes()).with_context(|| format!("writing {}", a.out.display()))?;
+    if let Some(path) = &a.curves {
         let json = serde_json::json!({ "ee": c.ee_curve, "ts": c.ts_curve });
         write_atomic(path, serde_json::to_string_pretty(&json)?.as_bytes())
             .with_context(|| format!("writing {}", path.display()))?;
     }
-    println!("arena {} seed {seed}: conditioning {conditioning} steps per teacher", arena.name);
+    println!("arena {} seed {}: conditioning {} steps per teacher", arena.name, a.seed, a.conditioning_steps);
     println!(
         "stage 1 (EE, behavior 0): {} steps, {} captures, {} collisions",
         c.ee_stats.steps, c.ee_stats.captures, c.ee_stats.collisions
@@ -119,51 +83,112 @@ pub fn collect(
         "stage 2 (TS, behavior 1): {} steps, {} captures, {} collisions",
         c.ts_stats.steps, c.ts_stats.captures, c.ts_stats.collisions
     );
-    println!("wrote {} ({} samples, data hash {})", out.display(), c.dataset.samples.len(), c.dataset.hash_hex());
+    println!("wrote {} ({} samples, data hash {})", a.out.display(), c.dataset.samples.len(), c.dataset.hash_hex());
     Ok(())
 }
 
-/// Trains one model; returns it with the training seconds (harvest + solve).
-pub fn train_model(data: &Dataset, arena_name: &str, params: ReservoirParams, train: &TrainParams) -> Result<Model> {
-    let reservoir = Reservoir::generate(params)?;
-    let t0 = Instant::now();
-    let (readout, report) = fit(&reservoir, data, train)?;
-    let seconds = t0.elapsed().as_secs_f64();
-    Ok(Model::new(reservoir, readout, &report, train, arena_name, seconds, data.hash_hex()))
+/// Bytes the reservoir of `size` units needs while it is drawn: the f64 draw
+/// of W, the Schur decomposition's working copies, the f32 W and MᵀM.
+pub fn reservoir_bytes(size: usize) -> Option<u64> {
+    count(size).checked_mul(count(size))?.checked_mul(48)
 }
 
-pub fn train(data: &[PathBuf], size: usize, seed: u64, args: &ReservoirArgs, out: &Path) -> Result<()> {
+/// A spinner on stderr that ticks by itself (hidden when stderr is not a
+/// terminal), for a step that gives no progress of its own.
+fn spinner(msg: String) -> ProgressBar {
+    let bar = ProgressBar::new_spinner();
+    bar.set_style(ProgressStyle::with_template("{spinner} {msg} {elapsed}").expect("template"));
+    bar.set_message(msg);
+    bar.enable_steady_tick(Duration::from_millis(120));
+    bar
+}
+
+/// Trains one model, showing the progress of each slow step (drawing the
+/// reservoir, harvesting, solving) on stderr when `show_progress`.
+pub fn train_model(
+    data: &Dataset,
+    source: TrainingSource,
+    params: ReservoirParams,
+    train: &TrainParams,
+    show_progress: bool,
+) -> Result<Model> {
+    let drawing =
+        show_progress.then(|| spinner(format!("drawing the {0}x{0} reservoir and its spectral radius", params.size)));
+    let reservoir = Reservoir::generate(params)?;
+    if let Some(d) = drawing {
+        d.finish_and_clear();
+    }
+    let bar = if show_progress { ProgressBar::new(count(data.samples.len())) } else { ProgressBar::hidden() };
+    bar.set_style(ProgressStyle::with_template("{msg} {bar:40} {pos}/{len} samples {elapsed}").expect("template"));
+    bar.set_message("harvesting states");
+    let solving = std::sync::OnceLock::new();
+    let t0 = Instant::now();
+    let result = train_with_progress(&reservoir, data, train, &|p| match p {
+        TrainProgress::Harvest { done, .. } => bar.set_position(count(done)),
+        TrainProgress::Solve => {
+            bar.finish_and_clear();
+            if show_progress {
+                let _ = solving.set(spinner(format!("solving the readout ({} weights)", params.size + 1)));
+            }
+        }
+        _ => {}
+    });
+    let seconds = t0.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    if let Some(s) = solving.get() {
+        s.finish_and_clear();
+    }
+    let (readout, report) = result?;
+    Ok(Model::trained(reservoir, readout, &report, train, source, seconds, data.hash_hex()))
+}
+
+/// `recna train`.
+pub fn train(a: &TrainArgs) -> Result<()> {
+    let params = a.params.params(a.reservoir, a.seed);
+    params.validate().context("--reservoir and the reservoir flags")?;
+    if let Some(bytes) = reservoir_bytes(a.reservoir) {
+        Need::default().add("--reservoir", 1, bytes).check()?;
+    }
     let mut dataset = Dataset::default();
-    for path in data {
+    for path in &a.data {
         dataset.samples.extend(Dataset::load(path)?.samples);
     }
-    let names: Vec<String> = data.iter().map(|p| p.display().to_string()).collect();
-    let model = train_model(&dataset, &names.join("+"), args.params(size, seed), &args.train_params())?;
-    model.save(out)?;
+    let train = a.params.train_params();
+    let names: Vec<String> = a.data.iter().map(|p| p.display().to_string()).collect();
+    for w in data_warnings(&dataset, &train, a.reservoir) {
+        eprintln!("warning: {}: {w}", names.join(", "));
+    }
+    let source = TrainingSource { data_files: names, demo_arenas: Vec::new() };
+    let model = train_model(&dataset, source, params, &train, true).with_context(|| {
+        format!("training on {}", a.data.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "))
+    })?;
+    model.save(&a.out)?;
     let t = &model.file.training;
     println!(
-        "trained n_r = {size} (seed {seed}) on {} samples: NMSE {:.4}, training {:.3} s (harvest + solve); checksum {}",
-        t.samples, t.nmse, t.seconds, model.file.reservoir.checksum
+        "trained n_r = {} (seed {}) on {} samples: NMSE {:.4}, training {:.3} s (harvest + solve); checksum {}",
+        a.reservoir, a.seed, t.samples, t.nmse, t.seconds, model.file.reservoir.checksum
     );
-    println!("wrote {}", out.display());
+    println!("wrote {}", a.out.display());
     Ok(())
 }
 
-pub fn eval(model: &Path, arena: &Path, seed: u64, steps: usize, out: &Path) -> Result<()> {
-    anyhow::ensure!(steps > 0, "--steps must be at least 1");
-    let model = Model::load(model)?;
-    let arena = load_arena(arena)?;
-    let mut world = World::new(arena, Default::default(), seed)?;
+/// `recna eval`.
+pub fn eval(a: &EvalArgs) -> Result<()> {
+    anyhow::ensure!(a.steps > 0, "--steps must be at least 1");
+    Need::default().add("--steps", count(a.steps), trajectory_row_bytes()).check()?;
+    let model = Model::load(&a.model)?;
+    let arena = load_arena(&a.arena)?;
+    let mut world = World::new(arena, Default::default(), a.seed)?;
     let mut recna = Recna::new(model.reservoir.clone(), &model.readout);
     // One run alone: the update may have both cores (the same bits).
     recna.use_two_threads();
-    let cfg = ProtocolConfig { steps, ..Default::default() };
-    let run = evaluate(&mut world, &mut recna, &cfg, seed);
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let summary = out.join("summary.json");
+    let cfg = ProtocolConfig { steps: a.steps, ..Default::default() };
+    let run = evaluate(&mut world, &mut recna, &cfg, a.seed);
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let summary = a.out.join("summary.json");
     write_atomic(&summary, serde_json::to_string_pretty(&run.summary)?.as_bytes())
         .with_context(|| format!("writing {}", summary.display()))?;
-    let traj = out.join("trajectory.csv");
+    let traj = a.out.join("trajectory.csv");
     write_atomic(&traj, trajectory_csv(&run.trajectory).as_bytes())
         .with_context(|| format!("writing {}", traj.display()))?;
     for p in &run.summary.phases {
@@ -184,8 +209,9 @@ pub fn eval(model: &Path, arena: &Path, seed: u64, steps: usize, out: &Path) -> 
     Ok(())
 }
 
-pub fn export(model: &Path, out: &Path) -> Result<()> {
-    let model = Model::load(model)?;
+/// `recna export-reservoir`.
+pub fn export(a: &ExportArgs) -> Result<()> {
+    let model = Model::load(&a.model)?;
     let r = &model.reservoir;
     let json = serde_json::json!({
         "w": r.w_rows(),
@@ -193,8 +219,8 @@ pub fn export(model: &Path, out: &Path) -> Result<()> {
         "bias": r.bias(),
         "readout": [model.readout.weights],
     });
-    write_atomic(out, serde_json::to_string(&json)?.as_bytes())
-        .with_context(|| format!("writing {}", out.display()))?;
-    println!("wrote {} (n_r = {})", out.display(), r.size());
+    write_atomic(&a.out, serde_json::to_string(&json)?.as_bytes())
+        .with_context(|| format!("writing {}", a.out.display()))?;
+    println!("wrote {} (n_r = {})", a.out.display(), r.size());
     Ok(())
 }

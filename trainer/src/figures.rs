@@ -10,6 +10,7 @@ use recna::arena::{Arena, TargetShape};
 use recna::collect::Curve;
 use recna::protocol::TrajectoryRow;
 use recna::Behavior;
+use std::ops::Range;
 use std::path::Path;
 
 const EE_COLOUR: RGBColor = RGBColor(20, 20, 20);
@@ -125,6 +126,19 @@ const PALETTE: [RGBColor; 6] = [
     RGBColor(23, 190, 207),
 ];
 
+/// An axis range plotters can draw: `lo..hi` when that is finite and not
+/// empty, else a unit range (an empty series, e.g. no steps, has none; an
+/// empty range makes plotters' tick search loop forever).
+fn span(lo: f64, hi: f64) -> Range<f64> {
+    if !(lo.is_finite() && hi.is_finite()) {
+        0.0..1.0
+    } else if hi > lo {
+        lo..hi
+    } else {
+        lo - 0.5..lo + 0.5
+    }
+}
+
 /// Steps at which the behaviour changes.
 fn switches(rows: &[TrajectoryRow]) -> Vec<usize> {
     rows.windows(2).filter(|w| w[0].behavior != w[1].behavior).map(|w| w[1].step).collect()
@@ -140,14 +154,14 @@ fn time_series<DB: DrawingBackend>(
     let lo = series.iter().flat_map(|s| s.1.iter()).copied().fold(f64::INFINITY, f64::min);
     let hi = series.iter().flat_map(|s| s.1.iter()).copied().fold(f64::NEG_INFINITY, f64::max);
     let pad = ((hi - lo) * 0.05).max(1e-3);
-    let (lo, hi) = (lo - pad, hi + pad);
+    let Range { start: lo, end: hi } = span(lo - pad, hi + pad);
     let n = rows.len() as f64;
     let mut chart = ChartBuilder::on(area)
         .caption(title, ("sans-serif", 18))
         .margin(8)
         .x_label_area_size(30)
         .y_label_area_size(50)
-        .build_cartesian_2d(0f64..n, lo..hi)
+        .build_cartesian_2d(span(0.0, n), lo..hi)
         .map_err(err)?;
     chart.configure_mesh().disable_mesh().x_desc("timestep").y_desc(ylabel).draw().map_err(err)?;
     for s in switches(rows) {
@@ -250,7 +264,7 @@ fn turn_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, v:
         .margin(8)
         .x_label_area_size(30)
         .y_label_area_size(50)
-        .build_cartesian_2d(0f64..v.len() as f64, -16f64..16f64)
+        .build_cartesian_2d(span(0.0, v.len() as f64), -16f64..16f64)
         .map_err(err)?;
     chart.configure_mesh().disable_mesh().x_desc("timestep").y_desc("turn (deg)").draw().map_err(err)?;
     chart
@@ -276,7 +290,7 @@ fn curves_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, ee: &Curve, t
         .margin(8)
         .x_label_area_size(30)
         .y_label_area_size(40)
-        .build_cartesian_2d(0f64..blocks as f64, 0f64..top * 1.1)
+        .build_cartesian_2d(span(0.0, blocks as f64), 0f64..top * 1.1)
         .map_err(err)?;
     chart
         .configure_mesh()
@@ -303,4 +317,18 @@ fn curves_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, ee: &Curve, t
     }
     chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).draw().map_err(err)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::span;
+
+    #[test]
+    fn axis_ranges_are_never_empty() {
+        assert_eq!(span(0.0, 5.0), 0.0..5.0);
+        assert_eq!(span(0.0, 0.0), -0.5..0.5);
+        assert_eq!(span(3.0, 1.0), 2.5..3.5);
+        assert_eq!(span(f64::INFINITY, f64::NEG_INFINITY), 0.0..1.0);
+        assert_eq!(span(f64::NAN, 1.0), 0.0..1.0);
+    }
 }

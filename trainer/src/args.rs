@@ -1,0 +1,180 @@
+//! The commands' flags. Every default comes from the core's `Default`s
+//! (`CollectConfig`, `ProtocolConfig`, `ReservoirParams`, `TrainParams`), so
+//! each is written once.
+
+use recna::collect::CollectConfig;
+use recna::protocol::ProtocolConfig;
+use recna::reservoir::ReservoirParams;
+use recna::training::TrainParams;
+use std::path::PathBuf;
+
+/// The seed of an evaluation run's world (sensor noise) when none is given.
+pub const DEFAULT_EVAL_SEED: u64 = 1;
+
+/// `recna collect`.
+#[derive(clap::Args, Clone, Debug)]
+pub struct CollectArgs {
+    /// The arena (JSON).
+    #[arg(long)]
+    pub arena: PathBuf,
+    /// Seed of the teachers and the sensor noise.
+    #[arg(long, default_value_t = CollectConfig::default().seed)]
+    pub seed: u64,
+    /// Recorded steps per stage.
+    #[arg(long, default_value_t = CollectConfig::default().steps_per_stage)]
+    pub steps: usize,
+    /// Conditioning steps per teacher.
+    #[arg(long, default_value_t = CollectConfig::default().conditioning_steps)]
+    pub conditioning_steps: usize,
+    /// The data file (CSV) to write.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Start poses per recorded stage (1 = the paper's single run).
+    #[arg(long, default_value_t = CollectConfig::default().start_poses)]
+    pub start_poses: usize,
+    /// Also write the conditioning curves (collisions and captures per 1,000 steps) as JSON.
+    #[arg(long)]
+    pub curves: Option<PathBuf>,
+}
+
+/// `recna train`.
+#[derive(clap::Args, Clone, Debug)]
+pub struct TrainArgs {
+    /// Collected data (CSV); several files (repeated or comma separated)
+    /// are concatenated in order, each stage a run of the state.
+    #[arg(long, required = true, value_delimiter = ',')]
+    pub data: Vec<PathBuf>,
+    /// Reservoir size n_r.
+    #[arg(long, default_value_t = ReservoirParams::default().size)]
+    pub reservoir: usize,
+    /// Seed of the reservoir's random draw.
+    #[arg(long, default_value_t = ReservoirParams::default().seed)]
+    pub seed: u64,
+    /// The model file to write.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Reservoir and training settings.
+    #[command(flatten)]
+    pub params: ReservoirArgs,
+}
+
+/// `recna eval`.
+#[derive(clap::Args, Clone, Debug)]
+pub struct EvalArgs {
+    /// The model file.
+    #[arg(long)]
+    pub model: PathBuf,
+    /// The arena (JSON).
+    #[arg(long)]
+    pub arena: PathBuf,
+    /// Seed of the world's sensor noise.
+    #[arg(long, default_value_t = DEFAULT_EVAL_SEED)]
+    pub seed: u64,
+    /// Steps of the protocol run.
+    #[arg(long, default_value_t = ProtocolConfig::default().steps)]
+    pub steps: usize,
+    /// The folder for `summary.json` and `trajectory.csv`.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// `recna export-reservoir`.
+#[derive(clap::Args, Clone, Debug)]
+pub struct ExportArgs {
+    /// The model file.
+    #[arg(long)]
+    pub model: PathBuf,
+    /// The JSON file to write.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Reservoir and training options shared by `train` and `reproduce`.
+#[derive(clap::Args, Clone, Debug)]
+pub struct ReservoirArgs {
+    /// Target spectral radius of W.
+    #[arg(long, default_value_t = ReservoirParams::default().spectral_radius)]
+    pub spectral_radius: f64,
+    /// Magnitude of the non-zero input and bias weights.
+    #[arg(long, default_value_t = ReservoirParams::default().input_value)]
+    pub input_value: f64,
+    /// Probability of each sign for an input or bias weight.
+    #[arg(long, default_value_t = ReservoirParams::default().input_probability)]
+    pub input_probability: f64,
+    /// Magnitude of the behaviour input's weights (the paper: 0.2).
+    #[arg(long, default_value_t = ReservoirParams::default().behavior_scale)]
+    pub behavior_scale: f64,
+    /// Non-zero fraction of the behaviour input's weights (the paper: 0.2).
+    #[arg(long, default_value_t = ReservoirParams::default().behavior_density)]
+    pub behavior_density: f64,
+    /// Leak rate in (0, 1].
+    #[arg(long, default_value_t = ReservoirParams::default().leak_rate)]
+    pub leak_rate: f64,
+    /// Ridge factor of the least-squares solve, relative to the mean diagonal
+    /// of MᵀM (1e-8 is the paper's plain least squares, numerically guarded).
+    #[arg(long, default_value_t = TrainParams::default().ridge)]
+    pub ridge: f64,
+    /// Samples left out of the fit at the start of each run of the state.
+    #[arg(long, default_value_t = TrainParams::default().washout)]
+    pub washout: usize,
+    /// Run one state through all the data, without restarting it from 0 at
+    /// each recorded stage.
+    #[arg(long)]
+    pub continuous_state: bool,
+    /// Use the paper's behaviour column (drawn like the other inputs).
+    #[arg(long)]
+    pub paper_behavior_column: bool,
+}
+
+impl ReservoirArgs {
+    /// The reservoir parameters for `size` units drawn from `seed`.
+    pub fn params(&self, size: usize, seed: u64) -> ReservoirParams {
+        let (behavior_scale, behavior_density) = if self.paper_behavior_column {
+            (self.input_value, 2.0 * self.input_probability)
+        } else {
+            (self.behavior_scale, self.behavior_density)
+        };
+        ReservoirParams {
+            size,
+            seed,
+            spectral_radius: self.spectral_radius,
+            input_value: self.input_value,
+            input_probability: self.input_probability,
+            behavior_scale,
+            behavior_density,
+            leak_rate: self.leak_rate,
+        }
+    }
+
+    /// The training settings.
+    pub fn train_params(&self) -> TrainParams {
+        TrainParams {
+            ridge: self.ridge,
+            washout: self.washout,
+            reset_each_stage: !self.continuous_state,
+            ..TrainParams::default()
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        params: ReservoirArgs,
+    }
+
+    /// The flags' defaults are the core's: parsing no flags gives RECNA's
+    /// default reservoir and training settings.
+    #[test]
+    fn defaults_are_the_cores() {
+        let a = Cli::parse_from(["x"]).params;
+        let d = ReservoirParams::default();
+        assert_eq!(a.params(d.size, d.seed), d);
+        assert_eq!(a.train_params(), TrainParams::default());
+    }
+}
