@@ -13,9 +13,9 @@ use std::path::{Path, PathBuf};
 /// hand-edited, indented files).
 pub const MODEL_LIMIT_BYTES: u64 = 64 << 20;
 
-/// The largest data (CSV) file read: about 3.5 million rows (a recorded
-/// stage of 22,500 steps is about 6.8 MB).
-pub const DATA_LIMIT_BYTES: u64 = 1 << 30;
+/// The largest data (CSV) file read: about a million rows, 23 times the
+/// paper's 45,000 (a row is about 255 bytes; the paper's data is 11 MB).
+pub const DATA_LIMIT_BYTES: u64 = 256 << 20;
 
 /// Writes a size in bytes for a person (`64 MiB`).
 pub fn human_bytes(bytes: u64) -> String {

@@ -317,3 +317,6 @@ impl Model {
 }
 
 pub use crate::io::write_atomic;
+
+#[cfg(test)]
+mod tests;

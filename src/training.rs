@@ -310,7 +310,7 @@ impl Normal {
         let n = self.rows as f64;
         let mean = self.y_sum / n;
         let var = self.yy / n - mean * mean;
-        if self.rows < 2 || !(var > 1e-12 * (self.yy / n)) {
+        if self.rows < 2 || var.is_nan() || var <= 1e-12 * (self.yy / n) {
             return Err(TrainError::ConstantTarget { samples: self.rows });
         }
         Ok(())

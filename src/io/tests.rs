@@ -29,7 +29,8 @@ fn capped_read_of_an_endless_file_ends() {
 fn human_sizes() {
     assert_eq!(human_bytes(512), "512 bytes");
     assert_eq!(human_bytes(MODEL_LIMIT_BYTES), "64 MiB");
-    assert_eq!(human_bytes(DATA_LIMIT_BYTES), "1 GiB");
+    assert_eq!(human_bytes(DATA_LIMIT_BYTES), "256 MiB");
+    assert_eq!(human_bytes(3 << 30), "3 GiB");
     assert_eq!(human_bytes(1536), "1.5 KiB");
 }
 

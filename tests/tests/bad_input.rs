@@ -65,6 +65,10 @@ fn bad_models_are_refused_by_field() {
         (Box::new(|v| v["readout"][0][3] = serde_json::Value::Null), "readout"),
         (Box::new(|v| v["reservoir"]["params"]["leak_rate"] = 2.0.into()), "leak_rate"),
         (Box::new(|v| v["format"] = "something-else".into()), "format"),
+        // Settings the matrices do not show are covered by the checksum too.
+        (Box::new(|v| v["reservoir"]["params"]["leak_rate"] = 0.5.into()), "reservoir.checksum"),
+        (Box::new(|v| v["reservoir"]["params"]["spectral_radius"] = 0.8.into()), "reservoir.checksum"),
+        (Box::new(|v| v["training"]["arena"] = "E1".into()), "training.arena"),
     ];
     let out = d.join("run");
     for (k, (edit, needle)) in cases.iter().enumerate() {
@@ -118,4 +122,147 @@ fn malformed_data_and_flags() {
     fails_with(&["train", "--data", data.to_str().unwrap(), "--reservoir", "ten", "--out", "m.json"], "invalid value");
     fails_with(&["train", "--data", data.to_str().unwrap(), "--reservoir", "0", "--out", "m.json"], "");
     fails_with(&["frobnicate"], "unrecognized subcommand");
+}
+
+/// Collects a small data file into `path`.
+fn small_data(path: &std::path::Path) {
+    let o = recna(&[
+        "collect",
+        "--arena",
+        "assets/arenas/e1.json",
+        "--steps",
+        "300",
+        "--conditioning-steps",
+        "500",
+        "--out",
+        path.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", common::text(&o));
+}
+
+#[cfg(unix)]
+#[test]
+fn outputs_through_links_and_to_special_files() {
+    let d = scratch("out-links");
+    let real = d.join("real.csv");
+    std::fs::write(&real, "old").unwrap();
+    let link = d.join("link.csv");
+    std::os::unix::fs::symlink("real.csv", &link).unwrap();
+    // A temp of a killed run (no process has this pid) is cleaned up.
+    let stale = d.join(".real.csv.tmp4294967295");
+    std::fs::write(&stale, "left over").unwrap();
+    small_data(&link);
+    assert!(std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink(), "the link stays a link");
+    assert!(std::fs::read_to_string(&real).unwrap().starts_with("step,behavior"), "the link's target is written");
+    assert!(!stale.exists(), "the stale temporary file is removed");
+
+    // A FIFO is refused, and stays a FIFO (no writer: writing into it would hang).
+    let fifo = d.join("fifo.csv");
+    if std::process::Command::new("mkfifo").arg(&fifo).status().is_ok_and(|s| s.success()) {
+        let args = ["collect", "--arena", "assets/arenas/e1.json", "--steps", "50", "--conditioning-steps", "50"];
+        fails_with_all(&[&args[..], &["--out", fifo.to_str().unwrap()]].concat(), &["fifo.csv", "not a regular file"]);
+        use std::os::unix::fs::FileTypeExt as _;
+        assert!(std::fs::symlink_metadata(&fifo).unwrap().file_type().is_fifo());
+    }
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn endless_inputs_stop_at_their_limit() {
+    let d = scratch("endless");
+    let out = d.join("run");
+    let args = ["eval", "--model", "/dev/zero", "--arena", "assets/arenas/e1.json", "--out", out.to_str().unwrap()];
+    fails_with_all(&args, &["/dev/zero", "64 MiB"]);
+    let model = d.join("m.json");
+    std::fs::write(&model, "keep me").unwrap();
+    fails_with_all(
+        &["train", "--data", "/dev/zero", "--reservoir", "10", "--out", model.to_str().unwrap()],
+        &["/dev/zero", "256 MiB"],
+    );
+    assert_eq!(std::fs::read_to_string(&model).unwrap(), "keep me");
+}
+
+#[test]
+fn huge_step_and_run_counts_are_refused_before_allocating() {
+    let d = scratch("huge");
+    let out = d.join("x.csv");
+    let o = out.to_str().unwrap();
+    let collect = ["collect", "--arena", "assets/arenas/e1.json", "--out", o, "--steps"];
+    fails_with_all(&[&collect[..], &["1000000000000"]].concat(), &["--steps", "memory"]);
+    fails_with_all(&[&collect[..], &["18446744073709551615"]].concat(), &["--steps", "memory"]);
+    assert!(!out.exists());
+    let run = d.join("run");
+    let eval = ["eval", "--model", "assets/models/recna-100.json", "--arena", "assets/arenas/e1.json"];
+    fails_with_all(
+        &[&eval[..], &["--out", run.to_str().unwrap(), "--steps", "1000000000000000"]].concat(),
+        &["--steps", "memory"],
+    );
+    let res = d.join("res");
+    let rs = res.to_str().unwrap();
+    fails_with_all(&["reproduce", "--out", rs, "--runs", "18446744073709551615"], &["--runs", "memory"]);
+    fails_with_all(&["reproduce", "--out", rs, "--eval-steps", "0"], &["--eval-steps"]);
+    fails_with_all(&["reproduce", "--out", rs, "--eval-steps", "1000000000000000"], &["--eval-steps", "memory"]);
+    assert!(!res.exists(), "refused before anything is written");
+}
+
+/// Rewrites the data rows of a collected CSV with `edit(fields)`.
+fn edit_rows(from: &std::path::Path, to: &std::path::Path, edit: impl Fn(&mut Vec<String>) -> bool) {
+    let text = std::fs::read_to_string(from).unwrap();
+    let mut lines = text.lines();
+    let mut out = format!("{}\n", lines.next().unwrap());
+    for line in lines {
+        let mut fields: Vec<String> = line.split(',').map(String::from).collect();
+        if edit(&mut fields) {
+            out.push_str(&fields.join(","));
+            out.push('\n');
+        }
+    }
+    std::fs::write(to, out).unwrap();
+}
+
+#[test]
+fn data_that_cannot_train_a_model() {
+    let d = scratch("untrainable");
+    let data = d.join("data.csv");
+    small_data(&data);
+    let model = d.join("m.json");
+    std::fs::write(&model, "keep me").unwrap();
+    // The turn is column 2 + 17 + 17.
+    let constant = d.join("constant.csv");
+    edit_rows(&data, &constant, |f| {
+        f[36] = "0.000000".into();
+        true
+    });
+    let train = |data: &std::path::Path, out: &std::path::Path| {
+        recna(&["train", "--data", data.to_str().unwrap(), "--reservoir", "10", "--out", out.to_str().unwrap()])
+    };
+    let o = train(&constant, &model);
+    for needle in ["constant.csv", "turn", "variance"] {
+        common::assert_clean_failure(&o, "constant turn", needle);
+    }
+    let single = d.join("single.csv");
+    edit_rows(&data, &single, |f| f[0] == "0" && f[1] == "0");
+    common::assert_clean_failure(&train(&single, &model), "one row", "variance");
+    assert_eq!(std::fs::read_to_string(&model).unwrap(), "keep me", "no model is written");
+
+    // Doubtful data trains, with warnings on stderr.
+    let doubtful = d.join("doubtful.csv");
+    edit_rows(&data, &doubtful, |f| {
+        if f[0] == "5" {
+            f[36] = "40.000000".into();
+        }
+        f[1] == "0"
+    });
+    let o = train(&doubtful, &d.join("ok.json"));
+    assert!(o.status.success(), "{}", common::text(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("warning") && err.contains("outside ±15"), "{err}");
+    assert!(err.contains("one behaviour only"), "{err}");
+    let few = ["train", "--data", doubtful.to_str().unwrap(), "--reservoir", "500", "--out"];
+    let o = recna(&[&few[..], &[d.join("few.json").to_str().unwrap()]].concat());
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("fewer than the reservoir's 500 units"),
+        "{}",
+        common::text(&o)
+    );
 }

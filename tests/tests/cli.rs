@@ -169,7 +169,9 @@ fn extra_demonstration_arenas_are_appended() {
     assert_eq!(std::fs::read_to_string(&data).unwrap().lines().count(), 1 + 4 * 1000);
     let model: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("model-20.json")).unwrap()).unwrap();
-    assert_eq!(model["training"]["arena"], "E1+E3-pillars");
+    assert_eq!(model["version"], 2);
+    assert_eq!(model["training"]["demo_arenas"], serde_json::json!(["E1", "E3-pillars"]));
+    assert_eq!(model["training"]["data_files"], serde_json::json!([data.display().to_string()]));
     assert_eq!(model["training"]["samples"], 4000);
 
     let (ds, out) = (data.to_str().unwrap(), d.join("twice.json"));
@@ -177,6 +179,8 @@ fn extra_demonstration_arenas_are_appended() {
     assert!(o.status.success(), "{}", text(&o));
     let twice: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
     assert_eq!(twice["training"]["samples"], 8000);
+    assert_eq!(twice["training"]["data_files"], serde_json::json!([ds, ds]));
+    assert_eq!(twice["training"]["demo_arenas"], serde_json::json!([]));
 }
 
 /// The shipped models do what `docs/results` says of their seed-1 runs: the

@@ -51,20 +51,25 @@ impl Need {
         self.terms.iter().try_fold(0u64, |sum, (_, t)| sum.checked_add((*t)?))
     }
 
-    /// Fails, naming the flags, when the total exceeds `limit_bytes`.
+    /// Fails when the total exceeds `limit_bytes`, naming the flag whose
+    /// term is largest (an overflowing term is the largest).
     pub fn check_against(&self, limit_bytes: u64, limit_is: &str) -> Result<()> {
-        let flags: Vec<&str> = self.terms.iter().map(|(f, _)| f.as_str()).collect();
-        let flags = flags.join(", ");
-        match self.total() {
-            Some(t) if t <= limit_bytes => Ok(()),
-            Some(t) => bail!(
-                "{flags}: this request needs about {} of memory, more than {} ({}); ask for fewer steps or runs",
+        let Some((flag, term)) = self.terms.iter().max_by_key(|(_, t)| t.unwrap_or(u64::MAX)) else {
+            return Ok(());
+        };
+        match (self.total(), term) {
+            (Some(t), _) if t <= limit_bytes => Ok(()),
+            (Some(t), Some(term)) => bail!(
+                "{flag}: this request needs about {} of memory ({} for {flag} alone), more than {} ({}); ask for fewer steps, runs or units",
                 human_bytes(t),
+                human_bytes(*term),
                 human_bytes(limit_bytes),
                 limit_is
             ),
-            None => bail!(
-                "{flags}: this request needs more than 16 EiB of memory (the size overflows 64 bits); ask for fewer steps or runs"
+            _ => bail!(
+                "{flag}: this request needs more than 16 EiB of memory (the size overflows 64 bits), more than {} ({}); ask for fewer steps, runs or units",
+                human_bytes(limit_bytes),
+                limit_is
             ),
         }
     }
@@ -93,8 +98,11 @@ mod tests {
         assert!(m.contains("--steps") && m.contains("1 GiB"), "{m}");
         let e = Need::default().add("--runs", u64::MAX, 2).check_against(u64::MAX, "test").unwrap_err();
         assert!(e.to_string().contains("overflows"), "{e}");
-        let e = Need::default().add("--a", u64::MAX / 2, 1).add("--b", u64::MAX / 2 + 2, 1);
-        assert!(e.check_against(u64::MAX, "test").unwrap_err().to_string().contains("--a, --b"));
+        let e = Need::default().add("--a", 10, 1).add("--b", u64::MAX / 2, 1).add("--c", u64::MAX / 2 + 2, 1);
+        let m = e.check_against(u64::MAX, "test").unwrap_err().to_string();
+        assert!(m.starts_with("--c:") && m.contains("overflows"), "{m}");
+        let m = Need::default().add("--a", 0, 1).add("--b", 1 << 30, 4).check_against(1 << 30, "test");
+        assert!(m.unwrap_err().to_string().starts_with("--b: this request needs about 4 GiB"));
     }
 
     #[test]

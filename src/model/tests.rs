@@ -1,0 +1,86 @@
+use super::*;
+use crate::training::{FitReport, Readout, TrainParams};
+
+fn model() -> Model {
+    let reservoir = Reservoir::generate(ReservoirParams::recna(20, 2)).unwrap();
+    let weights: Vec<f64> = (0..21).map(|k| f64::from(k) / 100.0).collect();
+    let fit = FitReport { samples: 10, nmse: 0.5, ridge_used: 0.1 };
+    let source = TrainingSource { data_files: vec!["a.csv".into(), "b.csv".into()], demo_arenas: vec![] };
+    Model::trained(reservoir, Readout { weights }, &fit, &TrainParams::default(), source, 0.1, "00".into())
+}
+
+fn edited(edit: impl Fn(&mut serde_json::Value)) -> Result<Model, ModelError> {
+    let mut v: serde_json::Value = serde_json::from_str(&model().to_json()).unwrap();
+    edit(&mut v);
+    Model::from_json(&v.to_string(), "m.json")
+}
+
+#[test]
+fn version_2_round_trips_with_its_data_files() {
+    let m = model();
+    assert_eq!(m.file.version, VERSION);
+    let back = Model::from_json(&m.to_json(), "m.json").unwrap();
+    assert_eq!(back.file, m.file);
+    assert_eq!(back.file.training.data_files.as_deref(), Some(&["a.csv".to_string(), "b.csv".to_string()][..]));
+    assert!(!m.to_json().contains("\"arena\""), "version 2 has no `training.arena`");
+}
+
+#[test]
+fn every_setting_that_shapes_a_run_is_checked() {
+    for (field, value) in [("leak_rate", 0.5), ("spectral_radius", 0.8), ("input_value", 0.25)] {
+        let e = edited(|v| v["reservoir"]["params"][field] = value.into()).unwrap_err();
+        assert!(matches!(e, ModelError::Checksum { .. }), "{field}: {e}");
+        assert!(e.to_string().contains("reservoir.checksum"), "{e}");
+    }
+    let e = edited(|v| v["reservoir"]["scale_factor"] = 0.05.into()).unwrap_err();
+    assert!(matches!(e, ModelError::Checksum { .. }), "{e}");
+}
+
+#[test]
+fn each_version_has_its_own_training_fields() {
+    let e = edited(|v| v["training"]["arena"] = "E1".into()).unwrap_err();
+    assert!(e.to_string().contains("training.arena"), "{e}");
+    let e = edited(|v| {
+        v["training"].as_object_mut().unwrap().remove("data_files");
+    })
+    .unwrap_err();
+    assert!(e.to_string().contains("training.data_files"), "{e}");
+    let e = edited(|v| v["version"] = 1.into()).unwrap_err();
+    assert!(e.to_string().contains("version 1"), "{e}");
+    let e = edited(|v| v["version"] = 3.into()).unwrap_err();
+    assert!(e.to_string().contains("versions 1 to 2"), "{e}");
+}
+
+/// Version 1 files (the shipped models) load by version 1's rules: the
+/// checksum covers the matrices, `training.arena` names the data.
+#[test]
+fn version_1_files_still_load() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let m = Model::load(&root.join("assets/models/recna-100.json")).unwrap();
+    assert_eq!(m.file.version, 1);
+    assert!(m.file.training.arena.is_some());
+    assert_eq!(m.file.reservoir.checksum, m.reservoir.checksum());
+    // Written again, it becomes version 2 only through `Model::trained`;
+    // its own JSON stays version 1 and loads again.
+    assert_eq!(Model::from_json(&m.to_json(), "again").unwrap().file, m.file);
+}
+
+#[test]
+fn a_failed_fit_is_not_written() {
+    let mut m = model();
+    m.file.training.nmse = f64::NAN;
+    let dir = std::env::temp_dir().join(format!("recna-model-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join("m.json");
+    let e = m.save(&p).unwrap_err();
+    assert!(matches!(e, ModelError::NotFinite { .. }), "{e}");
+    assert!(!p.exists());
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn an_endless_model_file_is_refused_at_the_limit() {
+    let e = Model::load(std::path::Path::new("/dev/zero")).unwrap_err();
+    let m = e.to_string();
+    assert!(m.contains("/dev/zero") && m.contains("64 MiB"), "{m}");
+}
