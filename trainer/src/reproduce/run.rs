@@ -61,6 +61,9 @@ pub struct Outcome {
     pub kept: Vec<KeptTrajectory>,
 }
 
+/// A job's evaluated runs, each with its trajectory when it is kept.
+type JobOutput = Vec<(RunRecord, Option<KeptTrajectory>)>;
+
 /// The data and arenas every job shares.
 pub struct Inputs<'a> {
     /// The demonstrations.
@@ -81,7 +84,7 @@ pub fn run_all(plan: &Plan, inputs: &Inputs, out: &Path) -> Result<Outcome> {
     let total: usize = plan.jobs.iter().map(|j| plan.evals(j, inputs.general.len())).sum();
     let bar = ProgressBar::new(total as u64);
     bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} runs  {elapsed} {msg}").expect("template"));
-    let results: Vec<Result<Vec<(RunRecord, Option<KeptTrajectory>)>>> =
+    let results: Vec<Result<JobOutput>> =
         plan.jobs.par_iter().map(|job| run_job(plan, inputs, job, out, &bar)).collect();
     bar.finish_with_message("done");
     let mut outcome = Outcome::default();
@@ -94,13 +97,7 @@ pub fn run_all(plan: &Plan, inputs: &Inputs, out: &Path) -> Result<Outcome> {
     Ok(outcome)
 }
 
-fn run_job(
-    plan: &Plan,
-    inputs: &Inputs,
-    job: &Job,
-    out: &Path,
-    bar: &ProgressBar,
-) -> Result<Vec<(RunRecord, Option<KeptTrajectory>)>> {
+fn run_job(plan: &Plan, inputs: &Inputs, job: &Job, out: &Path, bar: &ProgressBar) -> Result<JobOutput> {
     let args = job.setting.args(inputs.reservoir);
     // One training per core already: each harvests on one thread.
     let train = TrainParams { single_thread: true, ..args.train_params() };
