@@ -362,7 +362,7 @@ impl Arena {
     /// Reads and validates an arena file of at most [`MAX_ARENA_FILE_BYTES`].
     pub fn load(path: &Path) -> Result<Arena, ArenaError> {
         let source_name = path.display().to_string();
-        let text = crate::read_text_capped(path, MAX_ARENA_FILE_BYTES)
+        let text = crate::io::read_text_capped(path, MAX_ARENA_FILE_BYTES)
             .map_err(|err| ArenaError::Io { source_name: source_name.clone(), err })?;
         Arena::from_json(&text, &source_name)
     }

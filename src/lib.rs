@@ -12,6 +12,7 @@ pub mod episode;
 pub mod geometry;
 pub mod harvest;
 pub mod inputs;
+pub mod io;
 pub mod model;
 pub mod protocol;
 pub mod recna;
@@ -41,23 +42,6 @@ pub(crate) fn parse_json<T: serde::de::DeserializeOwned>(text: &str) -> Result<T
     // Only whitespace may follow the value.
     de.end().map_err(|e| (e.line(), e.column(), format!("text after the JSON value: {e}")))?;
     Ok(value)
-}
-
-/// Reads a UTF-8 text file of at most `limit` bytes; a longer one (or an
-/// endless one such as `/dev/zero`) is refused with an error of kind
-/// [`std::io::ErrorKind::FileTooLarge`] naming the limit, after reading at
-/// most `limit + 1` bytes.
-pub fn read_text_capped(path: &std::path::Path, limit: u64) -> std::io::Result<String> {
-    use std::io::Read;
-    let mut bytes = Vec::new();
-    std::fs::File::open(path)?.take(limit.saturating_add(1)).read_to_end(&mut bytes)?;
-    if bytes.len() as u64 > limit {
-        return Err(std::io::Error::new(
-            std::io::ErrorKind::FileTooLarge,
-            format!("the file is larger than the limit of {limit} bytes"),
-        ));
-    }
-    String::from_utf8(bytes).map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))
 }
 
 /// A 64-bit FNV-1a hasher, the project's fingerprint for reservoirs,

@@ -322,15 +322,15 @@ fn reading_is_capped() {
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("big.json");
     std::fs::write(&path, format!("{SQUARE}{}", " ".repeat(100))).unwrap();
-    let e = crate::read_text_capped(&path, 64).unwrap_err();
-    assert_eq!(e.kind(), std::io::ErrorKind::FileTooLarge);
+    let e = crate::io::read_text_capped(&path, 64).unwrap_err();
+    assert!(e.to_string().contains("limit of 64 bytes"), "{e}");
     assert!(e.to_string().contains("64 bytes"), "{e}");
-    assert_eq!(crate::read_text_capped(&path, 10_000).unwrap().len(), SQUARE.len() + 100);
+    assert_eq!(crate::io::read_text_capped(&path, 10_000).unwrap().len(), SQUARE.len() + 100);
     std::fs::remove_dir_all(&dir).unwrap();
     #[cfg(unix)]
     {
         let e = Arena::load(Path::new("/dev/zero")).unwrap_err().to_string();
-        assert!(e.contains("/dev/zero") && e.contains(&MAX_ARENA_FILE_BYTES.to_string()), "{e}");
+        assert!(e.contains("/dev/zero") && e.contains(&crate::io::human_bytes(MAX_ARENA_FILE_BYTES)), "{e}");
     }
 }
 
