@@ -13,52 +13,62 @@ use std::path::Path;
 /// One recorded step.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Sample {
+    /// The step's index in the recording (stage 2 continues stage 1's count).
     pub step: u64,
     /// Behaviour input: 0 (EE) or 1 (TS).
     pub behavior: u8,
+    /// The 17 distance readings in [0, 1] (with sensor noise), sensor 0 the
+    /// rightmost.
     pub distance: [f64; N_SENSORS],
+    /// The 17 colour codes (what each ray hit; `robot::Hit::code`).
     pub colour: [f64; N_SENSORS],
+    /// The teacher's turn, degrees, left positive, clamped to ±15°.
     pub turn_deg: f64,
+    /// Where the robot was when the sensors were read, d.u.
     pub x: f64,
+    /// Where the robot was when the sensors were read, d.u.
     pub y: f64,
+    /// The robot's heading then, degrees.
     pub heading_deg: f64,
+    /// Executing `turn_deg` captured a target.
     pub captured: bool,
+    /// Executing `turn_deg` began a new contact with an obstacle.
     pub collided: bool,
 }
 
 /// A recorded dataset.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Dataset {
+    /// The rows, in recorded order.
     pub samples: Vec<Sample>,
 }
 
 /// What is wrong with a dataset file.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
+#[allow(missing_docs)] // fields: `file` the data file, `line` 1-based, the rest as the message says
 pub enum DatasetError {
+    /// The file could not be read (missing, unreadable, over the size limit).
     #[error("{file}: cannot read data file: {err}")]
     Io { file: String, err: std::io::Error },
+    /// The first line is not the expected CSV header.
     #[error("{file}: the header does not match: expected `{expected}`")]
     Header { file: String, expected: String },
+    /// A row has the wrong number of comma-separated fields.
     #[error("{file}:{line}: expected {expected} fields, found {found}")]
     FieldCount { file: String, line: usize, expected: usize, found: usize },
+    /// A field does not parse or is out of range.
     #[error("{file}:{line}: field `{field}`: {why}")]
     Field { file: String, line: usize, field: String, why: String },
+    /// The file has a header and no rows.
     #[error("{file}: no samples")]
     Empty { file: String },
 }
 
-/// The CSV header.
+/// The CSV header: the sensor columns are named as the reservoir's inputs.
 pub fn header() -> String {
-    let mut h = String::from("step,behavior");
-    for i in 0..N_SENSORS {
-        let _ = write!(h, ",d{i}");
-    }
-    for i in 0..N_SENSORS {
-        let _ = write!(h, ",c{i}");
-    }
-    h.push_str(",turn,x,y,heading,captured,collided");
-    h
+    let names = crate::inputs::input_names();
+    format!("step,behavior,{},turn,x,y,heading,captured,collided", names[..2 * N_SENSORS].join(","))
 }
 
 const N_COLUMNS: usize = 2 + 2 * N_SENSORS + 6;

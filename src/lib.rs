@@ -3,6 +3,8 @@
 //! readout, and the paper's experiment protocol. No GPU, window or browser
 //! code lives here, and everything builds for `wasm32-unknown-unknown`.
 
+#![warn(missing_docs)]
+
 pub mod activation;
 pub mod arena;
 pub mod collect;

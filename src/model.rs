@@ -111,20 +111,28 @@ pub struct ModelFile {
 /// What is wrong with a model file.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
-#[allow(missing_docs)] // the messages say what each field holds
+#[allow(missing_docs)] // fields: `file` the model file, the rest as the message says
 pub enum ModelError {
+    /// The file could not be read (missing, unreadable, over the size limit).
     #[error("{file}: cannot read model: {err}")]
     Io { file: String, err: std::io::Error },
+    /// The text is not valid model JSON (or has text after it).
     #[error("{file}: invalid model JSON at line {line}, column {column}: {msg}")]
     Parse { file: String, line: usize, column: usize, msg: String },
+    /// A field holds a value the model cannot have.
     #[error("{file}: field `{field}`: {why}")]
     Field { file: String, field: String, why: String },
+    /// A reservoir hyper-parameter is out of range.
     #[error("{file}: field `reservoir.{}`: {}", .err.field, .err)]
     Param { file: String, err: ParamError },
+    /// The reservoir rebuilt from the file's settings is not the one it was
+    /// trained with (an edited setting, or another generator).
     #[error("{file}: field `reservoir.checksum`: the file says {stored} but the reservoir rebuilt from its {what} gives {rebuilt}")]
     Checksum { file: String, what: &'static str, stored: String, rebuilt: String },
+    /// The model could not be written.
     #[error("{file}: cannot write model: {err}")]
     Write { file: String, err: std::io::Error },
+    /// The fit failed (a non-finite NMSE): such a model is not written.
     #[error("{file}: the model's training NMSE is {nmse}: the fit failed; refusing to write it")]
     NotFinite { file: String, nmse: f64 },
 }

@@ -157,6 +157,7 @@ macro_rules! simd_dispatch {
 /// A generated reservoir.
 #[derive(Clone, Debug)]
 pub struct Reservoir {
+    /// The hyper-parameters it was drawn from (with the seed).
     pub params: ReservoirParams,
     /// The factor W's raw N(0, 1) draw was multiplied by.
     pub scale_factor: f64,
@@ -258,6 +259,7 @@ impl Reservoir {
         }
     }
 
+    /// The number of units, n_r.
     pub fn size(&self) -> usize {
         self.params.size
     }
@@ -314,6 +316,7 @@ impl Reservoir {
         self.w_in.chunks(N_INPUTS).map(<[f32]>::to_vec).collect()
     }
 
+    /// The bias vector b (length n_r).
     pub fn bias(&self) -> &[f32] {
         &self.bias
     }
