@@ -11,6 +11,38 @@
 //! [`Controller::hold`] and the robot stays still; otherwise the driver's turn
 //! is executed, the labeller's turn on the same frame is recorded beside it,
 //! and both hear what the step did. The step returns a [`StepRow`].
+//!
+//! The label mode is what imitation that corrects its own mistakes needs
+//! (DAgger): RECNA drives, and the teacher pair says on every frame what it
+//! would have done.
+//!
+//! ```
+//! use recna::collect::{condition, CollectConfig};
+//! use recna::controller::{Behavior, TeacherPair};
+//! use recna::episode::{Driver, Episode, Schedule};
+//! use recna::model::Model;
+//! use recna::recna::Recna;
+//! use recna::teacher::Drive;
+//! use recna::{Arena, World};
+//! use std::sync::Arc;
+//!
+//! let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+//! let e1 = Arc::new(Arena::load(&root.join("assets/arenas/e1.json"))?);
+//! let model = Model::load(&root.join("assets/models/recna-100.json"))?;
+//! let cfg = CollectConfig { conditioning_steps: 2_000, ..Default::default() };
+//! let teachers = TeacherPair {
+//!     ee: condition(&e1, Drive::Explore, &cfg)?.0,
+//!     ts: condition(&e1, Drive::SeekTargets, &cfg)?.0,
+//! };
+//! let recna = Recna::new(model.reservoir.clone(), &model.readout);
+//! let world = World::new(e1, Default::default(), 1)?;
+//! let mut episode = Episode::new(world, Driver::Recna(Box::new(recna)), Schedule::single(Behavior::Ts))
+//!     .with_labeller(Driver::Teachers(Box::new(teachers)));
+//! let rows: Vec<_> = (0..500).map(|_| episode.step()).collect();
+//! // Each row holds RECNA's executed turn and the teacher's label on the same frame.
+//! assert!(rows.iter().all(|r| r.turn_deg.abs() <= 15.0 && r.label_deg.is_some()));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 use crate::arena::{ArenaError, Pose};
 use crate::controller::{Behavior, Controller, TeacherPair};

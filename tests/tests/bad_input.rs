@@ -40,19 +40,7 @@ fn bad_models_are_refused_by_field() {
     let d = scratch("bad-model");
     let data = d.join("data.csv");
     let model = d.join("m.json");
-    assert!(recna(&[
-        "collect",
-        "--arena",
-        "assets/arenas/e1.json",
-        "--steps",
-        "300",
-        "--conditioning-steps",
-        "500",
-        "--out",
-        data.to_str().unwrap()
-    ])
-    .status
-    .success());
+    small_data(&data);
     assert!(recna(&["train", "--data", data.to_str().unwrap(), "--reservoir", "16", "--out", model.to_str().unwrap()])
         .status
         .success());
