@@ -11,22 +11,24 @@ use recna::protocol::{PhaseSummary, ProtocolConfig};
 use serde::Serialize;
 
 /// Which settings a run uses: RECNA's defaults, or one of the paper's
-/// settings put back (an ablation). Serialised as the key written in the
-/// results (`recna`, `paper-behaviour-column`, ...).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+/// settings put back (an ablation). Serialised as its [`Setting::key`]
+/// (`recna`, `paper-behaviour-column`, ...).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Setting {
     /// RECNA's settings (the flags as given).
-    #[serde(rename = "recna")]
     Recna,
     /// The behaviour column drawn like the other inputs (±0.2, 80 % zeros).
-    #[serde(rename = "paper-behaviour-column")]
     PaperColumn,
     /// Plain least squares (eq. 6), ridge factor 1e-8.
-    #[serde(rename = "plain-least-squares")]
     PlainLeastSquares,
     /// One state through both stages, not restarted at the second.
-    #[serde(rename = "continuous-state")]
     ContinuousState,
+}
+
+impl Serialize for Setting {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.key())
+    }
 }
 
 impl Setting {
