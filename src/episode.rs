@@ -180,17 +180,23 @@ pub enum Driver {
 
 impl std::fmt::Debug for Driver {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Driver::Recna(_) => "Driver::Recna",
-            Driver::Teachers(_) => "Driver::Teachers",
-            Driver::Teacher(_) => "Driver::Teacher",
-            Driver::Replay(_) => "Driver::Replay",
-            Driver::Custom(_) => "Driver::Custom",
-        })
+        write!(f, "Driver({})", self.kind())
     }
 }
 
 impl Driver {
+    /// What kind of driver this is, as written in a run's summary: `recna`,
+    /// `teachers`, `teacher`, `replay` or `custom`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Driver::Recna(_) => "recna",
+            Driver::Teachers(_) => "teachers",
+            Driver::Teacher(_) => "teacher",
+            Driver::Replay(_) => "replay",
+            Driver::Custom(_) => "custom",
+        }
+    }
+
     /// The reservoir, when this driver is RECNA.
     pub fn as_recna(&self) -> Option<&Recna> {
         match self {

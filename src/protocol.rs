@@ -77,9 +77,9 @@ pub struct TrajectoryRow {
     pub captured: bool,
     /// A new contact with an obstacle began this step.
     pub collided: bool,
-    /// The probed reservoir units after the step (Fig. 6); zeros when no
-    /// RECNA drove or labelled the run.
-    pub probes: [f32; N_PROBES],
+    /// The probed reservoir units after the step (Fig. 6); `None` when no
+    /// RECNA drove or labelled the run (empty cells in the CSV).
+    pub probes: Option<[f32; N_PROBES]>,
 }
 
 /// Totals of one phase.
@@ -124,9 +124,11 @@ pub struct RunSummary {
     pub correct: bool,
     /// FNV-1a over the bits of (x, y) at every step.
     pub trajectory_hash: String,
+    /// What drove the robot ([`Driver::kind`]: `recna`, `teachers`, ...).
+    pub driver: String,
     /// Indices of the probed reservoir units whose states the trajectory
-    /// records.
-    pub probe_units: [usize; N_PROBES],
+    /// records (`null` when RECNA did not drive).
+    pub probe_units: Option<[usize; N_PROBES]>,
 }
 
 /// A finished run.
@@ -150,7 +152,25 @@ impl From<&StepRow> for TrajectoryRow {
             held: r.held,
             captured: r.captured,
             collided: r.collided,
-            probes: r.probes.unwrap_or_default(),
+            probes: r.probes,
+        }
+    }
+}
+
+/// A recorded demonstration step as a trajectory row (no reservoir states).
+impl From<&crate::dataset::Sample> for TrajectoryRow {
+    fn from(s: &crate::dataset::Sample) -> Self {
+        TrajectoryRow {
+            step: s.step as usize,
+            x: s.x,
+            y: s.y,
+            heading_deg: s.heading_deg,
+            behavior: if s.behavior == 0 { Behavior::Ee } else { Behavior::Ts },
+            turn_deg: s.turn_deg,
+            held: false,
+            captured: s.captured,
+            collided: s.collided,
+            probes: None,
         }
     }
 }
@@ -164,11 +184,18 @@ pub fn run_protocol(episode: &mut Episode, steps: usize) -> Vec<TrajectoryRow> {
 /// Runs RECNA through the protocol from the world's current pose and
 /// x(0) = 0, and summarises.
 pub fn evaluate(world: World, recna: Recna, cfg: &ProtocolConfig, seed: u64) -> Run {
+    evaluate_driver(world, Driver::Recna(Box::new(recna)), cfg, seed)
+}
+
+/// Runs any driver (RECNA, the teacher pair, ...) through the protocol from
+/// the world's current pose, and summarises.
+pub fn evaluate_driver(world: World, driver: Driver, cfg: &ProtocolConfig, seed: u64) -> Run {
     let arena = world.arena().name.clone();
-    let probes = recna.probes();
-    let mut episode = Episode::new(world, Driver::Recna(Box::new(recna)), cfg.schedule());
+    let probes = driver.as_recna().map(Recna::probes);
+    let kind = driver.kind();
+    let mut episode = Episode::new(world, driver, cfg.schedule());
     let trajectory = run_protocol(&mut episode, cfg.steps);
-    let summary = summarise(&trajectory, cfg, &arena, seed, probes);
+    let summary = summarise(&trajectory, cfg, &arena, seed, kind, probes);
     Run { summary, trajectory }
 }
 
@@ -194,7 +221,8 @@ pub fn summarise(
     cfg: &ProtocolConfig,
     arena: &str,
     seed: u64,
-    probe_units: [usize; N_PROBES],
+    driver: &str,
+    probe_units: Option<[usize; N_PROBES]>,
 ) -> RunSummary {
     let mut phases = Vec::new();
     let e = cfg.switch_every.max(1);
@@ -228,6 +256,7 @@ pub fn summarise(
         phases,
         correct,
         trajectory_hash: h.hex(),
+        driver: driver.into(),
         probe_units,
     }
 }
@@ -255,8 +284,13 @@ pub fn trajectory_csv(rows: &[TrajectoryRow]) -> String {
             u8::from(r.collided),
             u8::from(r.held)
         );
-        for p in &r.probes {
-            let _ = write!(out, ",{p:.6}");
+        match &r.probes {
+            Some(probes) => {
+                for p in probes {
+                    let _ = write!(out, ",{p:.6}");
+                }
+            }
+            None => out.push_str(&",".repeat(N_PROBES)),
         }
         out.push('\n');
     }

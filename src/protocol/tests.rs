@@ -63,7 +63,7 @@ fn behaviour_switches_every_phase_with_a_held_pause() {
     }
     assert_eq!(rows[4999].behavior, Behavior::Ee);
     assert_eq!(rows[19_999].behavior, Behavior::Ts);
-    let summary = summarise(&rows, &cfg, "E1", 1, [0; N_PROBES]);
+    let summary = summarise(&rows, &cfg, "E1", 1, "custom", None);
     assert_eq!(summary.phases.len(), 4);
     // A constant 0.5 degree turn circles through the corridor; it is not stuck.
     assert_eq!(summary.phases.iter().map(|p| p.steps).sum::<usize>(), 20_000);
@@ -79,7 +79,7 @@ fn a_robot_spinning_on_the_spot_is_stuck() {
     }
     let cfg = ProtocolConfig { steps: 5000, ..Default::default() };
     let rows = run_protocol(&mut episode(Spin, &cfg), cfg.steps);
-    let s = summarise(&rows, &cfg, "E1", 1, [0; N_PROBES]);
+    let s = summarise(&rows, &cfg, "E1", 1, "custom", None);
     assert!(s.phases[0].stuck);
     assert!(!s.correct);
 }

@@ -207,3 +207,35 @@ fn shipped_models_behave_as_documented() {
         assert_eq!(s["correct"], true, "{model} in {arena}: {s}");
     }
 }
+
+/// `recna eval --teacher`: the conditioned teacher pair through the same
+/// protocol, the same two files; a run needs a model or `--teacher`.
+#[test]
+fn eval_runs_the_teacher_pair_through_the_protocol() {
+    let d = scratch("eval-teacher");
+    let run = d.join("run");
+    let args = ["eval", "--teacher", "--arena", "assets/arenas/e2.json", "--steps", "5400", "--seed", "2", "--out"];
+    let o = recna(&[&args[..], &[run.to_str().unwrap()]].concat());
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("conditioning the teachers in E1"), "{}", text(&o));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["driver"], "teachers");
+    assert_eq!(s["arena"], "E2");
+    assert!(s["probe_units"].is_null());
+    assert_eq!(s["phases"].as_array().unwrap().len(), 2, "5,400 steps: an EE phase and part of a TS phase");
+    let traj = std::fs::read_to_string(run.join("trajectory.csv")).unwrap();
+    assert_eq!(traj.lines().count(), 5401);
+    // The pause after the switch at 5,000 holds the robot; no reservoir states.
+    let held = traj.lines().nth(5001).unwrap();
+    assert!(held.ends_with(",1,,,,,,"), "{held}");
+    // Same seed, same run.
+    let again = d.join("again");
+    assert!(recna(&[&args[..], &[again.to_str().unwrap()]].concat()).status.success());
+    assert_eq!(
+        std::fs::read(run.join("trajectory.csv")).unwrap(),
+        std::fs::read(again.join("trajectory.csv")).unwrap()
+    );
+    let o = recna(&["eval", "--arena", "assets/arenas/e1.json", "--out", run.to_str().unwrap()]);
+    assert!(!o.status.success() && text(&o).contains("--model"), "{}", text(&o));
+}

@@ -61,9 +61,17 @@ pub struct TrainArgs {
 /// `recna eval`.
 #[derive(clap::Args, Clone, Debug)]
 pub struct EvalArgs {
-    /// The model file.
+    /// The model file (RECNA drives).
+    #[arg(long, required_unless_present = "teacher", conflicts_with = "teacher")]
+    pub model: Option<PathBuf>,
+    /// Let the conditioned teacher pair drive instead of a model (the EE
+    /// teacher while EE is selected, the TS teacher while TS is), conditioned
+    /// from naive with the collect defaults and this run's seed.
     #[arg(long)]
-    pub model: PathBuf,
+    pub teacher: bool,
+    /// The arena the teachers are conditioned in (with --teacher).
+    #[arg(long, requires = "teacher", default_value = "assets/arenas/e1.json")]
+    pub condition_arena: PathBuf,
     /// The arena (JSON).
     #[arg(long)]
     pub arena: PathBuf,

@@ -5,13 +5,16 @@ use crate::memory::{count, Need, DATA_CSV_ROW_BYTES, TRAJECTORY_CSV_ROW_BYTES};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use recna::arena::Arena;
-use recna::collect::{collect as run_collect, CollectConfig};
+use recna::collect::{collect as run_collect, condition, CollectConfig};
+use recna::controller::TeacherPair;
 use recna::dataset::{Dataset, Sample};
+use recna::episode::Driver;
 use recna::io::write_atomic;
 use recna::model::{Model, TrainingSource};
-use recna::protocol::{evaluate, trajectory_csv, ProtocolConfig, TrajectoryRow};
+use recna::protocol::{evaluate_driver, trajectory_csv, ProtocolConfig, TrajectoryRow};
 use recna::recna::Recna;
 use recna::reservoir::{Reservoir, ReservoirParams};
+use recna::teacher::Drive;
 use recna::training::{data_warnings, train_with_progress, TrainParams, TrainProgress};
 use recna::World;
 use std::path::Path;
@@ -176,14 +179,32 @@ pub fn train(a: &TrainArgs) -> Result<()> {
 pub fn eval(a: &EvalArgs) -> Result<()> {
     anyhow::ensure!(a.steps > 0, "--steps must be at least 1");
     Need::default().add("--steps", count(a.steps), trajectory_row_bytes()).check()?;
-    let model = Model::load(&a.model)?;
     let arena = load_arena(&a.arena)?;
+    let driver = match &a.model {
+        Some(path) => {
+            let model = Model::load(path)?;
+            let mut recna = Recna::new(model.reservoir.clone(), &model.readout);
+            // One run alone: the update may have both cores (the same bits).
+            recna.use_two_threads();
+            Driver::Recna(Box::new(recna))
+        }
+        None => {
+            let at = load_arena(&a.condition_arena)?;
+            let cfg = CollectConfig { seed: a.seed, ..Default::default() };
+            println!(
+                "conditioning the teachers in {} ({} steps each, seed {})",
+                at.name, cfg.conditioning_steps, a.seed
+            );
+            let pair = TeacherPair {
+                ee: condition(&at, Drive::Explore, &cfg)?.0,
+                ts: condition(&at, Drive::SeekTargets, &cfg)?.0,
+            };
+            Driver::Teachers(Box::new(pair))
+        }
+    };
     let world = World::new(arena, Default::default(), a.seed)?;
-    let mut recna = Recna::new(model.reservoir.clone(), &model.readout);
-    // One run alone: the update may have both cores (the same bits).
-    recna.use_two_threads();
     let cfg = ProtocolConfig { steps: a.steps, ..Default::default() };
-    let run = evaluate(world, recna, &cfg, a.seed);
+    let run = evaluate_driver(world, driver, &cfg, a.seed);
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let summary = a.out.join("summary.json");
     write_atomic(&summary, serde_json::to_string_pretty(&run.summary)?.as_bytes())

@@ -1,7 +1,8 @@
 //! The paper's figures with plotters, as SVG and PNG: Fig. 5/7 (x, y against
 //! time with the switching moments; the trajectory coloured by behaviour),
 //! Fig. 6 (six reservoir states), Fig. 8 (teacher vs RECNA turning output
-//! over 3,000 EE steps) and the teachers' conditioning curves.
+//! over 3,000 EE steps), Fig. 4 (the teachers' recorded trajectories) and
+//! the teachers' conditioning curves.
 
 use anyhow::{anyhow, Result};
 use plotters::coord::Shift;
@@ -43,6 +44,9 @@ pub enum Figure<'a> {
     Outputs { teacher: &'a [f64], recna: &'a [f64] },
     /// The teachers' conditioning curves.
     Curves { ee: &'a Curve, ts: &'a Curve },
+    /// Fig. 4: the conditioned teachers' recorded trajectories, EE stage
+    /// and TS stage, side by side.
+    Teachers { title: &'a str, arena: &'a Arena, ee: &'a [TrajectoryRow], ts: &'a [TrajectoryRow] },
 }
 
 impl Figure<'_> {
@@ -52,6 +56,7 @@ impl Figure<'_> {
             Figure::States { .. } => (1200, 1100),
             Figure::Outputs { .. } => (1200, 620),
             Figure::Curves { .. } => (1000, 420),
+            Figure::Teachers { .. } => (1300, 520),
         }
     }
 }
@@ -76,6 +81,11 @@ pub fn save(dir: &Path, stem: &str, fig: &Figure) -> Result<()> {
 fn render<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Result<()> {
     root.fill(&WHITE).map_err(err)?;
     match *fig {
+        Figure::Teachers { title, arena, ee, ts } => {
+            let (a, b) = root.split_horizontally(650);
+            arena_panel(&a, &format!("{title} (a) EE teacher, {} steps", ee.len()), arena, ee)?;
+            arena_panel(&b, &format!("(b) TS teacher, {} steps", ts.len()), arena, ts)
+        }
         Figure::Trajectory { title, arena, rows } => {
             let xs: Vec<f64> = rows.iter().map(|r| r.x).collect();
             let ys: Vec<f64> = rows.iter().map(|r| r.y).collect();
@@ -91,7 +101,7 @@ fn render<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Re
         }
         Figure::States { rows, probes } => {
             for (k, p) in root.split_evenly((6, 1)).iter().enumerate() {
-                let v: Vec<f64> = rows.iter().map(|r| f64::from(r.probes[k])).collect();
+                let v: Vec<f64> = rows.iter().map(|r| r.probes.map_or(0.0, |p| f64::from(p[k]))).collect();
                 let label = format!("unit {}", probes[k]);
                 let title = if k == 0 { "Fig. 6: six reservoir states (600 units, E1)" } else { "" };
                 time_series(p, title, &label, rows, &[(label.as_str(), v, PALETTE[k], false)])?;

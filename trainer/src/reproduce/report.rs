@@ -10,7 +10,7 @@ use recna::arena::Arena;
 use recna::collect::{Collection, StageStats};
 use recna::dataset::Dataset;
 use recna::io::write_atomic;
-use recna::protocol::trajectory_csv;
+use recna::protocol::{trajectory_csv, TrajectoryRow};
 use recna::Behavior;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -78,6 +78,11 @@ fn figures(out: &Path, cx: &Subject, kept: &[KeptTrajectory], md: &mut String) -
     let c = cx.collection;
     save(&dir, "teacher-curves", &Figure::Curves { ee: &c.ee_curve, ts: &c.ts_curve })?;
     let train_arena = cx.train_arena;
+    let stage = |b: u8| -> Vec<TrajectoryRow> {
+        c.dataset.samples.iter().filter(|s| s.behavior == b).map(TrajectoryRow::from).collect()
+    };
+    let title = format!("Fig. 4: the conditioned teachers in {}", train_arena.name);
+    save(&dir, "fig4-teachers", &Figure::Teachers { title: &title, arena: train_arena, ee: &stage(0), ts: &stage(1) })?;
     if let Some(k) = find(&train_arena.name) {
         let t = &k.rows;
         let title = format!("Fig. 5: RECNA {largest} units in {}", train_arena.name);

@@ -115,7 +115,7 @@ fn run_job(plan: &Plan, inputs: &Inputs, job: &Job, out: &Path, bar: &ProgressBa
             setting: job.setting,
             size: job.size,
             arena: arena.name.clone(),
-            probes: run.summary.probe_units,
+            probes: run.summary.probe_units.unwrap_or_default(),
             rows: run.trajectory,
         });
         records.push((
