@@ -129,7 +129,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
     remove_stale_temps(dir, &name);
     let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
     let open = || OpenOptions::new().write(true).create_new(true).open(&tmp);
-    let mut f = match open() {
+    let f = match open() {
         // Our own pid: a leftover of an earlier process with the same id
         // (ids are reused), or of a failed write of ours that could not
         // remove it. Nothing else writes it.
@@ -139,19 +139,21 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
         }
         other => other?,
     };
-    let result = (|| {
-        f.write_all(bytes)?;
-        if let Some(p) = permissions {
-            f.set_permissions(p)?;
-        }
-        f.sync_all()?;
-        drop(f);
-        std::fs::rename(&tmp, &target)
-    })();
+    let result = write_and_close(f, bytes, permissions).and_then(|()| std::fs::rename(&tmp, &target));
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
     result
+}
+
+/// Writes `bytes` to `f`, sets its permissions, syncs it, and closes it (by
+/// taking it), so the rename that follows moves a complete, closed file.
+fn write_and_close(mut f: File, bytes: &[u8], permissions: Option<std::fs::Permissions>) -> io::Result<()> {
+    f.write_all(bytes)?;
+    if let Some(p) = permissions {
+        f.set_permissions(p)?;
+    }
+    f.sync_all()
 }
 
 #[cfg(test)]

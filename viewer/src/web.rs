@@ -5,7 +5,6 @@
 use crate::app::{App, DriverKind};
 use crate::render::Renderer;
 use crate::scene::build;
-use recna::controller::Behavior;
 use recna::model::Model;
 use recna::Arena;
 use std::sync::Arc;
