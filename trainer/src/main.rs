@@ -8,6 +8,8 @@ mod commands;
 mod figures;
 mod memory;
 mod reproduce;
+mod stats;
+mod teachers;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -31,6 +33,8 @@ enum Command {
     ExportReservoir(args::ExportArgs),
     /// Reproduce Table III (and the generalization runs) into a results folder.
     Reproduce(reproduce::ReproduceArgs),
+    /// Measure the teacher pair: naive vs conditioned, through the protocol over noise seeds in a suite of arenas.
+    Teachers(teachers::TeachersArgs),
     /// Benchmark collection, training and evaluation; prints a table.
     Bench {
         /// Fewer repetitions and sizes (a quick check).
@@ -47,6 +51,7 @@ fn main() -> ExitCode {
         Command::Eval(a) => commands::eval(a),
         Command::ExportReservoir(a) => commands::export(a),
         Command::Reproduce(a) => reproduce::run(a),
+        Command::Teachers(a) => teachers::run(a),
         Command::Bench { quick } => bench::run(*quick),
     };
     match result {

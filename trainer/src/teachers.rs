@@ -1,0 +1,264 @@
+//! `recna teachers`: the teacher pair as a controller of its own, measured
+//! like RECNA. For each noise seed the pair is conditioned from naive (in the
+//! conditioning arena, with that seed), then run through the paper's
+//! protocol in every suite arena (the files given, and generated arenas by
+//! generator seed); the naive pair (no learning, all weights zero) runs in
+//! the conditioning arena beside it. Runs go in parallel; every run's seeds
+//! depend only on its place in the suite, so the tables do not depend on the
+//! thread count.
+
+use crate::commands::load_arena;
+use crate::stats::{mean_interval, proportion_interval, Interval};
+use anyhow::{ensure, Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use recna::arena::generate::{generate, GeneratorConfig};
+use recna::arena::Arena;
+use recna::collect::{condition, CollectConfig};
+use recna::controller::{Behavior, TeacherPair};
+use recna::episode::Driver;
+use recna::io::write_atomic;
+use recna::protocol::{evaluate_driver, ProtocolConfig, RunSummary};
+use recna::teacher::{Drive, Teacher};
+use recna::World;
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+/// `recna teachers`.
+#[derive(clap::Args, Clone, Debug)]
+pub struct TeachersArgs {
+    /// The results folder (`table.md`, `table.csv`, `runs.json`).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Noise seeds 1..=N; seed s also conditions the pair of run s.
+    #[arg(long, default_value_t = 10)]
+    pub seeds: u64,
+    /// Where the teachers are conditioned.
+    #[arg(long, default_value = "assets/arenas/e1.json")]
+    pub condition_arena: PathBuf,
+    /// Arena files of the suite (comma separated).
+    #[arg(long, value_delimiter = ',', default_value = "assets/arenas/e1.json,assets/arenas/e2.json,assets/arenas/e3.json")]
+    pub arenas: Vec<PathBuf>,
+    /// Generated arenas of the suite, by generator seed: FIRST-LAST (the
+    /// test set is 3000-3019; see `assets/arenas/README.md`).
+    #[arg(long, value_parser = parse_range)]
+    pub generated: Option<(u64, u64)>,
+    /// Steps of each protocol run.
+    #[arg(long, default_value_t = ProtocolConfig::default().steps)]
+    pub steps: usize,
+}
+
+fn parse_range(s: &str) -> Result<(u64, u64), String> {
+    let (a, b) = s.split_once('-').unwrap_or((s, s));
+    let p = |v: &str| v.trim().parse::<u64>().map_err(|e| format!("`{v}` is not a seed: {e}"));
+    let (a, b) = (p(a)?, p(b)?);
+    if a > b {
+        return Err(format!("`{s}`: the first seed is above the last"));
+    }
+    if b - a >= 10_000 {
+        return Err(format!("`{s}`: at most 10,000 generated arenas"));
+    }
+    Ok((a, b))
+}
+
+/// Naive or conditioned.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+enum Pair {
+    Naive,
+    Conditioned,
+}
+
+/// One protocol run of the suite.
+#[derive(Clone, Debug, Serialize)]
+struct Record {
+    pair: Pair,
+    seed: u64,
+    summary: RunSummary,
+}
+
+/// What one arena's runs add up to.
+#[derive(Clone, Debug, Serialize)]
+struct Row {
+    pair: Pair,
+    arena: String,
+    runs: usize,
+    correct: Interval,
+    collisions: Interval,
+    /// Collisions plus target touches in EE phases, a run.
+    ee_failures: Interval,
+    /// Target captures per 1,000 steps of the TS phases.
+    ts_captures_per_1000: Interval,
+    /// TS phases with at least one capture, of all TS phases.
+    ts_phases_with_capture: (usize, usize),
+}
+
+fn pair_of(arena: &Arc<Arena>, seed: u64, naive: bool) -> Result<TeacherPair> {
+    if naive {
+        let p = CollectConfig::default().teacher;
+        return Ok(TeacherPair {
+            ee: Teacher::naive(Drive::Explore, p).frozen(),
+            ts: Teacher::naive(Drive::SeekTargets, p).frozen(),
+        });
+    }
+    let cfg = CollectConfig { seed, ..Default::default() };
+    Ok(TeacherPair { ee: condition(arena, Drive::Explore, &cfg)?.0, ts: condition(arena, Drive::SeekTargets, &cfg)?.0 })
+}
+
+fn row(pair: Pair, arena: &str, runs: &[&RunSummary]) -> Row {
+    let f = |g: &dyn Fn(&RunSummary) -> f64| mean_interval(&runs.iter().map(|s| g(s)).collect::<Vec<_>>());
+    let phases = |s: &RunSummary, b: Behavior| s.phases.iter().filter(move |p| p.behavior == b).cloned().collect::<Vec<_>>();
+    let ts_phases: Vec<_> = runs.iter().flat_map(|s| phases(s, Behavior::Ts)).collect();
+    Row {
+        pair,
+        arena: arena.into(),
+        runs: runs.len(),
+        correct: proportion_interval(runs.iter().filter(|s| s.correct).count(), runs.len()),
+        collisions: f(&|s| s.collisions as f64),
+        ee_failures: f(&|s| phases(s, Behavior::Ee).iter().map(|p| (p.collisions + p.captures) as f64).sum()),
+        ts_captures_per_1000: f(&|s| {
+            let ts = phases(s, Behavior::Ts);
+            let steps: usize = ts.iter().map(|p| p.steps).sum();
+            let captures: u64 = ts.iter().map(|p| p.captures).sum();
+            if steps == 0 {
+                0.0
+            } else {
+                1000.0 * captures as f64 / steps as f64
+            }
+        }),
+        ts_phases_with_capture: (ts_phases.iter().filter(|p| p.captures > 0).count(), ts_phases.len()),
+    }
+}
+
+/// Runs the suite and writes its tables.
+pub fn run(a: &TeachersArgs) -> Result<()> {
+    ensure!(a.seeds > 0, "--seeds must be at least 1");
+    ensure!(a.steps > 0, "--steps must be at least 1");
+    ensure!(a.seeds <= 10_000, "--seeds: at most 10,000");
+    let cond = load_arena(&a.condition_arena)?;
+    let mut arenas: Vec<Arc<Arena>> = a.arenas.iter().map(|p| load_arena(p)).collect::<Result<_>>()?;
+    if let Some((first, last)) = a.generated {
+        for s in first..=last {
+            let g = generate(s, &GeneratorConfig::default()).with_context(|| format!("generating arena {s}"))?;
+            arenas.push(Arc::new(g));
+        }
+    }
+    ensure!(!arenas.is_empty(), "--arenas: the suite has no arena");
+    let protocol = ProtocolConfig { steps: a.steps, ..Default::default() };
+    let seeds: Vec<u64> = (1..=a.seeds).collect();
+    let bar = ProgressBar::new(a.seeds * (arenas.len() as u64 + 1));
+    bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} runs {elapsed}").expect("a valid template"));
+    let per_seed: Vec<Vec<(usize, Record)>> = seeds
+        .par_iter()
+        .map(|&seed| -> Result<Vec<(usize, Record)>> {
+            let mut out = Vec::new();
+            let naive = pair_of(&cond, seed, true)?;
+            let world = World::new(cond.clone(), Default::default(), seed)?;
+            let summary = evaluate_driver(world, Driver::Teachers(Box::new(naive)), &protocol, seed).summary;
+            out.push((usize::MAX, Record { pair: Pair::Naive, seed, summary }));
+            bar.inc(1);
+            let pair = pair_of(&cond, seed, false)?;
+            for (k, arena) in arenas.iter().enumerate() {
+                let world = World::new(arena.clone(), Default::default(), seed)?;
+                let driver = Driver::Teachers(Box::new(pair.clone()));
+                let summary = evaluate_driver(world, driver, &protocol, seed).summary;
+                out.push((k, Record { pair: Pair::Conditioned, seed, summary }));
+                bar.inc(1);
+            }
+            Ok(out)
+        })
+        .collect::<Result<_>>()?;
+    bar.finish_and_clear();
+    let records: Vec<(usize, Record)> = per_seed.into_iter().flatten().collect();
+    let pick = |k: usize| records.iter().filter(move |(j, _)| *j == k).map(|(_, r)| &r.summary).collect::<Vec<_>>();
+    let mut rows = vec![row(Pair::Naive, &cond.name, &pick(usize::MAX))];
+    for (k, arena) in arenas.iter().enumerate() {
+        rows.push(row(Pair::Conditioned, &arena.name, &pick(k)));
+    }
+    let generated: Vec<_> = records.iter().filter(|(k, _)| *k >= a.arenas.len() && *k != usize::MAX).map(|(_, r)| &r.summary).collect();
+    if !generated.is_empty() {
+        rows.push(row(Pair::Conditioned, "all generated", &generated));
+    }
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let md = markdown(&rows, a, &cond.name);
+    println!("{md}");
+    write_atomic(&a.out.join("table.md"), md.as_bytes())?;
+    write_atomic(&a.out.join("table.csv"), csv(&rows).as_bytes())?;
+    let runs: Vec<&Record> = records.iter().map(|(_, r)| r).collect();
+    let json = serde_json::json!({ "rows": rows, "runs": runs });
+    write_atomic(&a.out.join("runs.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
+    println!("wrote {0}/table.md, table.csv and runs.json", a.out.display());
+    Ok(())
+}
+
+fn markdown(rows: &[Row], a: &TeachersArgs, cond: &str) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "| Pair | Arena | Runs | Correct (95 % CI) | Collisions a run | EE collisions + target touches a run | TS captures per 1,000 TS steps | TS phases with a capture |"
+    );
+    let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---:|---:|");
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "| {:?} | {} | {} | {} | {} | {} | {} | {} of {} |",
+            r.pair,
+            r.arena,
+            r.runs,
+            r.correct.show_percent(),
+            r.collisions.show(2),
+            r.ee_failures.show(2),
+            r.ts_captures_per_1000.show(2),
+            r.ts_phases_with_capture.0,
+            r.ts_phases_with_capture.1
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nThe pair conditioned from naive in {cond} with noise seed s (s = 1..={}), then run through the protocol ({} steps, a switch every 5,000) with noise seed s in each arena; the naive pair (weights zero, no learning) in {cond}. Means with Student's t 95 % intervals; correct with Wilson's.",
+        a.seeds, a.steps
+    );
+    s
+}
+
+fn csv(rows: &[Row]) -> String {
+    let mut s = String::from(
+        "pair,arena,runs,correct,correct_lo,correct_hi,collisions,collisions_lo,collisions_hi,ee_failures,ts_captures_per_1000,ts_phases_with_capture,ts_phases\n",
+    );
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "{:?},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{}",
+            r.pair,
+            r.arena,
+            r.runs,
+            r.correct.mean,
+            r.correct.lo,
+            r.correct.hi,
+            r.collisions.mean,
+            r.collisions.lo,
+            r.collisions.hi,
+            r.ee_failures.mean,
+            r.ts_captures_per_1000.mean,
+            r.ts_phases_with_capture.0,
+            r.ts_phases_with_capture.1
+        );
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parse_range;
+
+    #[test]
+    fn ranges_parse_and_bad_ones_are_refused() {
+        assert_eq!(parse_range("3000-3019"), Ok((3000, 3019)));
+        assert_eq!(parse_range("7"), Ok((7, 7)));
+        assert!(parse_range("9-3").is_err());
+        assert!(parse_range("a-3").is_err());
+        assert!(parse_range("0-99999").is_err());
+    }
+}
