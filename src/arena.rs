@@ -17,6 +17,7 @@ pub const MAX_COORDINATE_DU: f64 = 1e6;
 pub const MAX_ARENA_FILE_BYTES: u64 = 16 << 20;
 
 mod checks;
+pub mod generate;
 mod grid;
 pub use checks::{ReachMap, MAX_POLYGON_VERTICES};
 pub use grid::RayHits;

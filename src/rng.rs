@@ -17,6 +17,9 @@ pub mod streams {
     /// Random start poses of a recorded stage; the behaviour's index is
     /// added (`collect`).
     pub const START_POSES: u64 = 0x706f_7365;
+    /// Procedural arenas; the attempt's index is added
+    /// (`arena::generate`).
+    pub const ARENA_GENERATOR: u64 = 0x6172_656e_6100_0000;
 }
 
 /// The project's one random generator.

@@ -17,7 +17,7 @@ fn orient(a: Vec2, b: Vec2, c: Vec2) -> f64 {
 }
 
 /// Whether two closed segments share a point.
-fn segments_meet(p: &Segment, q: &Segment) -> bool {
+pub(super) fn segments_meet(p: &Segment, q: &Segment) -> bool {
     let (o1, o2) = (orient(p.a, p.b, q.a), orient(p.a, p.b, q.b));
     let (o3, o4) = (orient(q.a, q.b, p.a), orient(q.a, q.b, p.b));
     if o1 == 0.0 && o2 == 0.0 {
