@@ -132,6 +132,10 @@ pub struct GeneratedArena {
     pub json: String,
     /// `json` loaded by [`Arena::from_json`].
     pub arena: Arena,
+    /// The room's inner width as drawn, d.u.
+    pub width_du: f64,
+    /// The room's inner height as drawn, d.u.
+    pub height_du: f64,
 }
 
 fn bad(field: &'static str, why: impl Into<String>) -> GenerateError {
@@ -458,7 +462,7 @@ fn spec_of(
 
 /// One attempt: a room, its obstacles, a start, then two targets among the
 /// cells the robot can reach from the start.
-fn attempt(seed: u64, cfg: &GeneratorConfig, rng: &mut Rng) -> Result<ArenaSpec, Failure> {
+fn attempt(seed: u64, cfg: &GeneratorConfig, rng: &mut Rng) -> Result<(ArenaSpec, [f64; 2]), Failure> {
     let name = format!("gen-{seed}");
     let mut room = Room {
         cfg,
@@ -510,11 +514,13 @@ fn attempt(seed: u64, cfg: &GeneratorConfig, rng: &mut Rng) -> Result<ArenaSpec,
     })?;
     let snapped = |c: Vec2| Vec2::new(snap(c.x), snap(c.y));
     let description = format!(
-        "Generated (seed {seed}): a {w} x {h} d.u. room (walls {t} d.u.) with {n_boxes} boxes (sides {s0}-{s1} d.u.) \
-         and {n_polygons} convex polygons ({v0}-{v1} vertices on circles of radius {r0}-{r1} d.u.), every obstacle at \
+        "Generated (seed {seed}): a {w} x {h} d.u. room (walls {t} d.u.) with {n_boxes} {boxes} (sides {s0}-{s1} \
+         d.u.) and {n_polygons} convex {polygons} ({v0}-{v1} vertices on circles of radius {r0}-{r1} d.u.), every obstacle at \
          least {c} d.u. from every other and from the walls; the start {sc} d.u. clear of every obstacle; two disc \
          targets of radius {tr} d.u., reachable from the start, at least {sep:.1} d.u. apart.",
         w = room.width,
+        boxes = if n_boxes == 1 { "box" } else { "boxes" },
+        polygons = if n_polygons == 1 { "polygon" } else { "polygons" },
         h = room.height,
         t = cfg.wall_du,
         s0 = cfg.box_side_du[0],
@@ -528,7 +534,8 @@ fn attempt(seed: u64, cfg: &GeneratorConfig, rng: &mut Rng) -> Result<ArenaSpec,
         tr = cfg.target_radius_du,
         sep = separation,
     );
-    Ok(spec_of(&name, description, start, obstacles, vec![snapped(a), snapped(b)], cfg.target_radius_du))
+    let spec = spec_of(&name, description, start, obstacles, vec![snapped(a), snapped(b)], cfg.target_radius_du);
+    Ok((spec, [room.width, room.height]))
 }
 
 /// Generates the arena of `seed` under `cfg`, as JSON and loaded: at most
@@ -541,11 +548,11 @@ pub fn generate_json(seed: u64, cfg: &GeneratorConfig) -> Result<GeneratedArena,
     for k in 0..MAX_ATTEMPTS {
         let mut rng = Rng::stream(seed, streams::ARENA_GENERATOR.wrapping_add(k));
         match attempt(seed, cfg, &mut rng) {
-            Ok(spec) => {
+            Ok((spec, [width_du, height_du])) => {
                 let json = serde_json::to_string_pretty(&spec).expect("an arena spec serialises");
                 let arena = Arena::from_json(&json, &spec.name)?;
                 arena.check_start_clearance(cfg.robot_radius_du)?;
-                return Ok(GeneratedArena { spec, json, arena });
+                return Ok(GeneratedArena { spec, json, arena, width_du, height_du });
             }
             Err(Failure::Retry(why)) => last = why,
             Err(Failure::Invalid(e)) => return Err(e.into()),

@@ -1,7 +1,7 @@
 //! The `recna` command end to end: collect, train, eval, export, reproduce.
 
 mod common;
-use common::{recna, scratch, text};
+use common::{assert_clean_failure, recna, scratch, text};
 
 #[test]
 fn collect_train_eval_export_end_to_end() {
@@ -206,4 +206,44 @@ fn shipped_models_behave_as_documented() {
             serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
         assert_eq!(s["correct"], true, "{model} in {arena}: {s}");
     }
+}
+
+#[test]
+fn generated_arena_is_written_deterministically_and_evaluates() {
+    let d = scratch("arena");
+    let x = d.join("x.json");
+    let xs = x.to_str().unwrap();
+    let o = recna(&["arena", "--seed", "3", "--out", xs]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("gen-3: 240 x 180 d.u. room"), "{}", text(&o));
+    let a: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&x).unwrap()).unwrap();
+    assert_eq!(a["name"], "gen-3");
+    assert_eq!(a["targets"].as_array().unwrap().len(), 2);
+    // Same seed, same bytes; another seed, another arena.
+    let again = d.join("again.json");
+    assert!(recna(&["arena", "--seed", "3", "--out", again.to_str().unwrap()]).status.success());
+    assert_eq!(std::fs::read(&x).unwrap(), std::fs::read(&again).unwrap());
+    let other = d.join("other.json");
+    assert!(recna(&["arena", "--seed", "4", "--out", other.to_str().unwrap()]).status.success());
+    assert_ne!(std::fs::read(&x).unwrap(), std::fs::read(&other).unwrap());
+
+    let run = d.join("run");
+    let o = recna(&[
+        "eval",
+        "--model",
+        "assets/models/recna-100.json",
+        "--arena",
+        xs,
+        "--steps",
+        "500",
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let traj = std::fs::read_to_string(run.join("trajectory.csv")).unwrap();
+    assert_eq!(traj.lines().count(), 501);
+
+    // A room too small for the corridor is refused, naming the flag.
+    let o = recna(&["arena", "--seed", "3", "--out", xs, "--size", "60x180"]);
+    assert_clean_failure(&o, "--size 60x180", "--size: generator config: `width_du` 60 d.u. is too small");
 }

@@ -2,6 +2,8 @@
 //! (`CollectConfig`, `ProtocolConfig`, `ReservoirParams`, `TrainParams`), so
 //! each is written once.
 
+use anyhow::{Context, Result};
+use recna::arena::generate::GeneratorConfig;
 use recna::collect::CollectConfig;
 use recna::protocol::ProtocolConfig;
 use recna::reservoir::ReservoirParams;
@@ -87,6 +89,96 @@ pub struct ExportArgs {
     /// The JSON file to write.
     #[arg(long)]
     pub out: PathBuf,
+}
+
+/// `recna arena`.
+#[derive(clap::Args, Clone, Debug)]
+pub struct ArenaArgs {
+    /// Seed of the arena's random draw (same seed and flags, same file).
+    #[arg(long)]
+    pub seed: u64,
+    /// The arena file (JSON) to write.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Inner room size in d.u., `WxH`; each side a number or a range `MIN-MAX` drawn per arena
+    /// (e.g. `200-300x150-200`).
+    #[arg(long, default_value_t = size_flag(&GeneratorConfig::default()))]
+    pub size: String,
+    /// Number of axis-aligned boxes, `N` or `MIN-MAX`.
+    #[arg(long, default_value_t = count_flag(GeneratorConfig::default().boxes))]
+    pub boxes: String,
+    /// Number of convex polygons, `N` or `MIN-MAX`.
+    #[arg(long, default_value_t = count_flag(GeneratorConfig::default().polygons))]
+    pub polygons: String,
+    /// Least gap between obstacles, and between an obstacle and a wall, d.u. (at least twice the
+    /// robot's diameter).
+    #[arg(long, default_value_t = GeneratorConfig::default().corridor_du)]
+    pub corridor: f64,
+}
+
+fn range_text<T: std::fmt::Display + PartialEq>(r: [T; 2]) -> String {
+    if r[0] == r[1] {
+        r[0].to_string()
+    } else {
+        format!("{}-{}", r[0], r[1])
+    }
+}
+
+/// The `--size` flag of a config (`240x180`, `200-300x180`).
+pub fn size_flag(cfg: &GeneratorConfig) -> String {
+    format!("{}x{}", range_text(cfg.width_du), range_text(cfg.height_du))
+}
+
+/// The `--boxes` / `--polygons` flag of a count range (`2`, `1-3`).
+pub fn count_flag(r: [usize; 2]) -> String {
+    range_text(r)
+}
+
+/// Parses `N` or `MIN-MAX` (a range's ends may be equal).
+fn parse_range<T: std::str::FromStr + Copy>(flag: &str, text: &str) -> Result<[T; 2]>
+where
+    T::Err: std::error::Error + Send + Sync + 'static,
+{
+    let one = |t: &str| {
+        t.trim().parse::<T>().with_context(|| format!("{flag}: `{t}` is not a number (expected N or MIN-MAX)"))
+    };
+    match text.split_once('-') {
+        Some((a, b)) => Ok([one(a)?, one(b)?]),
+        None => one(text).map(|v| [v, v]),
+    }
+}
+
+impl ArenaArgs {
+    /// The generator config these flags ask for (its other fields the
+    /// core's defaults), checked.
+    pub fn config(&self) -> Result<GeneratorConfig> {
+        let (w, h) = self
+            .size
+            .split_once(['x', 'X'])
+            .with_context(|| format!("--size: `{}` is not WxH (e.g. 240x180 or 200-300x150-200)", self.size))?;
+        let cfg = GeneratorConfig {
+            width_du: parse_range("--size (width)", w)?,
+            height_du: parse_range("--size (height)", h)?,
+            boxes: parse_range("--boxes", &self.boxes)?,
+            polygons: parse_range("--polygons", &self.polygons)?,
+            corridor_du: self.corridor,
+            ..GeneratorConfig::default()
+        };
+        cfg.validate().map_err(|e| {
+            let flag = match &e {
+                recna::arena::generate::GenerateError::Config { field, .. } => match *field {
+                    "width_du" | "height_du" => "--size",
+                    "boxes" => "--boxes",
+                    "polygons" => "--polygons",
+                    "corridor_du" => "--corridor",
+                    _ => "the generator config",
+                },
+                _ => "the generator config",
+            };
+            anyhow::Error::new(e).context(flag)
+        })?;
+        Ok(cfg)
+    }
 }
 
 /// Reservoir and training options shared by `train` and `reproduce`.
@@ -176,5 +268,37 @@ mod tests {
         let d = ReservoirParams::default();
         assert_eq!(a.params(d.size, d.seed), d);
         assert_eq!(a.train_params(), TrainParams::default());
+    }
+
+    #[derive(Parser)]
+    struct ArenaCli {
+        #[command(flatten)]
+        arena: ArenaArgs,
+    }
+
+    fn arena_config(flags: &[&str]) -> Result<GeneratorConfig> {
+        let base = ["x", "--seed", "1", "--out", "a.json"];
+        ArenaCli::parse_from(base.iter().chain(flags)).arena.config()
+    }
+
+    /// No flags give the core's default generator; ranges and single values parse.
+    #[test]
+    fn arena_defaults_are_the_cores_and_ranges_parse() {
+        assert_eq!(arena_config(&[]).unwrap(), GeneratorConfig::default());
+        let c =
+            arena_config(&["--size", "200-300x180", "--boxes", "2", "--polygons", "0-4", "--corridor", "30"]).unwrap();
+        assert_eq!((c.width_du, c.height_du), ([200.0, 300.0], [180.0, 180.0]));
+        assert_eq!((c.boxes, c.polygons, c.corridor_du), ([2, 2], [0, 4], 30.0));
+    }
+
+    /// Bad flags name the flag and say what is wrong.
+    #[test]
+    fn bad_arena_flags_are_clear_errors() {
+        let err = |flags: &[&str]| format!("{:#}", arena_config(flags).unwrap_err());
+        assert!(err(&["--size", "240"]).contains("--size: `240` is not WxH"), "{}", err(&["--size", "240"]));
+        assert!(err(&["--size", "60x180"]).contains("too small for a corridor"));
+        assert!(err(&["--boxes", "a-3"]).contains("--boxes: `a` is not a number"));
+        assert!(err(&["--boxes", "3-1"]).contains("--boxes"));
+        assert!(err(&["--corridor", "8"]).contains("--corridor: generator config: `corridor_du` 8 d.u. is under"));
     }
 }

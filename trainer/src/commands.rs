@@ -1,10 +1,10 @@
-//! The single-step commands: collect, train, eval, export-reservoir.
+//! The single-step commands: collect, train, eval, arena, export-reservoir.
 
-use crate::args::{CollectArgs, EvalArgs, ExportArgs, TrainArgs};
+use crate::args::{ArenaArgs, CollectArgs, EvalArgs, ExportArgs, TrainArgs};
 use crate::memory::{count, Need, DATA_CSV_ROW_BYTES, TRAJECTORY_CSV_ROW_BYTES};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use recna::arena::Arena;
+use recna::arena::{generate::generate_json, Arena, ObstacleSpec};
 use recna::collect::{collect as run_collect, CollectConfig};
 use recna::dataset::{Dataset, Sample};
 use recna::io::write_atomic;
@@ -206,6 +206,31 @@ pub fn eval(a: &EvalArgs) -> Result<()> {
         run.summary.captures, run.summary.collisions, run.summary.correct, run.summary.trajectory_hash
     );
     println!("wrote {} and {}", summary.display(), traj.display());
+    Ok(())
+}
+
+/// `recna arena`.
+pub fn arena(a: &ArenaArgs) -> Result<()> {
+    let cfg = a.config()?;
+    let g = generate_json(a.seed, &cfg)?;
+    let mut text = g.json;
+    text.push('\n');
+    write_atomic(&a.out, text.as_bytes()).with_context(|| format!("writing {}", a.out.display()))?;
+    // The first four obstacles are the walls.
+    let inner = &g.spec.obstacles[4..];
+    let boxes = inner.iter().filter(|o| matches!(o, ObstacleSpec::Box(_))).count();
+    println!(
+        "wrote {} ({}: {} x {} d.u. room, {} boxes, {} polygons, corridor >= {} d.u., start ({}, {}), 2 targets)",
+        a.out.display(),
+        g.arena.name,
+        g.width_du,
+        g.height_du,
+        boxes,
+        inner.len() - boxes,
+        cfg.corridor_du,
+        g.arena.start.position.x,
+        g.arena.start.position.y,
+    );
     Ok(())
 }
 

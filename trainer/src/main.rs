@@ -27,6 +27,8 @@ enum Command {
     Train(args::TrainArgs),
     /// Run the paper's protocol (EE, TS, EE, TS; 15-step pause at each switch).
     Eval(args::EvalArgs),
+    /// Generate a random walled arena (boxes, convex polygons, a start, two reachable targets) as JSON.
+    Arena(args::ArenaArgs),
     /// Write a model's full matrices (w, w_in, bias, readout) as JSON for other tools.
     ExportReservoir(args::ExportArgs),
     /// Reproduce Table III (and the generalization runs) into a results folder.
@@ -45,6 +47,7 @@ fn main() -> ExitCode {
         Command::Collect(a) => commands::collect(a),
         Command::Train(a) => commands::train(a),
         Command::Eval(a) => commands::eval(a),
+        Command::Arena(a) => commands::arena(a),
         Command::ExportReservoir(a) => commands::export(a),
         Command::Reproduce(a) => reproduce::run(a),
         Command::Bench { quick } => bench::run(*quick),
