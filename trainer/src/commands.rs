@@ -220,7 +220,7 @@ pub fn arena(a: &ArenaArgs) -> Result<()> {
     let inner = &g.spec.obstacles[4..];
     let boxes = inner.iter().filter(|o| matches!(o, ObstacleSpec::Box(_))).count();
     println!(
-        "wrote {} ({}: {} x {} d.u. room, {} boxes, {} polygons, corridor >= {} d.u., start ({}, {}), 2 targets)",
+        "wrote {} ({}: {} x {} d.u. room, boxes {}, polygons {}, corridor >= {} d.u., start ({}, {}), 2 targets)",
         a.out.display(),
         g.arena.name,
         g.width_du,

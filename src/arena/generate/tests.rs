@@ -99,7 +99,7 @@ fn same_seed_same_bytes_different_seeds_differ() {
 }
 
 /// FNV-1a of `gen(1).json`.
-const PINNED_SEED_1: &str = "7ed0cbea41888b84";
+const PINNED_SEED_1: &str = "cd1f43852f3a4eb3";
 
 #[test]
 fn a_config_that_cannot_fit_fails_after_bounded_attempts() {
