@@ -39,7 +39,11 @@ pub struct TeachersArgs {
     #[arg(long, default_value = "assets/arenas/e1.json")]
     pub condition_arena: PathBuf,
     /// Arena files of the suite (comma separated).
-    #[arg(long, value_delimiter = ',', default_value = "assets/arenas/e1.json,assets/arenas/e2.json,assets/arenas/e3.json")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "assets/arenas/e1.json,assets/arenas/e2.json,assets/arenas/e3.json"
+    )]
     pub arenas: Vec<PathBuf>,
     /// Generated arenas of the suite, by generator seed: FIRST-LAST (the
     /// test set is 3000-3019; see `assets/arenas/README.md`).
@@ -109,7 +113,8 @@ fn pair_of(arena: &Arc<Arena>, seed: u64, naive: bool) -> Result<TeacherPair> {
 
 fn row(pair: Pair, arena: &str, runs: &[&RunSummary]) -> Row {
     let f = |g: &dyn Fn(&RunSummary) -> f64| mean_interval(&runs.iter().map(|s| g(s)).collect::<Vec<_>>());
-    let phases = |s: &RunSummary, b: Behavior| s.phases.iter().filter(move |p| p.behavior == b).cloned().collect::<Vec<_>>();
+    let phases =
+        |s: &RunSummary, b: Behavior| s.phases.iter().filter(move |p| p.behavior == b).cloned().collect::<Vec<_>>();
     let ts_phases: Vec<_> = runs.iter().flat_map(|s| phases(s, Behavior::Ts)).collect();
     Row {
         pair,
@@ -177,7 +182,8 @@ pub fn run(a: &TeachersArgs) -> Result<()> {
     for (k, arena) in arenas.iter().enumerate() {
         rows.push(row(Pair::Conditioned, &arena.name, &pick(k)));
     }
-    let generated: Vec<_> = records.iter().filter(|(k, _)| *k >= a.arenas.len() && *k != usize::MAX).map(|(_, r)| &r.summary).collect();
+    let generated: Vec<_> =
+        records.iter().filter(|(k, _)| *k >= a.arenas.len() && *k != usize::MAX).map(|(_, r)| &r.summary).collect();
     if !generated.is_empty() {
         rows.push(row(Pair::Conditioned, "all generated", &generated));
     }
