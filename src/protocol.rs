@@ -4,10 +4,12 @@
 //! controller runs on the new behaviour input.
 //!
 //! A run is *correct* when every EE phase has no capture, every TS phase at
-//! least one, and the robot is never stuck. *Stuck*: in some block of
-//! `stuck_window` consecutive moving steps (outside pauses) of one phase, all
-//! positions fit in a box of diagonal below `stuck_diagonal_du` (pinned
-//! against a wall, or spinning on the spot).
+//! least one, and the robot is never stuck. *Stuck*: in some window of
+//! `stuck_window` consecutive moving steps (outside pauses) of one phase,
+//! every window checked, sliding one step at a time, all positions fit in a
+//! box of diagonal below `stuck_diagonal_du` (pinned against a wall, or
+//! spinning on the spot). *Strict*: correct, and at most one collision in
+//! the run.
 
 use crate::controller::Behavior;
 use crate::episode::{Driver, Episode, Schedule, StepRow, TrajectoryHash, SWITCH_PAUSE_STEPS};
@@ -102,6 +104,9 @@ pub struct PhaseSummary {
     pub stuck: bool,
 }
 
+/// Most collisions a *strict* run may have.
+pub const STRICT_MAX_COLLISIONS: u64 = 1;
+
 /// What `summary.json` holds.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunSummary {
@@ -122,6 +127,9 @@ pub struct RunSummary {
     /// Every EE phase without a capture, every TS phase with at least one,
     /// and no phase stuck (see the module docs).
     pub correct: bool,
+    /// Correct, and at most [`STRICT_MAX_COLLISIONS`] collision in the run.
+    #[serde(default)]
+    pub strict: bool,
     /// FNV-1a over the bits of (x, y) at every step.
     pub trajectory_hash: String,
     /// What drove the robot ([`Driver::kind`]: `recna`, `teachers`, ...).
@@ -199,20 +207,49 @@ pub fn evaluate_driver(world: World, driver: Driver, cfg: &ProtocolConfig, seed:
     Run { summary, trajectory }
 }
 
-/// Whether a block of moving positions fits in a box smaller than the limit.
+/// Whether some window of `stuck_window` consecutive moving steps (every
+/// window, sliding one step at a time) has all its positions in a box of
+/// diagonal below `stuck_diagonal_du`. Linear time: the window's extremes
+/// come from monotonic queues.
 fn is_stuck(rows: &[TrajectoryRow], cfg: &ProtocolConfig) -> bool {
-    let moving: Vec<&TrajectoryRow> = rows.iter().filter(|r| !r.held).collect();
-    moving.chunks(cfg.stuck_window.max(1)).filter(|c| c.len() == cfg.stuck_window).any(|c| {
-        let (mut lo_x, mut lo_y, mut hi_x, mut hi_y) =
-            (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
-        for r in c {
-            lo_x = lo_x.min(r.x);
-            hi_x = hi_x.max(r.x);
-            lo_y = lo_y.min(r.y);
-            hi_y = hi_y.max(r.y);
+    let w = cfg.stuck_window.max(1);
+    let moving: Vec<(f64, f64)> = rows.iter().filter(|r| !r.held).map(|r| (r.x, r.y)).collect();
+    if moving.len() < w {
+        return false;
+    }
+    let xs: Vec<f64> = moving.iter().map(|p| p.0).collect();
+    let ys: Vec<f64> = moving.iter().map(|p| p.1).collect();
+    let (wx, wy) = (window_spans(&xs, w), window_spans(&ys, w));
+    wx.iter().zip(&wy).any(|(dx, dy)| (dx * dx + dy * dy).sqrt() < cfg.stuck_diagonal_du)
+}
+
+/// max - min of every window of `w` consecutive values (`xs.len() - w + 1`
+/// of them), by two monotonic queues of indices.
+fn window_spans(xs: &[f64], w: usize) -> Vec<f64> {
+    use std::collections::VecDeque;
+    let (mut lo, mut hi) = (VecDeque::<usize>::new(), VecDeque::<usize>::new());
+    let mut spans = Vec::with_capacity(xs.len().saturating_sub(w) + 1);
+    for (i, &x) in xs.iter().enumerate() {
+        while lo.back().is_some_and(|&j| xs[j] >= x) {
+            lo.pop_back();
         }
-        ((hi_x - lo_x).powi(2) + (hi_y - lo_y).powi(2)).sqrt() < cfg.stuck_diagonal_du
-    })
+        lo.push_back(i);
+        while hi.back().is_some_and(|&j| xs[j] <= x) {
+            hi.pop_back();
+        }
+        hi.push_back(i);
+        if i + 1 >= w {
+            let first = i + 1 - w;
+            while lo.front().is_some_and(|&j| j < first) {
+                lo.pop_front();
+            }
+            while hi.front().is_some_and(|&j| j < first) {
+                hi.pop_front();
+            }
+            spans.push(xs[hi[0]] - xs[lo[0]]);
+        }
+    }
+    spans
 }
 
 /// The per-phase and total figures of a trajectory.
@@ -247,14 +284,16 @@ pub fn summarise(
     for r in rows {
         h.push(r.x, r.y);
     }
+    let collisions = phases.iter().map(|p| p.collisions).sum();
     RunSummary {
         arena: arena.into(),
         steps: rows.len(),
         seed,
         captures: phases.iter().map(|p| p.captures).sum(),
-        collisions: phases.iter().map(|p| p.collisions).sum(),
+        collisions,
         phases,
         correct,
+        strict: correct && collisions <= STRICT_MAX_COLLISIONS,
         trajectory_hash: h.hex(),
         driver: driver.into(),
         probe_units,

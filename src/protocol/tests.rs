@@ -130,3 +130,71 @@ fn two_threaded_update_gives_the_same_run() {
     assert_eq!(one.summary.trajectory_hash, two.summary.trajectory_hash);
     assert_eq!(one.trajectory.last().unwrap().probes, two.trajectory.last().unwrap().probes);
 }
+
+/// A row at `(x, y)`, moving.
+fn at(step: usize, x: f64, y: f64) -> TrajectoryRow {
+    TrajectoryRow {
+        step,
+        x,
+        y,
+        heading_deg: 0.0,
+        behavior: Behavior::Ee,
+        turn_deg: 0.0,
+        held: false,
+        captured: false,
+        collided: false,
+        probes: None,
+    }
+}
+
+/// The stuck check slides: a robot parked from step 600 to 1,700 of a phase
+/// is stuck although no block 0-999, 1000-1999 holds it.
+#[test]
+fn the_stuck_check_looks_at_every_window() {
+    let cfg = ProtocolConfig { steps: 3000, switch_every: 3000, ..Default::default() };
+    let rows: Vec<TrajectoryRow> = (0..3000)
+        .map(|t| {
+            let parked = (600..1700).contains(&t);
+            let x = if parked { 50.0 } else { (t as f64) * 0.28 };
+            at(t, x, 10.0)
+        })
+        .collect();
+    let s = summarise(&rows, &cfg, "E1", 1, "custom", None);
+    assert!(s.phases[0].stuck, "parked for 1,100 moving steps");
+    // Parked for 990 steps only: never stuck.
+    let rows: Vec<TrajectoryRow> =
+        (0..3000).map(|t| at(t, if (600..1590).contains(&t) { 50.0 } else { t as f64 * 0.28 }, 10.0)).collect();
+    assert!(!summarise(&rows, &cfg, "E1", 1, "custom", None).phases[0].stuck);
+}
+
+#[test]
+fn window_spans_match_a_direct_computation() {
+    let mut rng = crate::rng::Rng::seed_from_u64(9);
+    let xs: Vec<f64> = (0..500).map(|_| rng.uniform() * 10.0).collect();
+    for w in [1, 2, 7, 100, 500] {
+        let fast = window_spans(&xs, w);
+        assert_eq!(fast.len(), xs.len() - w + 1);
+        for (i, span) in fast.iter().enumerate() {
+            let win = &xs[i..i + w];
+            let direct = win.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+                - win.iter().copied().fold(f64::INFINITY, f64::min);
+            assert_eq!(*span, direct, "window {w} at {i}");
+        }
+    }
+}
+
+#[test]
+fn strict_is_correct_with_at_most_one_collision() {
+    let cfg = ProtocolConfig { steps: 2000, switch_every: 1000, ..Default::default() };
+    let mut rows: Vec<TrajectoryRow> = (0..2000).map(|t| at(t, t as f64 * 0.28, 10.0)).collect();
+    for r in &mut rows[1000..] {
+        r.behavior = Behavior::Ts;
+    }
+    rows[1500].captured = true;
+    rows[100].collided = true;
+    let s = summarise(&rows, &cfg, "E1", 1, "custom", None);
+    assert!(s.correct && s.strict);
+    rows[200].collided = true;
+    let s = summarise(&rows, &cfg, "E1", 1, "custom", None);
+    assert!(s.correct && !s.strict, "two collisions");
+}

@@ -223,8 +223,12 @@ pub fn eval(a: &EvalArgs) -> Result<()> {
         );
     }
     println!(
-        "total: {} captures, {} collisions, correct: {}, trajectory hash {}",
-        run.summary.captures, run.summary.collisions, run.summary.correct, run.summary.trajectory_hash
+        "total: {} captures, {} collisions, correct: {}, strict: {}, trajectory hash {}",
+        run.summary.captures,
+        run.summary.collisions,
+        run.summary.correct,
+        run.summary.strict,
+        run.summary.trajectory_hash
     );
     println!("wrote {} and {}", summary.display(), traj.display());
     Ok(())

@@ -90,6 +90,8 @@ struct Row {
     arena: String,
     runs: usize,
     correct: Interval,
+    /// Correct with at most one collision.
+    strict: Interval,
     collisions: Interval,
     /// Collisions plus target touches in EE phases, a run.
     ee_failures: Interval,
@@ -121,6 +123,7 @@ fn row(pair: Pair, arena: &str, runs: &[&RunSummary]) -> Row {
         arena: arena.into(),
         runs: runs.len(),
         correct: proportion_interval(runs.iter().filter(|s| s.correct).count(), runs.len()),
+        strict: proportion_interval(runs.iter().filter(|s| s.strict).count(), runs.len()),
         collisions: f(&|s| s.collisions as f64),
         ee_failures: f(&|s| phases(s, Behavior::Ee).iter().map(|p| (p.collisions + p.captures) as f64).sum()),
         ts_captures_per_1000: f(&|s| {
@@ -203,17 +206,18 @@ fn markdown(rows: &[Row], a: &TeachersArgs, cond: &str) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "| Pair | Arena | Runs | Correct (95 % CI) | Collisions a run | EE collisions + target touches a run | TS captures per 1,000 TS steps | TS phases with a capture |"
+        "| Pair | Arena | Runs | Correct (95 % CI) | Strict (≤ 1 collision) | Collisions a run | EE collisions + target touches a run | TS captures per 1,000 TS steps | TS phases with a capture |"
     );
-    let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---:|---:|");
+    let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---:|---:|---:|");
     for r in rows {
         let _ = writeln!(
             s,
-            "| {:?} | {} | {} | {} | {} | {} | {} | {} of {} |",
+            "| {:?} | {} | {} | {} | {} | {} | {} | {} | {} of {} |",
             r.pair,
             r.arena,
             r.runs,
             r.correct.show_percent(),
+            r.strict.show_percent(),
             r.collisions.show(2),
             r.ee_failures.show(2),
             r.ts_captures_per_1000.show(2),
@@ -231,18 +235,19 @@ fn markdown(rows: &[Row], a: &TeachersArgs, cond: &str) -> String {
 
 fn csv(rows: &[Row]) -> String {
     let mut s = String::from(
-        "pair,arena,runs,correct,correct_lo,correct_hi,collisions,collisions_lo,collisions_hi,ee_failures,ts_captures_per_1000,ts_phases_with_capture,ts_phases\n",
+        "pair,arena,runs,correct,correct_lo,correct_hi,strict,collisions,collisions_lo,collisions_hi,ee_failures,ts_captures_per_1000,ts_phases_with_capture,ts_phases\n",
     );
     for r in rows {
         let _ = writeln!(
             s,
-            "{:?},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{}",
+            "{:?},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{}",
             r.pair,
             r.arena,
             r.runs,
             r.correct.mean,
             r.correct.lo,
             r.correct.hi,
+            r.strict.mean,
             r.collisions.mean,
             r.collisions.lo,
             r.collisions.hi,
