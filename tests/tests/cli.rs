@@ -279,3 +279,42 @@ fn generated_arena_is_written_deterministically_and_evaluates() {
     let o = recna(&["arena", "--seed", "3", "--out", xs, "--size", "60x180"]);
     assert_clean_failure(&o, "--size 60x180", "--size: generator config: `width_du` 60 d.u. is too small");
 }
+
+/// `recna fit` is the default pipeline in one command: the model it writes
+/// for the shipped settings drives exactly as the shipped model does.
+#[test]
+fn fit_retrains_the_shipped_model() {
+    let d = scratch("fit");
+    let model = d.join("m.json");
+    let o = recna(&[
+        "fit",
+        "--arena",
+        "assets/arenas/e1.json",
+        "--reservoir",
+        "100",
+        "--seed",
+        "1",
+        "--out",
+        model.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let hash = |m: &str, out: &str| {
+        let dir = d.join(out);
+        let o = recna(&[
+            "eval",
+            "--model",
+            m,
+            "--arena",
+            "assets/arenas/e1.json",
+            "--steps",
+            "6000",
+            "--out",
+            dir.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", text(&o));
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+        s["trajectory_hash"].as_str().unwrap().to_string()
+    };
+    assert_eq!(hash(model.to_str().unwrap(), "fitted"), hash("assets/models/recna-100.json", "shipped"));
+}

@@ -310,3 +310,27 @@ mod tests {
         assert!(err(&["--corridor", "8"]).contains("--corridor: generator config: `corridor_du` 8 d.u. is under"));
     }
 }
+
+/// `recna fit`.
+#[derive(clap::Args, Clone, Debug)]
+pub struct FitArgs {
+    /// The arena the teachers are conditioned in and the demonstrations are
+    /// recorded in (JSON).
+    #[arg(long)]
+    pub arena: PathBuf,
+    /// Reservoir size n_r.
+    #[arg(long, default_value_t = ReservoirParams::default().size)]
+    pub reservoir: usize,
+    /// Seed of the reservoir's random draw.
+    #[arg(long, default_value_t = ReservoirParams::default().seed)]
+    pub seed: u64,
+    /// Seed of the teachers' conditioning and the recording's sensor noise.
+    #[arg(long, default_value_t = CollectConfig::default().seed)]
+    pub data_seed: u64,
+    /// The model file to write.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Reservoir and training settings.
+    #[command(flatten)]
+    pub params: ReservoirArgs,
+}

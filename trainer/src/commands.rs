@@ -1,11 +1,11 @@
 //! The single-step commands: collect, train, eval, arena, export-reservoir.
 
-use crate::args::{ArenaArgs, CollectArgs, EvalArgs, ExportArgs, TrainArgs};
+use crate::args::{ArenaArgs, CollectArgs, EvalArgs, ExportArgs, FitArgs, TrainArgs};
 use crate::memory::{count, Need, DATA_CSV_ROW_BYTES, TRAJECTORY_CSV_ROW_BYTES};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use recna::arena::{generate::generate_json, Arena, ObstacleSpec};
-use recna::collect::{collect as run_collect, condition, CollectConfig};
+use recna::collect::{collect as run_collect, condition, CollectConfig, Collection};
 use recna::controller::TeacherPair;
 use recna::dataset::{Dataset, Sample};
 use recna::episode::Driver;
@@ -78,14 +78,7 @@ pub fn collect(a: &CollectArgs) -> Result<()> {
             .with_context(|| format!("writing {}", path.display()))?;
     }
     println!("arena {} seed {}: conditioning {} steps per teacher", arena.name, a.seed, a.conditioning_steps);
-    println!(
-        "stage 1 (EE, behavior 0): {} steps, {} captures, {} collisions",
-        c.ee_stats.steps, c.ee_stats.captures, c.ee_stats.collisions
-    );
-    println!(
-        "stage 2 (TS, behavior 1): {} steps, {} captures, {} collisions",
-        c.ts_stats.steps, c.ts_stats.captures, c.ts_stats.collisions
-    );
+    print_stages(&c);
     println!("wrote {} ({} samples, data hash {})", a.out.display(), c.dataset.samples.len(), c.dataset.hash_hex());
     Ok(())
 }
@@ -169,6 +162,54 @@ pub fn train(a: &TrainArgs) -> Result<()> {
     let t = &model.file.training;
     println!(
         "trained n_r = {} (seed {}) on {} samples: NMSE {:.4}, training {:.3} s (harvest + solve); checksum {}",
+        a.reservoir, a.seed, t.samples, t.nmse, t.seconds, model.file.reservoir.checksum
+    );
+    println!("wrote {}", a.out.display());
+    Ok(())
+}
+
+/// The two recorded stages' totals.
+fn print_stages(c: &Collection) {
+    println!(
+        "stage 1 (EE, behavior 0): {} steps, {} captures, {} collisions",
+        c.ee_stats.steps, c.ee_stats.captures, c.ee_stats.collisions
+    );
+    println!(
+        "stage 2 (TS, behavior 1): {} steps, {} captures, {} collisions",
+        c.ts_stats.steps, c.ts_stats.captures, c.ts_stats.collisions
+    );
+}
+
+/// `recna fit`: the whole default pipeline in one command: condition the
+/// teachers from naive in the arena, record the two stages there, train.
+pub fn fit(a: &FitArgs) -> Result<()> {
+    let params = a.params.params(a.reservoir, a.seed);
+    params.validate().context("--reservoir and the reservoir flags")?;
+    if let Some(bytes) = reservoir_bytes(a.reservoir) {
+        Need::default().add("--reservoir", 1, bytes).check()?;
+    }
+    let arena = load_arena(&a.arena)?;
+    let cfg = CollectConfig { seed: a.data_seed, ..Default::default() };
+    println!(
+        "conditioning the teachers in {} ({} steps each) and recording 2 x {} steps (data seed {})",
+        arena.name, cfg.conditioning_steps, cfg.steps_per_stage, a.data_seed
+    );
+    let c = run_collect(&arena, &cfg)?;
+    print_stages(&c);
+    // Train on exactly what a CSV round trip gives (readings at 6 decimals),
+    // as `recna collect` + `recna train` and `recna reproduce` do.
+    let data = Dataset::from_csv(&c.dataset.to_csv(), "the demonstrations")?;
+    let train = a.params.train_params();
+    for w in data_warnings(&data, &train, a.reservoir) {
+        eprintln!("warning: {}: {w}", a.arena.display());
+    }
+    let source = TrainingSource { data_files: Vec::new(), demo_arenas: vec![a.arena.display().to_string()] };
+    let model = train_model(&data, source, params, &train, true)
+        .with_context(|| format!("training on the demonstrations in {}", a.arena.display()))?;
+    model.save(&a.out)?;
+    let t = &model.file.training;
+    println!(
+        "trained n_r = {} (seed {}) on {} samples: NMSE {:.4}, training {:.3} s; checksum {}",
         a.reservoir, a.seed, t.samples, t.nmse, t.seconds, model.file.reservoir.checksum
     );
     println!("wrote {}", a.out.display());

@@ -27,6 +27,8 @@ enum Command {
     Collect(args::CollectArgs),
     /// Train a reservoir's readout on collected data and write the model.
     Train(args::TrainArgs),
+    /// The whole default pipeline in one command: condition the teachers in an arena, record their demonstrations there, train, write the model.
+    Fit(args::FitArgs),
     /// Run the paper's protocol (EE, TS, EE, TS; 15-step pause at each switch).
     Eval(args::EvalArgs),
     /// Generate a random walled arena (boxes, convex polygons, a start, two reachable targets) as JSON.
@@ -50,6 +52,7 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Collect(a) => commands::collect(a),
         Command::Train(a) => commands::train(a),
+        Command::Fit(a) => commands::fit(a),
         Command::Eval(a) => commands::eval(a),
         Command::Arena(a) => commands::arena(a),
         Command::ExportReservoir(a) => commands::export(a),
