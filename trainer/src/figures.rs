@@ -20,6 +20,9 @@ const SWITCH_COLOUR: RGBColor = RGBColor(160, 160, 160);
 const BLUE_WALL: RGBColor = RGBColor(40, 70, 200);
 const YELLOW: RGBColor = RGBColor(235, 200, 0);
 
+/// Panels a row in [`Figure::Grid`].
+const GRID_COLUMNS: usize = 5;
+
 static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 
 /// Registers the embedded font for bitmap text (once).
@@ -44,6 +47,8 @@ pub enum Figure<'a> {
     Outputs { teacher: &'a [f64], recna: &'a [f64] },
     /// The teachers' conditioning curves.
     Curves { ee: &'a Curve, ts: &'a Curve },
+    /// Trajectories in a grid of arenas (five a row), one panel an arena.
+    Grid { title: &'a str, panels: &'a [(&'a Arena, &'a [TrajectoryRow])] },
     /// Fig. 4: the conditioned teachers' recorded trajectories, EE stage
     /// and TS stage, side by side.
     Teachers { title: &'a str, arena: &'a Arena, ee: &'a [TrajectoryRow], ts: &'a [TrajectoryRow] },
@@ -57,6 +62,7 @@ impl Figure<'_> {
             Figure::Outputs { .. } => (1200, 620),
             Figure::Curves { .. } => (1000, 420),
             Figure::Teachers { .. } => (1300, 520),
+            Figure::Grid { panels, .. } => (1500, 40 + 250 * panels.len().div_ceil(GRID_COLUMNS).max(1) as u32),
         }
     }
 }
@@ -81,10 +87,18 @@ pub fn save(dir: &Path, stem: &str, fig: &Figure) -> Result<()> {
 fn render<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Result<()> {
     root.fill(&WHITE).map_err(err)?;
     match *fig {
+        Figure::Grid { title, panels } => {
+            let rows = panels.len().div_ceil(GRID_COLUMNS).max(1);
+            let area = root.titled(title, ("sans-serif", 22)).map_err(err)?;
+            for (cell, (arena, rows_of)) in area.split_evenly((rows, GRID_COLUMNS)).iter().zip(panels) {
+                arena_panel(cell, &arena.name, arena, rows_of, false)?;
+            }
+            Ok(())
+        }
         Figure::Teachers { title, arena, ee, ts } => {
             let (a, b) = root.split_horizontally(650);
-            arena_panel(&a, &format!("{title} (a) EE teacher, {} steps", ee.len()), arena, ee)?;
-            arena_panel(&b, &format!("(b) TS teacher, {} steps", ts.len()), arena, ts)
+            arena_panel(&a, &format!("{title} (a) EE teacher, {} steps", ee.len()), arena, ee, false)?;
+            arena_panel(&b, &format!("(b) TS teacher, {} steps", ts.len()), arena, ts, false)
         }
         Figure::Trajectory { title, arena, rows } => {
             let xs: Vec<f64> = rows.iter().map(|r| r.x).collect();
@@ -97,7 +111,7 @@ fn render<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Re
                 rows,
                 &[("x", xs, BLACK, false), ("y", ys, BLACK, true)],
             )?;
-            arena_panel(&b, &format!("{title} (b) trajectory"), arena, rows)
+            arena_panel(&b, &format!("{title} (b) trajectory"), arena, rows, true)
         }
         Figure::States { rows, probes } => {
             for (k, p) in root.split_evenly((6, 1)).iter().enumerate() {
@@ -199,6 +213,7 @@ fn arena_panel<DB: DrawingBackend>(
     title: &str,
     arena: &Arena,
     rows: &[TrajectoryRow],
+    legend: bool,
 ) -> Result<()> {
     let (lo, hi) = (arena.bounds_min, arena.bounds_max);
     let mut chart = ChartBuilder::on(area)
@@ -248,6 +263,9 @@ fn arena_panel<DB: DrawingBackend>(
         let colour = if b == Behavior::Ee { EE_COLOUR } else { TS_COLOUR };
         chart.draw_series(LineSeries::new(pts, colour.stroke_width(1))).map_err(err)?;
         start = end;
+    }
+    if !legend {
+        return Ok(());
     }
     for (label, c) in [("EE selected", EE_COLOUR), ("TS selected", TS_COLOUR)] {
         chart

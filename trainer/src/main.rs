@@ -6,6 +6,7 @@ mod args;
 mod bench;
 mod commands;
 mod figures;
+mod generalize;
 mod memory;
 mod reproduce;
 mod stats;
@@ -37,6 +38,8 @@ enum Command {
     ExportReservoir(args::ExportArgs),
     /// Reproduce Table III (and the generalization runs) into a results folder.
     Reproduce(reproduce::ReproduceArgs),
+    /// Generalization: RECNA trained on E1 demonstrations, run in E1, E2, E3 and generated validation or test arenas, over data and reservoir seeds.
+    Generalize(generalize::GeneralizeArgs),
     /// Measure the teacher pair: naive vs conditioned, through the protocol over noise seeds in a suite of arenas.
     Teachers(teachers::TeachersArgs),
     /// Benchmark collection, training and evaluation; prints a table.
@@ -58,6 +61,7 @@ fn main() -> ExitCode {
         Command::ExportReservoir(a) => commands::export(a),
         Command::Reproduce(a) => reproduce::run(a),
         Command::Teachers(a) => teachers::run(a),
+        Command::Generalize(a) => generalize::run(a),
         Command::Bench { quick } => bench::run(*quick),
     };
     match result {
