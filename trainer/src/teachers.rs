@@ -14,7 +14,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use recna::arena::generate::{generate, GeneratorConfig};
 use recna::arena::Arena;
-use recna::collect::{condition, CollectConfig};
+use recna::collect::{collect, condition, CollectConfig, StageStats};
 use recna::controller::{Behavior, TeacherPair};
 use recna::episode::Driver;
 use recna::io::write_atomic;
@@ -190,13 +190,22 @@ pub fn run(a: &TeachersArgs) -> Result<()> {
     if !generated.is_empty() {
         rows.push(row(Pair::Conditioned, "all generated", &generated));
     }
+    // The recorded stages of `recna collect`, for each data seed, against the bars.
+    let stages: Vec<Stages> = seeds
+        .par_iter()
+        .map(|&seed| -> Result<Stages> {
+            let c = collect(&cond, &CollectConfig { seed, ..Default::default() })?;
+            Ok(Stages { seed, ee: c.ee_stats, ts: c.ts_stats })
+        })
+        .collect::<Result<_>>()?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
-    let md = markdown(&rows, a, &cond.name);
+    let mut md = markdown(&rows, a, &cond.name);
+    stages_markdown(&mut md, &stages, &cond.name);
     println!("{md}");
     write_atomic(&a.out.join("table.md"), md.as_bytes())?;
     write_atomic(&a.out.join("table.csv"), csv(&rows).as_bytes())?;
     let runs: Vec<&Record> = records.iter().map(|(_, r)| r).collect();
-    let json = serde_json::json!({ "rows": rows, "runs": runs });
+    let json = serde_json::json!({ "rows": rows, "stages": stages, "runs": runs });
     write_atomic(&a.out.join("runs.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
     println!("wrote {0}/table.md, table.csv and runs.json", a.out.display());
     Ok(())
@@ -231,6 +240,49 @@ fn markdown(rows: &[Row], a: &TeachersArgs, cond: &str) -> String {
         a.seeds, a.steps
     );
     s
+}
+
+/// One data seed's recorded stages.
+#[derive(Clone, Debug, Serialize)]
+struct Stages {
+    seed: u64,
+    ee: StageStats,
+    ts: StageStats,
+}
+
+/// The stage bars of a demonstration: EE no target touch and at most 5
+/// collisions; TS at least 1 capture per 1,000 steps and at most 5 collisions.
+fn meets_bars(s: &Stages) -> bool {
+    s.ee.captures == 0
+        && s.ee.collisions <= 5
+        && s.ts.captures as f64 * 1000.0 >= s.ts.steps as f64
+        && s.ts.collisions <= 5
+}
+
+fn stages_markdown(md: &mut String, stages: &[Stages], arena: &str) {
+    let _ = writeln!(
+        md,
+        "\nThe recorded stages (`recna collect --arena {arena} --seed S`, {} steps a stage):\n\n| Data seed | EE target touches | EE collisions | TS captures | TS collisions | Bars met |\n|---:|---:|---:|---:|---:|---|",
+        stages.first().map_or(0, |s| s.ee.steps)
+    );
+    for s in stages {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} |",
+            s.seed,
+            s.ee.captures,
+            s.ee.collisions,
+            s.ts.captures,
+            s.ts.collisions,
+            if meets_bars(s) { "yes" } else { "no" }
+        );
+    }
+    let met = stages.iter().filter(|s| meets_bars(s)).count();
+    let _ = writeln!(
+        md,
+        "\nBars (EE: no target touch, at most 5 collisions; TS: at least 1 capture per 1,000 steps, at most 5 collisions) met for {met} of {} seeds.",
+        stages.len()
+    );
 }
 
 fn csv(rows: &[Row]) -> String {
