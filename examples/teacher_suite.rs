@@ -111,7 +111,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Ok(Arc::new(Arena::load(&root.join(format!("assets/arenas/{n}.json")))?))
     };
     let e1 = load("e1")?;
-    let cfg = CollectConfig { seed, ..Default::default() };
+    let mut cfg = CollectConfig { seed, ..Default::default() };
+    // Tuning: RECNA_TEACHER='{"near_scale": 0.03}' overrides teacher
+    // parameters; SUITE_ARENAS=e1 limits the run to the conditioning arena.
+    if let Ok(json) = std::env::var("RECNA_TEACHER") {
+        cfg.teacher = serde_json::from_str(&json)?;
+    }
+    let only_e1 = std::env::var("SUITE_ARENAS").is_ok_and(|v| v == "e1");
     let t0 = std::time::Instant::now();
     let (ee, ee_curve) = condition(&e1, Drive::Explore, &cfg)?;
     let (ts, ts_curve) = condition(&e1, Drive::SeekTargets, &cfg)?;
@@ -133,7 +139,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let n = suite("naive, E1", &e1, &naive, runs);
     let pair = TeacherPair { ee, ts };
     let c = suite("conditioned, E1", &e1, &pair, runs);
-    for name in ["e2", "e3"] {
+    let others: &[&str] = if only_e1 { &[] } else { &["e2", "e3"] };
+    for name in others {
         let a = load(name)?;
         suite(&format!("conditioned, {}", a.name), &a, &pair, runs);
     }
