@@ -9,8 +9,17 @@
 //!
 //! `cargo run --release -p recna --example teacher_suite -- [SEED] [RUNS]`
 //! (defaults: conditioning seed 1, 10 noise seeds 1..=10).
+//!
+//! `cargo run --release -p recna --example teacher_suite -- bars` instead
+//! prints the recorded stages' quality bars (`collect` in E1) for data seeds
+//! 1..=10.
+//!
+//! Tuning knobs (environment): `RECNA_TEACHER` (JSON of teacher parameters
+//! to override), `SUITE_STARTS` / `SUITE_STEPS` (conditioning start poses /
+//! steps a stage), `SUITE_CURRICULUM` (extra conditioning arena files),
+//! `SUITE_ARENAS` (the arenas after E1; see `main`).
 
-use recna::collect::{condition, CollectConfig};
+use recna::collect::{collect, condition_in, curriculum, CollectConfig};
 use recna::controller::{Behavior, TeacherPair};
 use recna::episode::{Driver, Episode};
 use recna::protocol::{run_protocol, summarise, ProtocolConfig};
@@ -104,23 +113,44 @@ fn suite(label: &str, arena: &Arc<Arena>, pair: &TeacherPair, runs: u64) -> Tall
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
-    let seed: u64 = args.get(1).map(|s| s.parse()).transpose()?.unwrap_or(1);
+    let seed: u64 = args.get(1).filter(|a| *a != "bars").map(|s| s.parse()).transpose()?.unwrap_or(1);
     let runs: u64 = args.get(2).map(|s| s.parse()).transpose()?.unwrap_or(10);
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let load = |n: &str| -> Result<Arc<Arena>, Box<dyn std::error::Error>> {
         Ok(Arc::new(Arena::load(&root.join(format!("assets/arenas/{n}.json")))?))
     };
     let e1 = load("e1")?;
+    let bars = args.get(1).is_some_and(|a| a == "bars");
+    let seed: u64 = if bars { 1 } else { seed };
     let mut cfg = CollectConfig { seed, ..Default::default() };
     // Tuning: RECNA_TEACHER='{"near_scale": 0.03}' overrides teacher
     // parameters; SUITE_ARENAS=e1 limits the run to the conditioning arena.
+    if let Ok(n) = std::env::var("SUITE_STARTS") {
+        cfg.conditioning_starts = n.parse()?;
+    }
+    if let Ok(n) = std::env::var("SUITE_STEPS") {
+        cfg.conditioning_steps = n.parse()?;
+    }
     if let Ok(json) = std::env::var("RECNA_TEACHER") {
         cfg.teacher = serde_json::from_str(&json)?;
     }
-    let only_e1 = std::env::var("SUITE_ARENAS").is_ok_and(|v| v == "e1");
+    if bars {
+        return stage_bars(&e1, &cfg);
+    }
+    // SUITE_ARENAS: the arenas after E1, comma-separated: e2, e3, e1m (E1
+    // mirrored), or a path to an arena file (default "e2,e3"; "" for E1 only).
+    let names = std::env::var("SUITE_ARENAS").unwrap_or_else(|_| "e2,e3".into());
     let t0 = std::time::Instant::now();
-    let (ee, ee_curve) = condition(&e1, Drive::Explore, &cfg)?;
-    let (ts, ts_curve) = condition(&e1, Drive::SeekTargets, &cfg)?;
+    // The project's curriculum (E1, then E1 mirrored), then any arena files
+    // named in SUITE_CURRICULUM (comma-separated paths).
+    let mut stages = curriculum(&e1, &cfg);
+    for path in std::env::var("SUITE_CURRICULUM").unwrap_or_default().split(',').filter(|p| !p.is_empty()) {
+        stages.push(Arc::new(Arena::load(Path::new(path))?));
+    }
+    let stage_names: Vec<&str> = stages.iter().map(|a| a.name.as_str()).collect();
+    println!("curriculum: {} steps in each of {stage_names:?}", cfg.conditioning_steps);
+    let (ee, ee_curve) = condition_in(&stages, Drive::Explore, &cfg)?;
+    let (ts, ts_curve) = condition_in(&stages, Drive::SeekTargets, &cfg)?;
     eprintln!("conditioned in {:.1} s", t0.elapsed().as_secs_f64());
     println!("conditioning seed {seed}: learning curves per {} steps", ee_curve.block_steps);
     println!("EE collisions {:?}", ee_curve.collisions);
@@ -139,9 +169,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let n = suite("naive, E1", &e1, &naive, runs);
     let pair = TeacherPair { ee, ts };
     let c = suite("conditioned, E1", &e1, &pair, runs);
-    let others: &[&str] = if only_e1 { &[] } else { &["e2", "e3"] };
-    for name in others {
-        let a = load(name)?;
+    for name in names.split(',').filter(|n| !n.is_empty()) {
+        let a = match name {
+            "e1m" => {
+                let mut m = e1.mirrored_x(0.5 * (e1.bounds_min.x + e1.bounds_max.x));
+                m.name = "E1 mirrored".into();
+                Arc::new(m)
+            }
+            n if n.contains('/') => Arc::new(Arena::load(Path::new(n))?),
+            n => load(n)?,
+        };
         suite(&format!("conditioned, {}", a.name), &a, &pair, runs);
     }
     let bad = |t: &Tally| (t.ee_collisions + t.ee_touches) as f64;
@@ -155,5 +192,33 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         c.ts_phases
     );
     eprintln!("total {:.1} s", t0.elapsed().as_secs_f64());
+    Ok(())
+}
+
+/// The recorded stages' bars (EE: no target touch, at most 5 collisions; TS:
+/// at least 1 capture per 1,000 steps, at most 5 collisions) for data seeds
+/// 1..=10 in E1.
+fn stage_bars(e1: &Arc<Arena>, cfg: &CollectConfig) -> Result<(), Box<dyn std::error::Error>> {
+    println!("| data seed | EE touches | EE collisions | TS captures | TS collisions | bars met |");
+    println!("|---:|---:|---:|---:|---:|---|");
+    let mut pass = 0;
+    for seed in 1..=10 {
+        let c = collect(e1, &CollectConfig { seed, ..*cfg })?;
+        let (ee, ts) = (c.ee_stats, c.ts_stats);
+        let ok = ee.captures == 0
+            && ee.collisions <= 5
+            && ts.captures as f64 >= ts.steps as f64 / 1000.0
+            && ts.collisions <= 5;
+        pass += usize::from(ok);
+        println!(
+            "| {seed} | {} | {} | {} | {} | {} |",
+            ee.captures,
+            ee.collisions,
+            ts.captures,
+            ts.collisions,
+            if ok { "yes" } else { "no" }
+        );
+    }
+    println!("bars met for {pass}/10 data seeds");
     Ok(())
 }

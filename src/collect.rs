@@ -19,8 +19,9 @@ use std::sync::Arc;
 pub struct CollectConfig {
     /// Recorded steps in each stage (the paper: 22,500).
     pub steps_per_stage: usize,
-    /// Conditioning steps for each teacher before recording, each teacher
-    /// starting naive from the arena's start pose.
+    /// Conditioning steps for each teacher in each stage of its
+    /// [`curriculum`] before recording, each teacher starting naive from the
+    /// arena's start pose.
     pub conditioning_steps: usize,
     /// The robot (Table I) used in every phase.
     pub robot: RobotConfig,
@@ -36,6 +37,24 @@ pub struct CollectConfig {
     /// demonstrations; the teacher and reservoir state carry on).
     #[serde(default = "one")]
     pub start_poses: usize,
+    /// Whether the teachers' conditioning goes on, after the arena, in its
+    /// mirror image (see [`curriculum`]).
+    #[serde(default = "yes")]
+    pub curriculum_mirror: bool,
+    /// Start poses per conditioning stage: the stage is split into this many
+    /// stretches, the first from the arena's start, the later ones from
+    /// seeded random free poses (more varied encounters with walls and
+    /// targets); the teacher's state carries on.
+    #[serde(default = "ten")]
+    pub conditioning_starts: usize,
+}
+
+fn ten() -> usize {
+    10
+}
+
+fn yes() -> bool {
+    true
 }
 
 fn one() -> usize {
@@ -51,6 +70,8 @@ impl Default for CollectConfig {
             teacher: TeacherParams::default(),
             seed: 1,
             start_poses: 1,
+            curriculum_mirror: true,
+            conditioning_starts: 10,
         }
     }
 }
@@ -119,28 +140,62 @@ fn phase_seed(seed: u64, phase: u64) -> u64 {
     seed.wrapping_mul(0x9e37_79b9_7f4a_7c15).wrapping_add(phase)
 }
 
-/// Conditions a naive teacher of `drive` for `steps` steps, learning on.
+/// The arenas a teacher conditions in, in order: `arena`, then (when
+/// [`CollectConfig::curriculum_mirror`] is on) its mirror image in the
+/// vertical line through its centre, so that turns to both sides are met
+/// equally often.
+pub fn curriculum(arena: &Arc<Arena>, cfg: &CollectConfig) -> Vec<Arc<Arena>> {
+    let mut stages = vec![arena.clone()];
+    if cfg.curriculum_mirror {
+        let mut m = arena.mirrored_x(0.5 * (arena.bounds_min.x + arena.bounds_max.x));
+        m.name = format!("{} mirrored", arena.name);
+        stages.push(Arc::new(m));
+    }
+    stages
+}
+
+/// Conditions a naive teacher of `drive` over [`curriculum`]`(arena, cfg)`,
+/// learning on, and returns it frozen with its learning curve.
 pub fn condition(arena: &Arc<Arena>, drive: Drive, cfg: &CollectConfig) -> Result<(Teacher, Curve), ArenaError> {
+    condition_in(&curriculum(arena, cfg), drive, cfg)
+}
+
+/// Conditions a naive teacher of `drive` for [`CollectConfig::conditioning_steps`]
+/// steps in each of `arenas` in turn (each stage from that arena's start
+/// pose, with its own sensor-noise stream; the weights carry over), and
+/// returns it frozen with the learning curve of all the stages end to end.
+pub fn condition_in(arenas: &[Arc<Arena>], drive: Drive, cfg: &CollectConfig) -> Result<(Teacher, Curve), ArenaError> {
     let phase = match drive {
         Drive::Explore => 1,
         Drive::SeekTargets => 2,
     };
-    let world = World::new(arena.clone(), cfg.robot, phase_seed(cfg.seed, phase))?;
-    let teacher = Teacher::naive(drive, cfg.teacher);
     let behavior = match drive {
         Drive::Explore => Behavior::Ee,
         Drive::SeekTargets => Behavior::Ts,
     };
-    let mut episode = Episode::new(world, Driver::Teacher(Box::new(teacher)), Schedule::single(behavior));
+    let mut teacher = Teacher::naive(drive, cfg.teacher);
     let mut curve = Curve::new(1000);
-    for step in 0..cfg.conditioning_steps {
-        let row = episode.step();
-        curve.record(step, row.captured, row.collided);
+    for (k, arena) in arenas.iter().enumerate() {
+        // Stage 0 keeps the seed of the single-arena conditioning.
+        let world = World::new(arena.clone(), cfg.robot, phase_seed(cfg.seed, phase + 100 * k as u64))?;
+        teacher.reset_state();
+        let mut episode = Episode::new(world, Driver::Teacher(Box::new(teacher)), Schedule::single(behavior));
+        let first = k * cfg.conditioning_steps;
+        let stretch = cfg.conditioning_steps.div_ceil(cfg.conditioning_starts.max(1)).max(1);
+        let mut poses = Rng::stream(phase_seed(cfg.seed, phase + 100 * k as u64), crate::rng::streams::CONDITIONING_POSES);
+        for step in 0..cfg.conditioning_steps {
+            if step > 0 && step % stretch == 0 {
+                episode.place(random_free_pose(arena, &cfg.robot, &mut poses)?)?;
+            }
+            let row = episode.step();
+            curve.record(first + step, row.captured, row.collided);
+        }
+        teacher = match episode.into_drivers().0 {
+            Driver::Teacher(t) => *t,
+            _ => unreachable!("the episode was built with a teacher"),
+        };
     }
-    match episode.into_drivers().0 {
-        Driver::Teacher(t) => Ok((t.frozen(), curve)),
-        _ => unreachable!("the episode was built with a teacher"),
-    }
+    Ok((teacher.frozen(), curve))
 }
 
 /// Runs a frozen teacher for `steps` steps from the arena's start pose and

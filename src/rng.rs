@@ -17,6 +17,9 @@ pub mod streams {
     /// Random start poses of a recorded stage; the behaviour's index is
     /// added (`collect`).
     pub const START_POSES: u64 = 0x706f_7365;
+    /// Random start poses of the stretches of a teacher's conditioning
+    /// stage (`collect`).
+    pub const CONDITIONING_POSES: u64 = 0x636f_6e64_706f_7365;
 }
 
 /// The project's one random generator.

@@ -315,3 +315,6 @@ impl Teacher {
         }
     }
 }
+
+#[cfg(test)]
+mod tests;
