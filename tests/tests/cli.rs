@@ -1,7 +1,7 @@
 //! The `recna` command end to end: collect, train, eval, export, reproduce.
 
 mod common;
-use common::{recna, scratch, text};
+use common::{assert_clean_failure, recna, scratch, text};
 
 #[test]
 fn collect_train_eval_export_end_to_end() {
@@ -206,4 +206,115 @@ fn shipped_models_behave_as_documented() {
             serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
         assert_eq!(s["correct"], true, "{model} in {arena}: {s}");
     }
+}
+
+/// `recna eval --teacher`: the conditioned teacher pair through the same
+/// protocol, the same two files; a run needs a model or `--teacher`.
+#[test]
+fn eval_runs_the_teacher_pair_through_the_protocol() {
+    let d = scratch("eval-teacher");
+    let run = d.join("run");
+    let args = ["eval", "--teacher", "--arena", "assets/arenas/e2.json", "--steps", "5400", "--seed", "2", "--out"];
+    let o = recna(&[&args[..], &[run.to_str().unwrap()]].concat());
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("conditioning the teachers in E1"), "{}", text(&o));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["driver"], "teachers");
+    assert_eq!(s["arena"], "E2");
+    assert!(s["probe_units"].is_null());
+    assert_eq!(s["phases"].as_array().unwrap().len(), 2, "5,400 steps: an EE phase and part of a TS phase");
+    let traj = std::fs::read_to_string(run.join("trajectory.csv")).unwrap();
+    assert_eq!(traj.lines().count(), 5401);
+    // The pause after the switch at 5,000 holds the robot; no reservoir states.
+    let held = traj.lines().nth(5001).unwrap();
+    assert!(held.ends_with(",1,,,,,,"), "{held}");
+    // Same seed, same run.
+    let again = d.join("again");
+    assert!(recna(&[&args[..], &[again.to_str().unwrap()]].concat()).status.success());
+    assert_eq!(
+        std::fs::read(run.join("trajectory.csv")).unwrap(),
+        std::fs::read(again.join("trajectory.csv")).unwrap()
+    );
+    let o = recna(&["eval", "--arena", "assets/arenas/e1.json", "--out", run.to_str().unwrap()]);
+    assert!(!o.status.success() && text(&o).contains("--model"), "{}", text(&o));
+}
+
+#[test]
+fn generated_arena_is_written_deterministically_and_evaluates() {
+    let d = scratch("arena");
+    let x = d.join("x.json");
+    let xs = x.to_str().unwrap();
+    let o = recna(&["arena", "--seed", "3", "--out", xs]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("gen-3: 240 x 180 d.u. room"), "{}", text(&o));
+    let a: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&x).unwrap()).unwrap();
+    assert_eq!(a["name"], "gen-3");
+    assert_eq!(a["targets"].as_array().unwrap().len(), 2);
+    // Same seed, same bytes; another seed, another arena.
+    let again = d.join("again.json");
+    assert!(recna(&["arena", "--seed", "3", "--out", again.to_str().unwrap()]).status.success());
+    assert_eq!(std::fs::read(&x).unwrap(), std::fs::read(&again).unwrap());
+    let other = d.join("other.json");
+    assert!(recna(&["arena", "--seed", "4", "--out", other.to_str().unwrap()]).status.success());
+    assert_ne!(std::fs::read(&x).unwrap(), std::fs::read(&other).unwrap());
+
+    let run = d.join("run");
+    let o = recna(&[
+        "eval",
+        "--model",
+        "assets/models/recna-100.json",
+        "--arena",
+        xs,
+        "--steps",
+        "500",
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let traj = std::fs::read_to_string(run.join("trajectory.csv")).unwrap();
+    assert_eq!(traj.lines().count(), 501);
+
+    // A room too small for the corridor is refused, naming the flag.
+    let o = recna(&["arena", "--seed", "3", "--out", xs, "--size", "60x180"]);
+    assert_clean_failure(&o, "--size 60x180", "--size: generator config: `width_du` 60 d.u. is too small");
+}
+
+/// `recna fit` is the default pipeline in one command: the model it writes
+/// for the shipped settings drives exactly as the shipped model does.
+#[test]
+fn fit_retrains_the_shipped_model() {
+    let d = scratch("fit");
+    let model = d.join("m.json");
+    let o = recna(&[
+        "fit",
+        "--arena",
+        "assets/arenas/e1.json",
+        "--reservoir",
+        "100",
+        "--seed",
+        "1",
+        "--out",
+        model.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let hash = |m: &str, out: &str| {
+        let dir = d.join(out);
+        let o = recna(&[
+            "eval",
+            "--model",
+            m,
+            "--arena",
+            "assets/arenas/e1.json",
+            "--steps",
+            "6000",
+            "--out",
+            dir.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", text(&o));
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+        s["trajectory_hash"].as_str().unwrap().to_string()
+    };
+    assert_eq!(hash(model.to_str().unwrap(), "fitted"), hash("assets/models/recna-100.json", "shipped"));
 }

@@ -1,17 +1,20 @@
-//! The single-step commands: collect, train, eval, export-reservoir.
+//! The single-step commands: collect, train, eval, arena, export-reservoir.
 
-use crate::args::{CollectArgs, EvalArgs, ExportArgs, TrainArgs};
+use crate::args::{ArenaArgs, CollectArgs, EvalArgs, ExportArgs, FitArgs, TrainArgs};
 use crate::memory::{count, Need, DATA_CSV_ROW_BYTES, TRAJECTORY_CSV_ROW_BYTES};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use recna::arena::Arena;
-use recna::collect::{collect as run_collect, CollectConfig};
+use recna::arena::{generate::generate_json, Arena, ObstacleSpec};
+use recna::collect::{collect as run_collect, condition, CollectConfig, Collection};
+use recna::controller::TeacherPair;
 use recna::dataset::{Dataset, Sample};
+use recna::episode::Driver;
 use recna::io::write_atomic;
 use recna::model::{Model, TrainingSource};
-use recna::protocol::{evaluate, trajectory_csv, ProtocolConfig, TrajectoryRow};
+use recna::protocol::{evaluate_driver, trajectory_csv, ProtocolConfig, TrajectoryRow};
 use recna::recna::Recna;
 use recna::reservoir::{Reservoir, ReservoirParams};
+use recna::teacher::Drive;
 use recna::training::{data_warnings, train_with_progress, TrainParams, TrainProgress};
 use recna::World;
 use std::path::Path;
@@ -75,14 +78,7 @@ pub fn collect(a: &CollectArgs) -> Result<()> {
             .with_context(|| format!("writing {}", path.display()))?;
     }
     println!("arena {} seed {}: conditioning {} steps per teacher", arena.name, a.seed, a.conditioning_steps);
-    println!(
-        "stage 1 (EE, behavior 0): {} steps, {} captures, {} collisions",
-        c.ee_stats.steps, c.ee_stats.captures, c.ee_stats.collisions
-    );
-    println!(
-        "stage 2 (TS, behavior 1): {} steps, {} captures, {} collisions",
-        c.ts_stats.steps, c.ts_stats.captures, c.ts_stats.collisions
-    );
+    print_stages(&c);
     println!("wrote {} ({} samples, data hash {})", a.out.display(), c.dataset.samples.len(), c.dataset.hash_hex());
     Ok(())
 }
@@ -172,18 +168,84 @@ pub fn train(a: &TrainArgs) -> Result<()> {
     Ok(())
 }
 
+/// The two recorded stages' totals.
+fn print_stages(c: &Collection) {
+    println!(
+        "stage 1 (EE, behavior 0): {} steps, {} captures, {} collisions",
+        c.ee_stats.steps, c.ee_stats.captures, c.ee_stats.collisions
+    );
+    println!(
+        "stage 2 (TS, behavior 1): {} steps, {} captures, {} collisions",
+        c.ts_stats.steps, c.ts_stats.captures, c.ts_stats.collisions
+    );
+}
+
+/// `recna fit`: the whole default pipeline in one command: condition the
+/// teachers from naive in the arena, record the two stages there, train.
+pub fn fit(a: &FitArgs) -> Result<()> {
+    let params = a.params.params(a.reservoir, a.seed);
+    params.validate().context("--reservoir and the reservoir flags")?;
+    if let Some(bytes) = reservoir_bytes(a.reservoir) {
+        Need::default().add("--reservoir", 1, bytes).check()?;
+    }
+    let arena = load_arena(&a.arena)?;
+    let cfg = CollectConfig { seed: a.data_seed, ..Default::default() };
+    println!(
+        "conditioning the teachers in {} ({} steps each) and recording 2 x {} steps (data seed {})",
+        arena.name, cfg.conditioning_steps, cfg.steps_per_stage, a.data_seed
+    );
+    let c = run_collect(&arena, &cfg)?;
+    print_stages(&c);
+    // Train on exactly what a CSV round trip gives (readings at 6 decimals),
+    // as `recna collect` + `recna train` and `recna reproduce` do.
+    let data = Dataset::from_csv(&c.dataset.to_csv(), "the demonstrations")?;
+    let train = a.params.train_params();
+    for w in data_warnings(&data, &train, a.reservoir) {
+        eprintln!("warning: {}: {w}", a.arena.display());
+    }
+    let source = TrainingSource { data_files: Vec::new(), demo_arenas: vec![a.arena.display().to_string()] };
+    let model = train_model(&data, source, params, &train, true)
+        .with_context(|| format!("training on the demonstrations in {}", a.arena.display()))?;
+    model.save(&a.out)?;
+    let t = &model.file.training;
+    println!(
+        "trained n_r = {} (seed {}) on {} samples: NMSE {:.4}, training {:.3} s; checksum {}",
+        a.reservoir, a.seed, t.samples, t.nmse, t.seconds, model.file.reservoir.checksum
+    );
+    println!("wrote {}", a.out.display());
+    Ok(())
+}
+
 /// `recna eval`.
 pub fn eval(a: &EvalArgs) -> Result<()> {
     anyhow::ensure!(a.steps > 0, "--steps must be at least 1");
     Need::default().add("--steps", count(a.steps), trajectory_row_bytes()).check()?;
-    let model = Model::load(&a.model)?;
     let arena = load_arena(&a.arena)?;
+    let driver = match &a.model {
+        Some(path) => {
+            let model = Model::load(path)?;
+            let mut recna = Recna::new(model.reservoir.clone(), &model.readout);
+            // One run alone: the update may have both cores (the same bits).
+            recna.use_two_threads();
+            Driver::Recna(Box::new(recna))
+        }
+        None => {
+            let at = load_arena(&a.condition_arena)?;
+            let cfg = CollectConfig { seed: a.seed, ..Default::default() };
+            println!(
+                "conditioning the teachers in {} ({} steps each, seed {})",
+                at.name, cfg.conditioning_steps, a.seed
+            );
+            let pair = TeacherPair {
+                ee: condition(&at, Drive::Explore, &cfg)?.0,
+                ts: condition(&at, Drive::SeekTargets, &cfg)?.0,
+            };
+            Driver::Teachers(Box::new(pair))
+        }
+    };
     let world = World::new(arena, Default::default(), a.seed)?;
-    let mut recna = Recna::new(model.reservoir.clone(), &model.readout);
-    // One run alone: the update may have both cores (the same bits).
-    recna.use_two_threads();
     let cfg = ProtocolConfig { steps: a.steps, ..Default::default() };
-    let run = evaluate(world, recna, &cfg, a.seed);
+    let run = evaluate_driver(world, driver, &cfg, a.seed);
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let summary = a.out.join("summary.json");
     write_atomic(&summary, serde_json::to_string_pretty(&run.summary)?.as_bytes())
@@ -202,10 +264,39 @@ pub fn eval(a: &EvalArgs) -> Result<()> {
         );
     }
     println!(
-        "total: {} captures, {} collisions, correct: {}, trajectory hash {}",
-        run.summary.captures, run.summary.collisions, run.summary.correct, run.summary.trajectory_hash
+        "total: {} captures, {} collisions, correct: {}, strict: {}, trajectory hash {}",
+        run.summary.captures,
+        run.summary.collisions,
+        run.summary.correct,
+        run.summary.strict,
+        run.summary.trajectory_hash
     );
     println!("wrote {} and {}", summary.display(), traj.display());
+    Ok(())
+}
+
+/// `recna arena`.
+pub fn arena(a: &ArenaArgs) -> Result<()> {
+    let cfg = a.config()?;
+    let g = generate_json(a.seed, &cfg)?;
+    let mut text = g.json;
+    text.push('\n');
+    write_atomic(&a.out, text.as_bytes()).with_context(|| format!("writing {}", a.out.display()))?;
+    // The first four obstacles are the walls.
+    let inner = &g.spec.obstacles[4..];
+    let boxes = inner.iter().filter(|o| matches!(o, ObstacleSpec::Box(_))).count();
+    println!(
+        "wrote {} ({}: {} x {} d.u. room, boxes {}, polygons {}, corridor >= {} d.u., start ({}, {}), 2 targets)",
+        a.out.display(),
+        g.arena.name,
+        g.width_du,
+        g.height_du,
+        boxes,
+        inner.len() - boxes,
+        cfg.corridor_du,
+        g.arena.start.position.x,
+        g.arena.start.position.y,
+    );
     Ok(())
 }
 

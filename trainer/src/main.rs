@@ -8,6 +8,8 @@ mod commands;
 mod figures;
 mod memory;
 mod reproduce;
+mod stats;
+mod teachers;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -25,12 +27,18 @@ enum Command {
     Collect(args::CollectArgs),
     /// Train a reservoir's readout on collected data and write the model.
     Train(args::TrainArgs),
+    /// The whole default pipeline in one command: condition the teachers in an arena, record their demonstrations there, train, write the model.
+    Fit(args::FitArgs),
     /// Run the paper's protocol (EE, TS, EE, TS; 15-step pause at each switch).
     Eval(args::EvalArgs),
+    /// Generate a random walled arena (boxes, convex polygons, a start, two reachable targets) as JSON.
+    Arena(args::ArenaArgs),
     /// Write a model's full matrices (w, w_in, bias, readout) as JSON for other tools.
     ExportReservoir(args::ExportArgs),
     /// Reproduce Table III (and the generalization runs) into a results folder.
     Reproduce(reproduce::ReproduceArgs),
+    /// Measure the teacher pair: naive vs conditioned, through the protocol over noise seeds in a suite of arenas.
+    Teachers(teachers::TeachersArgs),
     /// Benchmark collection, training and evaluation; prints a table.
     Bench {
         /// Fewer repetitions and sizes (a quick check).
@@ -44,9 +52,12 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Collect(a) => commands::collect(a),
         Command::Train(a) => commands::train(a),
+        Command::Fit(a) => commands::fit(a),
         Command::Eval(a) => commands::eval(a),
+        Command::Arena(a) => commands::arena(a),
         Command::ExportReservoir(a) => commands::export(a),
         Command::Reproduce(a) => reproduce::run(a),
+        Command::Teachers(a) => teachers::run(a),
         Command::Bench { quick } => bench::run(*quick),
     };
     match result {
