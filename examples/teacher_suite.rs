@@ -19,11 +19,11 @@
 //! steps a stage), `SUITE_CURRICULUM` (extra conditioning arena files),
 //! `SUITE_ARENAS` (the arenas after E1; see `main`).
 
+use recna::arena::generate::{generate, GeneratorConfig};
 use recna::collect::{collect, condition_in, curriculum, CollectConfig};
 use recna::controller::{Behavior, TeacherPair};
 use recna::episode::{Driver, Episode};
 use recna::protocol::{run_protocol, summarise, ProtocolConfig};
-use recna::recna::N_PROBES;
 use recna::teacher::{Drive, Teacher};
 use recna::{Arena, World};
 use std::path::Path;
@@ -52,7 +52,7 @@ fn run_pair(arena: &Arc<Arena>, pair: &TeacherPair, noise_seed: u64) -> Tally {
     p.ts.reset_state();
     let mut episode = Episode::new(world, Driver::Teachers(Box::new(p)), cfg.schedule());
     let rows = run_protocol(&mut episode, cfg.steps);
-    let s = summarise(&rows, &cfg, &arena.name, noise_seed, [0; N_PROBES]);
+    let s = summarise(&rows, &cfg, &arena.name, noise_seed, "teachers", None);
     let mut t = Tally { runs: 1, correct: usize::from(s.correct), collisions: s.collisions, ..Default::default() };
     for ph in &s.phases {
         t.stuck += usize::from(ph.stuck);
@@ -128,6 +128,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Ok(n) = std::env::var("SUITE_STARTS") {
         cfg.conditioning_starts = n.parse()?;
     }
+    if let Ok(n) = std::env::var("SUITE_GEN") {
+        cfg.curriculum_generated = n.parse()?;
+    }
     if let Ok(n) = std::env::var("SUITE_STEPS") {
         cfg.conditioning_steps = n.parse()?;
     }
@@ -143,7 +146,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let t0 = std::time::Instant::now();
     // The project's curriculum (E1, then E1 mirrored), then any arena files
     // named in SUITE_CURRICULUM (comma-separated paths).
-    let mut stages = curriculum(&e1, &cfg);
+    let mut stages = curriculum(&e1, &cfg)?;
     for path in std::env::var("SUITE_CURRICULUM").unwrap_or_default().split(',').filter(|p| !p.is_empty()) {
         stages.push(Arc::new(Arena::load(Path::new(path))?));
     }
@@ -177,6 +180,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 Arc::new(m)
             }
             n if n.contains('/') => Arc::new(Arena::load(Path::new(n))?),
+            n if n.starts_with("gen:") => {
+                // gen:FIRST-LAST, a range of generated arenas pooled in one row.
+                let (a, b) = n[4..].split_once('-').ok_or("gen:FIRST-LAST")?;
+                let (a, b): (u64, u64) = (a.parse()?, b.parse()?);
+                let mut total = Tally::default();
+                for s in a..=b {
+                    let g = Arc::new(generate(s, &GeneratorConfig::default())?);
+                    for noise in 1..=runs {
+                        add(&mut total, &run_pair(&g, &pair, noise));
+                    }
+                }
+                report(&format!("conditioned, generated {a}-{b}"), &total);
+                continue;
+            }
             n => load(n)?,
         };
         suite(&format!("conditioned, {}", a.name), &a, &pair, runs);

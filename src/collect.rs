@@ -45,12 +45,16 @@ pub struct CollectConfig {
     /// stretches, the first from the arena's start, the later ones from
     /// seeded random free poses (more varied encounters with walls and
     /// targets); the teacher's state carries on.
-    #[serde(default = "ten")]
+    #[serde(default = "one")]
     pub conditioning_starts: usize,
+    /// Generated arenas in the conditioning curriculum after the arena and
+    /// its mirror (see [`curriculum`]).
+    #[serde(default = "eight")]
+    pub curriculum_generated: usize,
 }
 
-fn ten() -> usize {
-    10
+fn eight() -> usize {
+    8
 }
 
 fn yes() -> bool {
@@ -65,13 +69,14 @@ impl Default for CollectConfig {
     fn default() -> Self {
         Self {
             steps_per_stage: 22_500,
-            conditioning_steps: 30_000,
+            conditioning_steps: 60_000,
             robot: RobotConfig::default(),
             teacher: TeacherParams::default(),
             seed: 1,
             start_poses: 1,
             curriculum_mirror: true,
-            conditioning_starts: 10,
+            conditioning_starts: 1,
+            curriculum_generated: 8,
         }
     }
 }
@@ -140,24 +145,44 @@ fn phase_seed(seed: u64, phase: u64) -> u64 {
     seed.wrapping_mul(0x9e37_79b9_7f4a_7c15).wrapping_add(phase)
 }
 
+/// First seed of the generated arenas of the conditioning curriculum (the
+/// project's conditioning seeds are 1000-1999; 2000-2099 validate, 3000-3099
+/// test).
+pub const CURRICULUM_FIRST_SEED: u64 = 1000;
+
 /// The arenas a teacher conditions in, in order: `arena`, then (when
 /// [`CollectConfig::curriculum_mirror`] is on) its mirror image in the
 /// vertical line through its centre, so that turns to both sides are met
-/// equally often.
-pub fn curriculum(arena: &Arc<Arena>, cfg: &CollectConfig) -> Vec<Arc<Arena>> {
+/// equally often, then [`CollectConfig::curriculum_generated`] generated
+/// arenas ([`crate::arena::generate`], default config) of seeds
+/// [`CURRICULUM_FIRST_SEED`], 1001, ...
+pub fn curriculum(arena: &Arc<Arena>, cfg: &CollectConfig) -> Result<Vec<Arc<Arena>>, ArenaError> {
+    use crate::arena::generate::{generate, GenerateError, GeneratorConfig};
     let mut stages = vec![arena.clone()];
     if cfg.curriculum_mirror {
         let mut m = arena.mirrored_x(0.5 * (arena.bounds_min.x + arena.bounds_max.x));
         m.name = format!("{} mirrored", arena.name);
         stages.push(Arc::new(m));
     }
-    stages
+    for k in 0..cfg.curriculum_generated as u64 {
+        let seed = CURRICULUM_FIRST_SEED + k;
+        let g = generate(seed, &GeneratorConfig::default()).map_err(|e| match e {
+            GenerateError::Invalid(a) => a,
+            other => ArenaError::Degenerate {
+                source_name: format!("gen-{seed}"),
+                field: "generator".into(),
+                why: other.to_string(),
+            },
+        })?;
+        stages.push(Arc::new(g));
+    }
+    Ok(stages)
 }
 
 /// Conditions a naive teacher of `drive` over [`curriculum`]`(arena, cfg)`,
 /// learning on, and returns it frozen with its learning curve.
 pub fn condition(arena: &Arc<Arena>, drive: Drive, cfg: &CollectConfig) -> Result<(Teacher, Curve), ArenaError> {
-    condition_in(&curriculum(arena, cfg), drive, cfg)
+    condition_in(&curriculum(arena, cfg)?, drive, cfg)
 }
 
 /// Conditions a naive teacher of `drive` for [`CollectConfig::conditioning_steps`]
@@ -182,7 +207,8 @@ pub fn condition_in(arenas: &[Arc<Arena>], drive: Drive, cfg: &CollectConfig) ->
         let mut episode = Episode::new(world, Driver::Teacher(Box::new(teacher)), Schedule::single(behavior));
         let first = k * cfg.conditioning_steps;
         let stretch = cfg.conditioning_steps.div_ceil(cfg.conditioning_starts.max(1)).max(1);
-        let mut poses = Rng::stream(phase_seed(cfg.seed, phase + 100 * k as u64), crate::rng::streams::CONDITIONING_POSES);
+        let mut poses =
+            Rng::stream(phase_seed(cfg.seed, phase + 100 * k as u64), crate::rng::streams::CONDITIONING_POSES);
         for step in 0..cfg.conditioning_steps {
             if step > 0 && step % stretch == 0 {
                 episode.place(random_free_pose(arena, &cfg.robot, &mut poses)?)?;

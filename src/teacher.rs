@@ -241,13 +241,17 @@ impl Teacher {
     /// unit is driven above the threshold.
     fn conditioned_turn(&self) -> f64 {
         let u = self.motor_drive();
-        let (best, top) = u.iter().copied().enumerate().fold((N_MOTOR / 2, f64::NEG_INFINITY), |acc, (j, v)| {
-            if v > acc.1 {
-                (j, v)
-            } else {
-                acc
-            }
-        });
+        let (best, top) =
+            u.iter().copied().enumerate().fold(
+                (N_MOTOR / 2, f64::NEG_INFINITY),
+                |acc, (j, v)| {
+                    if v > acc.1 {
+                        (j, v)
+                    } else {
+                        acc
+                    }
+                },
+            );
         if top < self.params.drive_threshold {
             return 0.0;
         }
