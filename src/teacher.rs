@@ -187,8 +187,7 @@ impl Teacher {
             *ri = a * *ri + (1.0 - a) * d;
         }
         let r = *r;
-        for i in 0..N_SENSORS {
-            let d = r[i];
+        for (i, &d) in r.iter().enumerate() {
             let near = libm::exp(-d / self.params.near_scale);
             let (blue, yellow) = match frame.hit[i] {
                 Hit::Obstacle => (1.0, 0.0),
@@ -256,8 +255,9 @@ impl Teacher {
             return 0.0;
         }
         let (mut num, mut den) = (0.0, 0.0);
-        for j in best.saturating_sub(1)..=(best + 1).min(N_MOTOR - 1) {
-            let w = u[j].max(0.0);
+        let lo = best.saturating_sub(1);
+        for (j, uj) in u.iter().enumerate().take(best + 2).skip(lo) {
+            let w = uj.max(0.0);
             num += w * sensor_bearing_deg(j);
             den += w;
         }
