@@ -11,9 +11,10 @@
 mod common;
 
 use recna::controller::Behavior;
+use recna::controller::TeacherPair;
 use recna::model::Model;
 use recna::Arena;
-use recna_viewer::app::App;
+use recna_viewer::app::{conditioned_teachers, App};
 use recna_viewer::offscreen::{read_png, write_png, Offscreen};
 use recna_viewer::scene::{self, build, Primitive, Scene};
 use std::path::PathBuf;
@@ -30,12 +31,22 @@ fn offscreen() -> &'static Mutex<Offscreen> {
     OFF.get_or_init(|| Mutex::new(Offscreen::new().expect("an adapter (install mesa-vulkan-drivers)")))
 }
 
+/// The teachers conditioned in E1 with seed 1, once for all the tests
+/// (conditioning takes seconds).
+fn teachers() -> TeacherPair {
+    static PAIR: OnceLock<TeacherPair> = OnceLock::new();
+    PAIR.get_or_init(|| {
+        let e1 = Arc::new(Arena::load(&common::root().join("assets/arenas/e1.json")).unwrap());
+        conditioned_teachers(&e1, 1).unwrap()
+    })
+    .clone()
+}
+
 fn app(arena: &str) -> App {
     let root = common::root();
     let model = Model::load(&root.join("assets/models/recna-600.json")).unwrap();
-    let e1 = Arc::new(Arena::load(&root.join("assets/arenas/e1.json")).unwrap());
     let a = Arc::new(Arena::load(&root.join(format!("assets/arenas/{arena}.json"))).unwrap());
-    App::new(model, a, &e1, 1).unwrap()
+    App::with_teachers(model, a, teachers(), 1).unwrap()
 }
 
 fn render(scene: &Scene) -> Vec<u8> {

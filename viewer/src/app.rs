@@ -13,7 +13,7 @@ use recna::model::Model;
 use recna::protocol::ProtocolConfig;
 use recna::recna::{Recna, N_PROBES};
 use recna::robot::{Hit, SensorFrame, N_SENSORS};
-use recna::teacher::{Drive, Teacher};
+use recna::teacher::Drive;
 use recna::world::World;
 use recna::Arena;
 use std::collections::VecDeque;
@@ -82,9 +82,11 @@ pub struct App {
     pub history: VecDeque<PlotSample>,
 }
 
-fn conditioned(arena: &Arc<Arena>, drive: Drive, seed: u64) -> anyhow::Result<Teacher> {
+/// The teacher pair conditioned from naive in `arena` with `seed` (the
+/// collect defaults: the same teachers `recna collect` records).
+pub fn conditioned_teachers(arena: &Arc<Arena>, seed: u64) -> anyhow::Result<TeacherPair> {
     let cfg = CollectConfig { seed, ..Default::default() };
-    Ok(condition(arena, drive, &cfg)?.0)
+    Ok(TeacherPair { ee: condition(arena, Drive::Explore, &cfg)?.0, ts: condition(arena, Drive::SeekTargets, &cfg)?.0 })
 }
 
 /// The schedule of a fresh run from `first`: the paper's protocol, or
@@ -101,12 +103,17 @@ impl App {
     /// Sets up a run. The teachers are conditioned in `teacher_arena` (E1, as
     /// for the training data) from `seed`; the robot runs in `arena`.
     pub fn new(model: Model, arena: Arc<Arena>, teacher_arena: &Arc<Arena>, seed: u64) -> anyhow::Result<App> {
+        let teachers = conditioned_teachers(teacher_arena, seed)?;
+        App::with_teachers(model, arena, teachers, seed)
+    }
+
+    /// Sets up a run with teachers conditioned already (see
+    /// [`conditioned_teachers`]; conditioning takes seconds, so the page
+    /// keeps one pair across model and arena changes). `seed` is the sensor
+    /// noise's.
+    pub fn with_teachers(model: Model, arena: Arc<Arena>, teachers: TeacherPair, seed: u64) -> anyhow::Result<App> {
         let world = World::new(arena.clone(), Default::default(), seed)?;
         let recna = Recna::new(model.reservoir.clone(), &model.readout);
-        let teachers = TeacherPair {
-            ee: conditioned(teacher_arena, Drive::Explore, seed)?,
-            ts: conditioned(teacher_arena, Drive::SeekTargets, seed)?,
-        };
         let frame = world.sense_exact();
         let episode = Episode::new(world, Driver::Recna(Box::new(recna)), schedule(false, Behavior::Ee))
             .with_labeller(Driver::Teachers(Box::new(teachers)));

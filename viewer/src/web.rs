@@ -2,9 +2,10 @@
 //! owns the DOM and the controls; this owns the simulation, the GPU surface
 //! on the canvas and the renderer.
 
-use crate::app::{App, DriverKind};
+use crate::app::{conditioned_teachers, App, DriverKind};
 use crate::render::Renderer;
 use crate::scene::build;
+use recna::controller::TeacherPair;
 use recna::model::Model;
 use recna::Arena;
 use std::sync::Arc;
@@ -24,7 +25,9 @@ pub struct WebHandle {
     queue: wgpu::Queue,
     renderer: Renderer,
     backend: String,
-    teacher_arena: Arc<Arena>,
+    /// The teachers, conditioned once at the start (seconds of work) and
+    /// kept across model and arena changes.
+    teachers: TeacherPair,
     seed: u64,
 }
 
@@ -43,7 +46,8 @@ pub async fn start(
     let model = Model::from_json(&model_json, "model").map_err(js_err)?;
     let arena = Arc::new(Arena::from_json(&arena_json, "arena").map_err(js_err)?);
     let teacher_arena = Arc::new(Arena::from_json(&teacher_arena_json, "teacher arena").map_err(js_err)?);
-    let app = App::new(model, arena, &teacher_arena, u64::from(seed)).map_err(js_err)?;
+    let teachers = conditioned_teachers(&teacher_arena, u64::from(seed)).map_err(js_err)?;
+    let app = App::with_teachers(model, arena, teachers.clone(), u64::from(seed)).map_err(js_err)?;
     let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
     desc.backends = match backend.as_str() {
         "webgpu" => wgpu::Backends::BROWSER_WEBGPU,
@@ -71,7 +75,7 @@ pub async fn start(
     surface.configure(&device, &config);
     let renderer = Renderer::new(&device, &queue, config.format);
     let backend = format!("{:?}", info.backend).to_lowercase();
-    Ok(WebHandle { app, surface, config, device, queue, renderer, backend, teacher_arena, seed: u64::from(seed) })
+    Ok(WebHandle { app, surface, config, device, queue, renderer, backend, teachers, seed: u64::from(seed) })
 }
 
 #[wasm_bindgen]
@@ -159,7 +163,7 @@ impl WebHandle {
         } else {
             Arc::new(Arena::from_json(&arena_json, "arena").map_err(js_err)?)
         };
-        let mut app = App::new(model, arena, &self.teacher_arena, self.seed).map_err(js_err)?;
+        let mut app = App::with_teachers(model, arena, self.teachers.clone(), self.seed).map_err(js_err)?;
         app.steps_per_frame = self.app.steps_per_frame;
         app.show_rays = self.app.show_rays;
         app.show_trail = self.app.show_trail;

@@ -7,10 +7,20 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
 }
 
+/// The teachers conditioned in E1 with seed 1, once for all the tests.
+fn teachers() -> recna::controller::TeacherPair {
+    static PAIR: std::sync::OnceLock<recna::controller::TeacherPair> = std::sync::OnceLock::new();
+    PAIR.get_or_init(|| {
+        let e1 = Arc::new(recna::Arena::load(&root().join("assets/arenas/e1.json")).unwrap());
+        crate::app::conditioned_teachers(&e1, 1).unwrap()
+    })
+    .clone()
+}
+
 fn app() -> App {
     let model = Model::load(&root().join("assets/models/recna-100.json")).unwrap();
     let e1 = Arc::new(recna::Arena::load(&root().join("assets/arenas/e1.json")).unwrap());
-    App::new(model, e1.clone(), &e1, 1).unwrap()
+    App::with_teachers(model, e1, teachers(), 1).unwrap()
 }
 
 #[test]
