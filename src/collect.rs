@@ -19,9 +19,8 @@ use std::sync::Arc;
 pub struct CollectConfig {
     /// Recorded steps in each stage (the paper: 22,500).
     pub steps_per_stage: usize,
-    /// Conditioning steps for each teacher in each stage of its
-    /// [`curriculum`] before recording, each teacher starting naive from the
-    /// arena's start pose.
+    /// Conditioning steps for each teacher before recording, each teacher
+    /// starting naive from the arena's start pose.
     pub conditioning_steps: usize,
     /// The robot (Table I) used in every phase.
     pub robot: RobotConfig,
@@ -37,28 +36,6 @@ pub struct CollectConfig {
     /// demonstrations; the teacher and reservoir state carry on).
     #[serde(default = "one")]
     pub start_poses: usize,
-    /// Whether the teachers' conditioning goes on, after the arena, in its
-    /// mirror image (see [`curriculum`]).
-    #[serde(default = "yes")]
-    pub curriculum_mirror: bool,
-    /// Start poses per conditioning stage: the stage is split into this many
-    /// stretches, the first from the arena's start, the later ones from
-    /// seeded random free poses (more varied encounters with walls and
-    /// targets); the teacher's state carries on.
-    #[serde(default = "one")]
-    pub conditioning_starts: usize,
-    /// Generated arenas in the conditioning curriculum after the arena and
-    /// its mirror (see [`curriculum`]).
-    #[serde(default = "eight")]
-    pub curriculum_generated: usize,
-}
-
-fn eight() -> usize {
-    8
-}
-
-fn yes() -> bool {
-    true
 }
 
 fn one() -> usize {
@@ -69,14 +46,11 @@ impl Default for CollectConfig {
     fn default() -> Self {
         Self {
             steps_per_stage: 22_500,
-            conditioning_steps: 60_000,
+            conditioning_steps: 30_000,
             robot: RobotConfig::default(),
             teacher: TeacherParams::default(),
             seed: 1,
             start_poses: 1,
-            curriculum_mirror: true,
-            conditioning_starts: 1,
-            curriculum_generated: 8,
         }
     }
 }
@@ -145,83 +119,28 @@ fn phase_seed(seed: u64, phase: u64) -> u64 {
     seed.wrapping_mul(0x9e37_79b9_7f4a_7c15).wrapping_add(phase)
 }
 
-/// First seed of the generated arenas of the conditioning curriculum (the
-/// project's conditioning seeds are 1000-1999; 2000-2099 validate, 3000-3099
-/// test).
-pub const CURRICULUM_FIRST_SEED: u64 = 1000;
-
-/// The arenas a teacher conditions in, in order: `arena`, then (when
-/// [`CollectConfig::curriculum_mirror`] is on) its mirror image in the
-/// vertical line through its centre, so that turns to both sides are met
-/// equally often, then [`CollectConfig::curriculum_generated`] generated
-/// arenas ([`crate::arena::generate`], default config) of seeds
-/// [`CURRICULUM_FIRST_SEED`], 1001, ...
-pub fn curriculum(arena: &Arc<Arena>, cfg: &CollectConfig) -> Result<Vec<Arc<Arena>>, ArenaError> {
-    use crate::arena::generate::{generate, GenerateError, GeneratorConfig};
-    let mut stages = vec![arena.clone()];
-    if cfg.curriculum_mirror {
-        let mut m = arena.mirrored_x(0.5 * (arena.bounds_min.x + arena.bounds_max.x));
-        m.name = format!("{} mirrored", arena.name);
-        stages.push(Arc::new(m));
-    }
-    for k in 0..cfg.curriculum_generated as u64 {
-        let seed = CURRICULUM_FIRST_SEED + k;
-        let g = generate(seed, &GeneratorConfig::default()).map_err(|e| match e {
-            GenerateError::Invalid(a) => a,
-            other => ArenaError::Degenerate {
-                source_name: format!("gen-{seed}"),
-                field: "generator".into(),
-                why: other.to_string(),
-            },
-        })?;
-        stages.push(Arc::new(g));
-    }
-    Ok(stages)
-}
-
-/// Conditions a naive teacher of `drive` over [`curriculum`]`(arena, cfg)`,
-/// learning on, and returns it frozen with its learning curve.
+/// Conditions a naive teacher of `drive` for `steps` steps, learning on.
 pub fn condition(arena: &Arc<Arena>, drive: Drive, cfg: &CollectConfig) -> Result<(Teacher, Curve), ArenaError> {
-    condition_in(&curriculum(arena, cfg)?, drive, cfg)
-}
-
-/// Conditions a naive teacher of `drive` for [`CollectConfig::conditioning_steps`]
-/// steps in each of `arenas` in turn (each stage from that arena's start
-/// pose, with its own sensor-noise stream; the weights carry over), and
-/// returns it frozen with the learning curve of all the stages end to end.
-pub fn condition_in(arenas: &[Arc<Arena>], drive: Drive, cfg: &CollectConfig) -> Result<(Teacher, Curve), ArenaError> {
     let phase = match drive {
         Drive::Explore => 1,
         Drive::SeekTargets => 2,
     };
+    let world = World::new(arena.clone(), cfg.robot, phase_seed(cfg.seed, phase))?;
+    let teacher = Teacher::naive(drive, cfg.teacher);
     let behavior = match drive {
         Drive::Explore => Behavior::Ee,
         Drive::SeekTargets => Behavior::Ts,
     };
-    let mut teacher = Teacher::naive(drive, cfg.teacher);
+    let mut episode = Episode::new(world, Driver::Teacher(Box::new(teacher)), Schedule::single(behavior));
     let mut curve = Curve::new(1000);
-    for (k, arena) in arenas.iter().enumerate() {
-        // Stage 0 keeps the seed of the single-arena conditioning.
-        let world = World::new(arena.clone(), cfg.robot, phase_seed(cfg.seed, phase + 100 * k as u64))?;
-        teacher.reset_state();
-        let mut episode = Episode::new(world, Driver::Teacher(Box::new(teacher)), Schedule::single(behavior));
-        let first = k * cfg.conditioning_steps;
-        let stretch = cfg.conditioning_steps.div_ceil(cfg.conditioning_starts.max(1)).max(1);
-        let mut poses =
-            Rng::stream(phase_seed(cfg.seed, phase + 100 * k as u64), crate::rng::streams::CONDITIONING_POSES);
-        for step in 0..cfg.conditioning_steps {
-            if step > 0 && step % stretch == 0 {
-                episode.place(random_free_pose(arena, &cfg.robot, &mut poses)?)?;
-            }
-            let row = episode.step();
-            curve.record(first + step, row.captured, row.collided);
-        }
-        teacher = match episode.into_drivers().0 {
-            Driver::Teacher(t) => *t,
-            _ => unreachable!("the episode was built with a teacher"),
-        };
+    for step in 0..cfg.conditioning_steps {
+        let row = episode.step();
+        curve.record(step, row.captured, row.collided);
     }
-    Ok((teacher.frozen(), curve))
+    match episode.into_drivers().0 {
+        Driver::Teacher(t) => Ok((t.frozen(), curve)),
+        _ => unreachable!("the episode was built with a teacher"),
+    }
 }
 
 /// Runs a frozen teacher for `steps` steps from the arena's start pose and

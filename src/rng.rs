@@ -17,9 +17,6 @@ pub mod streams {
     /// Random start poses of a recorded stage; the behaviour's index is
     /// added (`collect`).
     pub const START_POSES: u64 = 0x706f_7365;
-    /// Random start poses of the stretches of a teacher's conditioning
-    /// stage (`collect`).
-    pub const CONDITIONING_POSES: u64 = 0x636f_6e64_706f_7365;
     /// Procedural arenas; the attempt's index is added
     /// (`arena::generate`).
     pub const ARENA_GENERATOR: u64 = 0x6172_656e_6100_0000;

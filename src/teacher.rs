@@ -1,25 +1,16 @@
-//! INASY teachers: reactive controllers that learn by classical conditioning,
-//! after SINAR/INASY and the reactive and adaptive layers of Verschure's
-//! Distributed Adaptive Control (DAC).
+//! INASY teachers: reactive controllers that learn by classical conditioning
+//! (after SINAR/INASY and Verschure's Distributed Adaptive Control).
 //!
-//! **Innate (the reactive layer).** Only contact triggers anything:
-//! - a collision (the body is blocked, the contact at bearing c) is an
-//!   aversive unconditioned stimulus (US); its unconditioned response (UR)
-//!   is a turn away from the contact at full rate for a few steps;
-//! - touching a target (bearing b) is aversive for the EE teacher (UR: turn
-//!   away from it, as for a collision) and appetitive for the TS teacher
-//!   (the target is captured; UR: orienting towards b);
-//! - with nothing learned the robot goes straight.
-//!
-//! **Learned (the adaptive layer).** Every association from the distance and
-//! colour readings to turning: conditioned-stimulus (CS) features of each
-//! sensor drive 17 motor units (one per sensor direction) through weights
-//! that start at zero. At a US moment the UR activates the motor units
-//! around its direction, and the weights from the features in an eligibility
-//! trace (what was seen over the last few steps, compared with a slow
-//! background) to the active units grow by a covariance Hebbian rule with
-//! soft bounds. The conditioned response steers towards the most driven
-//! motor unit. Equations and measured quality: `docs/teacher.md`.
+//! The robot starts naive. Its only innate behaviour is a reflex: when the
+//! body is blocked by an obstacle it turns away from the contact at full
+//! rate. Collisions are an innate aversive signal (US-), captures an innate
+//! appetitive one (US+). Conditioned stimuli are features of the distance
+//! and colour readings; at each US moment the features in an eligibility
+//! trace (what was seen over the last few steps) are associated with that
+//! US by a saturating Hebbian rule. Aversion (turn away from the side where
+//! aversive stimuli are seen) and attraction (turn towards appetitive ones)
+//! then compete additively to set the turn. The model and its equations are
+//! in `docs/teacher.md`.
 
 use crate::robot::{sensor_bearing_deg, Hit, SensorFrame, N_SENSORS};
 use crate::world::StepOutcome;
@@ -40,55 +31,50 @@ pub enum Drive {
 const FEATURES_PER_SENSOR: usize = 3;
 /// Total number of conditioned-stimulus features.
 pub const N_FEATURES: usize = FEATURES_PER_SENSOR * N_SENSORS;
-/// Number of motor units: one per sensor direction, at the same bearings.
-pub const N_MOTOR: usize = N_SENSORS;
 
-/// The teacher's hyper-parameters (see docs/teacher.md). None of them maps
-/// a reading to a turn: they shape perception (the features), the learning
-/// rule, the innate reflex and how a motor unit's bearing becomes a turn.
+/// The teacher's hyper-parameters (see docs/teacher.md).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[serde(deny_unknown_fields)]
 pub struct TeacherParams {
-    /// Length scale of the "near" features, in reading units (0.03 = 9 d.u.).
+    /// Length scale of the "near" features, in reading units (0.1 = 30 d.u.).
     pub near_scale: f64,
-    /// Decay a step of the per-sensor running mean of the distance readings
-    /// the features are computed from (perceptual smoothing against the
-    /// sensor noise; 0 = raw readings).
-    pub reading_smoothing: f64,
     /// Eligibility trace decay a step.
     pub trace_decay: f64,
     /// Decay a step of the features' running mean (the background).
     pub baseline_decay: f64,
     /// Learning rate of the conditioning rule.
     pub learning_rate: f64,
-    /// Width (standard deviation, degrees) of the bump of motor units the
-    /// unconditioned response activates around its direction.
-    pub ur_width_deg: f64,
-    /// Turn commanded a step, as a fraction of the winning motor unit's
-    /// bearing (clamped to ±15° by the robot).
+    /// Preference for straight ahead in the motor map: the valence a
+    /// direction at 90° loses against one straight ahead.
+    pub forward_bias: f64,
+    /// Turn commanded a step, as a fraction of the winning bearing.
     pub steer_gain: f64,
-    /// Least drive of the winning motor unit for the robot to steer; below
-    /// it the robot goes straight.
-    pub drive_threshold: f64,
-    /// The reflex turn after a contact, degrees.
+    /// The reflex turn while blocked, degrees.
     pub reflex_turn_deg: f64,
-    /// Steps the reflex turn lasts after a contact.
+    /// Steps the reflex turn lasts after a blocked step.
     pub reflex_steps: u32,
+    /// Sharpness of the motor map's competition (inverse temperature of a
+    /// soft winner-take-all over directions).
+    pub competition: f64,
+    /// Range of the innate approach reflex of the target-seeking drive, in
+    /// reading units (0.06 = 18 d.u.): a yellow reading nearer than this
+    /// turns the robot towards it.
+    pub approach_range: f64,
 }
 
 impl Default for TeacherParams {
     fn default() -> Self {
         Self {
-            near_scale: 0.03,
-            reading_smoothing: 0.8,
+            near_scale: 0.05,
             trace_decay: 0.9,
             baseline_decay: 0.999,
-            learning_rate: 0.1,
-            ur_width_deg: 11.25,
+            learning_rate: 0.3,
+            forward_bias: 0.2,
             steer_gain: 0.5,
-            drive_threshold: 0.05,
             reflex_turn_deg: 15.0,
             reflex_steps: 4,
+            competition: 20.0,
+            approach_range: 0.06,
         }
     }
 }
@@ -102,14 +88,16 @@ pub struct Teacher {
     pub drive: Drive,
     /// Its hyper-parameters.
     pub params: TeacherParams,
-    /// Learned weights from the features to the motor units, in [0, 1],
-    /// [`N_MOTOR`] × [`N_FEATURES`], row `j` (motor unit `j`, bearing of
-    /// sensor `j`) holding `N_FEATURES` entries: blue near for sensors
-    /// 0..17, then yellow near, then yellow at any range.
-    pub weights: Vec<f64>,
-    /// Whether collisions and target contacts change `weights`: on while
-    /// conditioning, off once [`Teacher::frozen`] (as it is while it drives
-    /// the recorded stages).
+    /// Aversive association of each feature, in [0, 1]; [`N_FEATURES`]
+    /// entries: blue near for sensors 0..17, then yellow near, then yellow
+    /// at any range.
+    pub aversive: Vec<f64>,
+    /// Appetitive association of each feature, in [0, 1]; laid out as
+    /// `aversive`.
+    pub appetitive: Vec<f64>,
+    /// Whether collisions and captures change `aversive` and `appetitive`:
+    /// on while conditioning, off once [`Teacher::frozen`] (as it is while
+    /// it drives the recorded stages).
     pub learning: bool,
     #[serde(skip)]
     trace: Vec<f64>,
@@ -118,42 +106,30 @@ pub struct Teacher {
     baseline: Vec<f64>,
     #[serde(skip)]
     features: Vec<f64>,
-    /// Steps seen since the last reset (for the background's bias correction).
     #[serde(skip)]
-    seen: u64,
-    /// Smoothed distance readings (None until the first frame).
-    #[serde(skip)]
-    readings: Option<[f64; N_SENSORS]>,
-    /// Direction of a reflex to start on the next step (+1 left, -1 right).
-    #[serde(skip)]
-    pending_reflex: Option<f64>,
+    last_contact_bearing_rad: Option<f64>,
     /// Steps of reflex turning left, and its direction (+1 left, -1 right).
     #[serde(skip)]
     reflex: (u32, f64),
 }
 
-/// The direction away from a contact at bearing `c` (radians): the contact
-/// put 90° to the side, in degrees within [-90, 90].
-fn away_deg(c_rad: f64) -> f64 {
-    let c = c_rad.to_degrees();
-    let side = if c >= 0.0 { 1.0 } else { -1.0 };
-    (c - side * 90.0).clamp(-90.0, 90.0)
-}
+/// How the valence seen by one sensor spreads over the motor map, by
+/// distance in sensor steps (the last entry covers all farther ones).
+const SPREAD: [f64; 8] = [1.0, 0.95, 0.9, 0.8, 0.65, 0.5, 0.3, 0.0];
 
 impl Teacher {
-    /// A naive teacher with learning on: every weight zero.
+    /// A naive teacher with learning on.
     pub fn naive(drive: Drive, params: TeacherParams) -> Teacher {
         Teacher {
             drive,
             params,
-            weights: vec![0.0; N_MOTOR * N_FEATURES],
+            aversive: vec![0.0; N_FEATURES],
+            appetitive: vec![0.0; N_FEATURES],
             learning: true,
             trace: vec![0.0; N_FEATURES],
             baseline: vec![0.0; N_FEATURES],
             features: vec![0.0; N_FEATURES],
-            seen: 0,
-            readings: None,
-            pending_reflex: None,
+            last_contact_bearing_rad: None,
             reflex: (0, 0.0),
         }
     }
@@ -165,29 +141,20 @@ impl Teacher {
         self
     }
 
-    /// Forgets the short-term state (trace, background, reflex), keeping the
-    /// weights.
+    /// Forgets the short-term state (trace, reflex), keeping the weights.
     pub fn reset_state(&mut self) {
         self.trace = vec![0.0; N_FEATURES];
         self.baseline = vec![0.0; N_FEATURES];
         self.features = vec![0.0; N_FEATURES];
-        self.seen = 0;
-        self.readings = None;
-        self.pending_reflex = None;
+        self.last_contact_bearing_rad = None;
         self.reflex = (0, 0.0);
     }
 
     /// Conditioned-stimulus features of a frame: for each sensor, blue near,
-    /// yellow near (exp(-d / near_scale)) and yellow at any range (1 - d),
-    /// d the smoothed reading.
+    /// yellow near (exp(-d / near_scale)) and yellow at any range (1 - d).
     fn compute_features(&mut self, frame: &SensorFrame) {
-        let a = self.params.reading_smoothing;
-        let r = self.readings.get_or_insert(frame.distance);
-        for (ri, d) in r.iter_mut().zip(&frame.distance) {
-            *ri = a * *ri + (1.0 - a) * d;
-        }
-        let r = *r;
-        for (i, &d) in r.iter().enumerate() {
+        for i in 0..N_SENSORS {
+            let d = frame.distance[i];
             let near = libm::exp(-d / self.params.near_scale);
             let (blue, yellow) = match frame.hit[i] {
                 Hit::Obstacle => (1.0, 0.0),
@@ -200,125 +167,120 @@ impl Teacher {
         }
     }
 
-    /// The drive of each motor unit for the current features, Σ_k w_jk f_k.
-    pub fn motor_drive(&self) -> [f64; N_MOTOR] {
-        let mut u = [0.0; N_MOTOR];
-        for (j, uj) in u.iter_mut().enumerate() {
-            let row = &self.weights[j * N_FEATURES..(j + 1) * N_FEATURES];
-            *uj = row.iter().zip(&self.features).map(|(w, f)| w * f).sum();
-        }
-        u
-    }
-
     /// The turn (degrees, left positive) for this frame.
     pub fn act(&mut self, frame: &SensorFrame) -> f64 {
         self.compute_features(frame);
         let decay = self.params.trace_decay;
         let slow = self.params.baseline_decay;
-        self.seen += 1;
-        // The background is the running mean of the features with the
-        // start-up bias removed: the plain mean of the steps seen until
-        // they are about 1 / (1 - slow) many.
-        let rate = (1.0 / self.seen as f64).max(1.0 - slow);
         for ((t, b), f) in self.trace.iter_mut().zip(&mut self.baseline).zip(&self.features) {
             *t = decay * *t + (1.0 - decay) * f;
-            *b += rate * (f - *b);
+            *b = slow * *b + (1.0 - slow) * f;
         }
-        if let Some(dir) = self.pending_reflex.take() {
-            self.reflex = (self.params.reflex_steps, dir);
+        if let Some(b) = self.last_contact_bearing_rad.take() {
+            // Innate reflex: turn away from the contact at full rate, for a
+            // few steps after the body is free again.
+            let away = if b > 0.0 { -1.0 } else { 1.0 };
+            self.reflex = (self.params.reflex_steps, away);
         }
         if self.reflex.0 > 0 {
-            // Unconditioned response: turn away at full rate.
             self.reflex.0 -= 1;
             return self.reflex.1 * self.params.reflex_turn_deg;
         }
-        self.conditioned_turn()
+        if self.drive == Drive::SeekTargets {
+            // Innate approach reflex: turn towards the nearest yellow reading
+            // within the proximal range.
+            let nearest = (0..N_SENSORS)
+                .filter(|&i| frame.hit[i] == Hit::Target && frame.distance[i] < self.params.approach_range)
+                .min_by(|&a, &b| frame.distance[a].total_cmp(&frame.distance[b]));
+            if let Some(i) = nearest {
+                return sensor_bearing_deg(i).clamp(-self.params.reflex_turn_deg, self.params.reflex_turn_deg);
+            }
+        }
+        self.motor_map_turn()
     }
 
-    /// The conditioned response: steer towards the most driven motor unit
-    /// (its bearing refined by its two neighbours' drives); straight when no
-    /// unit is driven above the threshold.
-    fn conditioned_turn(&self) -> f64 {
-        let u = self.motor_drive();
-        let (best, top) =
-            u.iter().copied().enumerate().fold(
-                (N_MOTOR / 2, f64::NEG_INFINITY),
-                |acc, (j, v)| {
-                    if v > acc.1 {
-                        (j, v)
-                    } else {
-                        acc
-                    }
-                },
-            );
-        if top < self.params.drive_threshold {
-            return 0.0;
+    /// The motor map: each sensor direction gets the net valence of what is
+    /// seen there (attraction minus aversion), spread to its neighbours and
+    /// biased to straight ahead; a winner-take-all picks the direction to
+    /// steer to, and the turn is a fixed fraction of its bearing.
+    fn motor_map_turn(&self) -> f64 {
+        // Opponent valences: each feature's net association decides whether
+        // it attracts or repels.
+        let mut attraction = [0.0; N_SENSORS];
+        let mut aversion = [0.0; N_SENSORS];
+        for (k, f) in self.features.iter().enumerate() {
+            let net = self.appetitive[k] - self.aversive[k];
+            if net > 0.0 {
+                attraction[k % N_SENSORS] += net * f;
+            } else {
+                aversion[k % N_SENSORS] -= net * f;
+            }
         }
+        let mut map = [0.0; N_SENSORS];
+        for (j, slot) in map.iter_mut().enumerate() {
+            // An aversive stimulus blocks the directions around it (the
+            // body is wide); an attractive one draws only its own.
+            let mut block = 0.0f64;
+            let mut draw = 0.0;
+            for k in 0..N_SENSORS {
+                let w = SPREAD[j.abs_diff(k).min(SPREAD.len() - 1)];
+                block = block.max(w * aversion[k]);
+                if j == k {
+                    draw += attraction[k];
+                }
+            }
+            let b = sensor_bearing_deg(j);
+            *slot = draw - block - self.params.forward_bias * b.abs() / 90.0;
+        }
+        // Soft winner-take-all: a population vector weighted by exp(beta u).
+        let top = map.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let (mut num, mut den) = (0.0, 0.0);
-        let lo = best.saturating_sub(1);
-        for (j, uj) in u.iter().enumerate().take(best + 2).skip(lo) {
-            let w = uj.max(0.0);
+        for (j, u) in map.iter().enumerate() {
+            let w = libm::exp(self.params.competition * (u - top));
             num += w * sensor_bearing_deg(j);
             den += w;
         }
         self.params.steer_gain * num / den
     }
 
-    /// Tells the teacher what its last command did: starts the reflex and,
-    /// when learning, conditions the features in the trace on the US.
+    /// Tells the teacher what its last command did: sets the reflex and, when
+    /// learning, conditions the features in the trace on the US.
     pub fn observe(&mut self, outcome: &StepOutcome) {
-        let mut urs: [Option<f64>; 2] = [None, None];
         if outcome.blocked {
-            if let Some(c) = outcome.contact_bearing_rad {
-                let away = away_deg(c);
-                self.pending_reflex = Some(if away >= 0.0 { 1.0 } else { -1.0 });
-                if outcome.collided {
-                    urs[0] = Some(away);
-                }
-            }
-        }
-        if outcome.captured {
-            if let Some(b) = outcome.capture_bearing_rad {
-                match self.drive {
-                    Drive::Explore => {
-                        let away = away_deg(b);
-                        self.pending_reflex.get_or_insert(if away >= 0.0 { 1.0 } else { -1.0 });
-                        urs[1] = Some(away);
-                    }
-                    Drive::SeekTargets => urs[1] = Some(b.to_degrees().clamp(-90.0, 90.0)),
-                }
-            }
+            self.last_contact_bearing_rad = outcome.contact_bearing_rad;
         }
         if !self.learning {
             return;
         }
-        for phi in urs.into_iter().flatten() {
-            self.condition(phi);
+        let eta = self.params.learning_rate;
+        if outcome.collided {
+            Self::condition_aversive(&mut self.aversive, &self.trace, eta);
+        }
+        if outcome.captured {
+            match self.drive {
+                Drive::Explore => Self::condition_aversive(&mut self.aversive, &self.trace, eta),
+                Drive::SeekTargets => {
+                    Self::condition_appetitive(&mut self.appetitive, &self.trace, &self.baseline, eta)
+                }
+            }
         }
     }
 
-    /// One conditioning step at a US whose unconditioned response points to
-    /// `phi_deg`: motor unit j is active by a_j = exp(-(β_j - φ)² / 2σ²),
-    /// and with c_k = e_k - b_k (trace minus background), w_jk grows by
-    /// η a_j c_k (1 - w_jk) when c_k > 0 and shrinks by η a_j |c_k| w_jk
-    /// otherwise, so w stays in [0, 1].
-    fn condition(&mut self, phi_deg: f64) {
-        let eta = self.params.learning_rate;
-        let s = self.params.ur_width_deg.max(1e-9);
-        for j in 0..N_MOTOR {
-            let z = (sensor_bearing_deg(j) - phi_deg) / s;
-            let a = libm::exp(-0.5 * z * z);
-            if a < 1e-3 {
-                continue;
-            }
-            let row = &mut self.weights[j * N_FEATURES..(j + 1) * N_FEATURES];
-            for ((w, e), b) in row.iter_mut().zip(&self.trace).zip(&self.baseline) {
-                let c = e - b;
-                *w += if c > 0.0 { eta * a * c * (1.0 - *w) } else { eta * a * c * *w };
-            }
+    /// Aversive (fear-like) conditioning: fast and unselective, a Hebbian
+    /// step with a soft bound, w += eta * e * (1 - w).
+    fn condition_aversive(w: &mut [f64], trace: &[f64], eta: f64) {
+        for (wk, e) in w.iter_mut().zip(trace) {
+            *wk += eta * e * (1.0 - *wk);
+        }
+    }
+
+    /// Appetitive conditioning: selective, a covariance Hebbian step with soft bounds: the features that were more
+    /// present than usual just before the US gain association, those less
+    /// present lose it; `w` stays in [0, 1].
+    fn condition_appetitive(w: &mut [f64], trace: &[f64], baseline: &[f64], eta: f64) {
+        for ((wk, e), b) in w.iter_mut().zip(trace).zip(baseline) {
+            let c = e - b;
+            *wk += if c > 0.0 { eta * c * (1.0 - *wk) } else { eta * c * *wk };
         }
     }
 }
-
-#[cfg(test)]
-mod tests;

@@ -252,9 +252,7 @@ fn shipped_trajectories_are_unchanged_by_the_index() {
     let csv = crate::collect::collect(&std::sync::Arc::new(shipped("e2")), &cfg).unwrap().dataset.to_csv();
     let mut h = crate::Fnv1a::default();
     h.write(csv.as_bytes());
-    // Re-pinned when the teachers became DAC conditioning over a curriculum
-    // (issue 10): the data are the new teachers', the index unchanged.
-    assert_eq!(h.hex(), "9292ae97356acf2f");
+    assert_eq!(h.hex(), "75d511db27a6ab0b");
 }
 
 #[test]
