@@ -97,6 +97,10 @@ struct Record {
     summary: RunSummary,
 }
 
+/// One evaluated run: the arena's index in the suite, its record, and the
+/// trajectory when it is kept for the figure.
+type Evaluated = (usize, Record, Option<Vec<TrajectoryRow>>);
+
 /// One (size, arena) row.
 #[derive(Clone, Debug, Serialize)]
 struct Row {
@@ -160,9 +164,9 @@ pub fn run(a: &GeneralizeArgs) -> Result<()> {
         ProgressStyle::with_template("{bar:40} {pos}/{len} runs {elapsed}/{duration}").expect("a valid template"),
     );
     let train = TrainParams { single_thread: true, ..a.reservoir.train_params() };
-    let results: Vec<Vec<(usize, Record, Option<Vec<TrajectoryRow>>)>> = jobs
+    let results: Vec<Vec<Evaluated>> = jobs
         .par_iter()
-        .map(|&(size, d, r)| -> Result<Vec<(usize, Record, Option<Vec<TrajectoryRow>>)>> {
+        .map(|&(size, d, r)| -> Result<Vec<Evaluated>> {
             let source =
                 TrainingSource { data_files: Vec::new(), demo_arenas: vec![a.train_arena.display().to_string()] };
             let model: Model =
@@ -179,7 +183,7 @@ pub fn run(a: &GeneralizeArgs) -> Result<()> {
         })
         .collect::<Result<_>>()?;
     bar.finish_and_clear();
-    let records: Vec<(usize, Record, Option<Vec<TrajectoryRow>>)> = results.into_iter().flatten().collect();
+    let records: Vec<Evaluated> = results.into_iter().flatten().collect();
     let mut rows = Vec::new();
     for &size in &a.sizes {
         let pick = |keep: &dyn Fn(usize) -> bool| {
