@@ -51,12 +51,13 @@ fn each_version_has_its_own_training_fields() {
     assert!(e.to_string().contains("versions 1 to 2"), "{e}");
 }
 
-/// Version 1 files (the shipped models) load by version 1's rules: the
-/// checksum covers the matrices, `training.arena` names the data.
+/// Version 1 files (the models shipped before version 2, kept as a fixture)
+/// load by version 1's rules: the checksum covers the matrices,
+/// `training.arena` names the data.
 #[test]
 fn version_1_files_still_load() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let m = Model::load(&root.join("assets/models/recna-100.json")).unwrap();
+    let m = Model::load(&root.join("tests/fixtures/recna-100-v1.json")).unwrap();
     assert_eq!(m.file.version, 1);
     assert!(m.file.training.arena.is_some());
     assert_eq!(m.file.reservoir.checksum, m.reservoir.checksum());
