@@ -13,6 +13,7 @@ pub mod dataset;
 pub mod episode;
 pub mod geometry;
 pub mod harvest;
+pub mod imitation;
 pub mod inputs;
 pub mod io;
 pub mod model;

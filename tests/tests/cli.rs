@@ -318,3 +318,19 @@ fn fit_retrains_the_shipped_model() {
     };
     assert_eq!(hash(model.to_str().unwrap(), "fitted"), hash("assets/models/recna-100.json", "shipped"));
 }
+
+/// `recna fit --dagger-rounds`: each round adds RECNA's own states, labelled
+/// by the teachers, to the data the readout is fitted on.
+#[test]
+fn fit_with_dagger_rounds_grows_the_data() {
+    let d = scratch("dagger");
+    let model = d.join("m.json");
+    let args = ["fit", "--arena", "assets/arenas/e1.json", "--reservoir", "40", "--dagger-rounds", "2", "--out"];
+    let o = recna(&[&args[..], &[model.to_str().unwrap()]].concat());
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("DAgger round 2"), "{}", text(&o));
+    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+    // 45,000 recorded samples and two protocol runs of 20,000 steps less
+    // their 3 x 15 held steps.
+    assert_eq!(m["training"]["samples"], 45_000 + 2 * (20_000 - 45));
+}

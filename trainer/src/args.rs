@@ -327,6 +327,11 @@ pub struct FitArgs {
     /// Seed of the teachers' conditioning and the recording's sensor noise.
     #[arg(long, default_value_t = CollectConfig::default().seed)]
     pub data_seed: u64,
+    /// Rounds of DAgger after the one-shot fit (0: the paper's one-shot fit):
+    /// the model drives the protocol in the arena, the teachers label every
+    /// frame, the labels join the data, the readout is fitted again.
+    #[arg(long, default_value_t = 0)]
+    pub dagger_rounds: usize,
     /// The model file to write.
     #[arg(long)]
     pub out: PathBuf,

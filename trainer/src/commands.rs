@@ -9,6 +9,7 @@ use recna::collect::{collect as run_collect, condition, CollectConfig, Collectio
 use recna::controller::TeacherPair;
 use recna::dataset::{Dataset, Sample};
 use recna::episode::Driver;
+use recna::imitation::labelled_rollout;
 use recna::io::write_atomic;
 use recna::model::{Model, TrainingSource};
 use recna::protocol::{evaluate_driver, trajectory_csv, ProtocolConfig, TrajectoryRow};
@@ -168,6 +169,50 @@ pub fn train(a: &TrainArgs) -> Result<()> {
     Ok(())
 }
 
+/// What the teachers recorded, and where: the input of [`train_dagger`].
+pub struct Demonstrations<'a> {
+    /// The recorded stages (at CSV precision).
+    pub data: &'a Dataset,
+    /// The teachers that recorded them (they label the DAgger rounds).
+    pub teachers: &'a TeacherPair,
+    /// The arena they were recorded in (the DAgger rounds run there).
+    pub arena: &'a Arc<Arena>,
+    /// What the model file says it was trained on.
+    pub source: TrainingSource,
+}
+
+/// Trains on the demonstrations, then runs `rounds` rounds of DAgger in `arena`: the
+/// model drives the paper's protocol with `teachers` labelling (noise seed
+/// 1000 × reservoir seed + round), the labelled moving steps join the data
+/// (at CSV precision, as the demonstrations) and the readout is fitted
+/// again. Returns the last model and the data it was fitted on.
+pub fn train_dagger(
+    demos: &Demonstrations,
+    params: ReservoirParams,
+    train: &TrainParams,
+    rounds: usize,
+    show_progress: bool,
+) -> Result<(Model, Dataset)> {
+    let (teachers, arena, source) = (demos.teachers, demos.arena, &demos.source);
+    let mut data = demos.data.clone();
+    let mut model = train_model(&data, source.clone(), params, train, show_progress)?;
+    for round in 1..=rounds {
+        let world =
+            World::new(arena.clone(), Default::default(), params.seed.wrapping_mul(1000).wrapping_add(round as u64))?;
+        let recna = Recna::new(model.reservoir.clone(), &model.readout);
+        let first = data.samples.last().map_or(0, |s| s.step + 1);
+        let new =
+            Dataset { samples: labelled_rollout(world, recna, teachers.clone(), &ProtocolConfig::default(), first) };
+        data.samples.extend(Dataset::from_csv(&new.to_csv(), "a labelled rollout")?.samples);
+        model = train_model(&data, source.clone(), params, train, show_progress)
+            .with_context(|| format!("refitting after DAgger round {round}"))?;
+        if show_progress {
+            println!("DAgger round {round}: {} samples, NMSE {:.4}", data.samples.len(), model.file.training.nmse);
+        }
+    }
+    Ok((model, data))
+}
+
 /// The two recorded stages' totals.
 fn print_stages(c: &Collection) {
     println!(
@@ -204,7 +249,9 @@ pub fn fit(a: &FitArgs) -> Result<()> {
         eprintln!("warning: {}: {w}", a.arena.display());
     }
     let source = TrainingSource { data_files: Vec::new(), demo_arenas: vec![a.arena.display().to_string()] };
-    let model = train_model(&data, source, params, &train, true)
+    let teachers = TeacherPair { ee: c.ee_teacher.clone(), ts: c.ts_teacher.clone() };
+    let demos = Demonstrations { data: &data, teachers: &teachers, arena: &arena, source };
+    let (model, _) = train_dagger(&demos, params, &train, a.dagger_rounds, true)
         .with_context(|| format!("training on the demonstrations in {}", a.arena.display()))?;
     model.save(&a.out)?;
     let t = &model.file.training;

@@ -8,7 +8,7 @@
 //! suite, so the tables do not depend on the thread count.
 
 use crate::args::ReservoirArgs;
-use crate::commands::{load_arena, train_model};
+use crate::commands::{load_arena, train_dagger, Demonstrations};
 use crate::figures::{save, Figure};
 use crate::stats::{mean_interval, proportion_interval, Interval};
 use anyhow::{ensure, Context, Result};
@@ -17,9 +17,10 @@ use rayon::prelude::*;
 use recna::arena::generate::{generate, GeneratorConfig};
 use recna::arena::Arena;
 use recna::collect::{collect, CollectConfig};
+use recna::controller::TeacherPair;
 use recna::dataset::Dataset;
 use recna::io::write_atomic;
-use recna::model::{Model, TrainingSource};
+use recna::model::TrainingSource;
 use recna::protocol::{evaluate, ProtocolConfig, RunSummary, TrajectoryRow};
 use recna::recna::Recna;
 use recna::training::TrainParams;
@@ -83,6 +84,10 @@ pub struct GeneralizeArgs {
     /// Steps of each protocol run.
     #[arg(long, default_value_t = ProtocolConfig::default().steps)]
     pub steps: usize,
+    /// Rounds of DAgger after the one-shot fit (0: the paper's one-shot fit;
+    /// see `recna fit --dagger-rounds`), in the training arena.
+    #[arg(long, default_value_t = 0)]
+    pub dagger_rounds: usize,
     /// Reservoir and training settings.
     #[command(flatten)]
     pub reservoir: ReservoirArgs,
@@ -146,12 +151,13 @@ pub fn run(a: &GeneralizeArgs) -> Result<()> {
     let files = a.eval_arenas.len();
     let protocol = ProtocolConfig { steps: a.steps, ..Default::default() };
     println!("recording demonstrations in {} for data seeds 1..={}", train_arena.name, a.data_seeds);
-    let data: Vec<Dataset> = (1..=a.data_seeds)
+    let data: Vec<(Dataset, TeacherPair)> = (1..=a.data_seeds)
         .into_par_iter()
-        .map(|seed| -> Result<Dataset> {
+        .map(|seed| -> Result<(Dataset, TeacherPair)> {
             let c = collect(&train_arena, &CollectConfig { seed, ..Default::default() })?;
             // What a CSV round trip gives, as `recna fit` trains on.
-            Ok(Dataset::from_csv(&c.dataset.to_csv(), "the demonstrations")?)
+            let demos = Dataset::from_csv(&c.dataset.to_csv(), "the demonstrations")?;
+            Ok((demos, TeacherPair { ee: c.ee_teacher, ts: c.ts_teacher }))
         })
         .collect::<Result<_>>()?;
     let jobs: Vec<(usize, u64, u64)> = a
@@ -169,8 +175,9 @@ pub fn run(a: &GeneralizeArgs) -> Result<()> {
         .map(|&(size, d, r)| -> Result<Vec<Evaluated>> {
             let source =
                 TrainingSource { data_files: Vec::new(), demo_arenas: vec![a.train_arena.display().to_string()] };
-            let model: Model =
-                train_model(&data[(d - 1) as usize], source, a.reservoir.params(size, r), &train, false)?;
+            let (recorded, teachers) = &data[(d - 1) as usize];
+            let demos = Demonstrations { data: recorded, teachers, arena: &train_arena, source };
+            let (model, _) = train_dagger(&demos, a.reservoir.params(size, r), &train, a.dagger_rounds, false)?;
             let mut out = Vec::new();
             for (k, arena) in arenas.iter().enumerate() {
                 let world = World::new(arena.clone(), Default::default(), r)?;
@@ -253,8 +260,8 @@ fn markdown(rows: &[Row], a: &GeneralizeArgs, train: &str) -> String {
     }
     let _ = writeln!(
         s,
-        "\nRECNA trained by the default pipeline on demonstrations in {train} only (data seeds 1..={}, reservoir seeds 1..={} for each), each model run through the protocol ({} steps) with noise seed = its reservoir seed. Means with Student's t 95 % intervals; correct and strict with Wilson's.",
-        a.data_seeds, a.reservoir_seeds, a.steps
+        "\nRECNA trained by the default pipeline on demonstrations in {train} only (data seeds 1..={}, reservoir seeds 1..={} for each; {} DAgger rounds), each model run through the protocol ({} steps) with noise seed = its reservoir seed. Means with Student's t 95 % intervals; correct and strict with Wilson's.",
+        a.data_seeds, a.reservoir_seeds, a.dagger_rounds, a.steps
     );
     s
 }

@@ -1,0 +1,88 @@
+//! Imitation that corrects its own mistakes (DAgger: Ross, Gordon and
+//! Bagnell, 2011). RECNA drives the robot; the teacher pair, asked on every
+//! frame through the runner's label mode, says what it would have done; the
+//! labelled frames join the demonstrations and the readout is fitted again.
+//! The states RECNA visits and the teachers never did (against a wall, off
+//! their loop) get the teachers' answer, contact reflexes included.
+
+use crate::controller::TeacherPair;
+use crate::dataset::Sample;
+use crate::episode::{Driver, Episode};
+use crate::protocol::ProtocolConfig;
+use crate::recna::Recna;
+use crate::world::World;
+
+/// Runs `recna` through the protocol `cfg` in `world` with `teachers`
+/// labelling, and returns the moving steps as samples whose turn is the
+/// teachers' label (held steps are left out). `first_step` numbers the
+/// samples.
+pub fn labelled_rollout(
+    world: World,
+    recna: Recna,
+    teachers: TeacherPair,
+    cfg: &ProtocolConfig,
+    first_step: u64,
+) -> Vec<Sample> {
+    let mut episode = Episode::new(world, Driver::Recna(Box::new(recna)), cfg.schedule())
+        .with_labeller(Driver::Teachers(Box::new(teachers)));
+    let mut out = Vec::with_capacity(cfg.steps);
+    for _ in 0..cfg.steps {
+        let row = episode.step();
+        let Some(label) = row.label_deg else { continue };
+        if row.held {
+            continue;
+        }
+        out.push(Sample {
+            step: first_step + row.step as u64,
+            behavior: row.behavior.index() as u8,
+            distance: row.frame.distance,
+            colour: row.frame.colour_codes(),
+            turn_deg: label,
+            x: row.pose.position.x,
+            y: row.pose.position.y,
+            heading_deg: row.pose.heading_rad.to_degrees(),
+            captured: row.captured,
+            collided: row.collided,
+        });
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::arena::Arena;
+    use crate::collect::{collect, CollectConfig};
+    use crate::reservoir::{Reservoir, ReservoirParams};
+    use crate::training::{train, TrainParams};
+    use std::sync::Arc;
+
+    /// The labels are the teachers' answers on RECNA's own states: the
+    /// samples follow RECNA's trajectory, carry the behaviour of their
+    /// phase, and skip the held steps.
+    #[test]
+    fn a_rollout_labels_the_states_recna_visits() {
+        let p = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/arenas/e1.json");
+        let e1 = Arc::new(Arena::load(&p).unwrap());
+        let c =
+            collect(&e1, &CollectConfig { steps_per_stage: 3_000, conditioning_steps: 6_000, ..Default::default() })
+                .unwrap();
+        let reservoir = Reservoir::generate(ReservoirParams::recna(60, 2)).unwrap();
+        let (readout, _) = train(&reservoir, &c.dataset, &TrainParams::default()).unwrap();
+        let cfg = ProtocolConfig { steps: 4_000, switch_every: 2_000, ..Default::default() };
+        let teachers = TeacherPair { ee: c.ee_teacher.clone(), ts: c.ts_teacher.clone() };
+        let world = World::new(e1.clone(), Default::default(), 5).unwrap();
+        let samples = labelled_rollout(world.clone(), Recna::new(reservoir.clone(), &readout), teachers, &cfg, 100);
+        assert_eq!(samples.len(), 4_000 - cfg.pause_steps, "every moving step, no held one");
+        assert_eq!(samples[0].step, 100);
+        assert!(samples.iter().take(2_000).all(|s| s.behavior == 0));
+        assert!(samples.iter().skip(2_000).all(|s| s.behavior == 1));
+        assert!(samples.iter().all(|s| s.turn_deg.abs() <= 15.0));
+        // The positions are RECNA's own run, not the teachers'.
+        let run = crate::protocol::evaluate(world, Recna::new(reservoir, &readout), &cfg, 5);
+        let moving: Vec<_> = run.trajectory.iter().filter(|r| !r.held).collect();
+        assert!(samples.iter().zip(&moving).all(|(s, r)| (s.x, s.y) == (r.x, r.y)));
+        // And the labels are not RECNA's turns.
+        assert!(samples.iter().zip(&moving).any(|(s, r)| (s.turn_deg - r.turn_deg).abs() > 1.0));
+    }
+}
