@@ -11,6 +11,7 @@ use crate::args::ReservoirArgs;
 use crate::commands::{load_arena, train_dagger, Demonstrations};
 use crate::figures::{save, Figure};
 use crate::stats::{mean_interval, proportion_interval, Interval};
+use crate::table;
 use anyhow::{ensure, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
@@ -19,7 +20,6 @@ use recna::arena::Arena;
 use recna::collect::{collect, CollectConfig};
 use recna::controller::TeacherPair;
 use recna::dataset::Dataset;
-use recna::io::write_atomic;
 use recna::model::TrainingSource;
 use recna::protocol::{evaluate, ProtocolConfig, RunSummary, TrajectoryRow};
 use recna::recna::Recna;
@@ -211,8 +211,6 @@ pub fn run(a: &GeneralizeArgs) -> Result<()> {
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let md = markdown(&rows, a, &train_arena.name);
     println!("{md}");
-    write_atomic(&a.out.join("table.md"), md.as_bytes())?;
-    write_atomic(&a.out.join("table.csv"), csv(&rows).as_bytes())?;
     let runs: Vec<&Record> = records.iter().map(|(_, r, _)| r).collect();
     let per_arena: Vec<Row> = (0..arenas.len())
         .map(|k| {
@@ -225,7 +223,7 @@ pub fn run(a: &GeneralizeArgs) -> Result<()> {
         })
         .collect();
     let json = serde_json::json!({ "set": a.set, "rows": rows, "per_arena": per_arena, "runs": runs });
-    write_atomic(&a.out.join("runs.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
+    table::write_suite(&a.out, &md, &csv(&rows), &json)?;
     let kept: Vec<(&Arena, &[TrajectoryRow])> =
         records.iter().filter_map(|(k, _, t)| t.as_deref().map(|t| (arenas[*k].as_ref(), t))).skip(files).collect();
     if !kept.is_empty() {
@@ -239,25 +237,23 @@ pub fn run(a: &GeneralizeArgs) -> Result<()> {
 }
 
 fn markdown(rows: &[Row], a: &GeneralizeArgs, train: &str) -> String {
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "| n_r | Arena | Runs | Correct (95 % CI) | Strict (≤ 1 collision) | Captures a run | Collisions a run |"
-    );
-    let _ = writeln!(s, "|---:|---|---:|---:|---:|---:|---:|");
-    for r in rows {
-        let _ = writeln!(
-            s,
-            "| {} | {} | {} | {} | {} | {} | {} |",
-            r.size,
-            r.arena,
-            r.runs,
-            r.correct.show_percent(),
-            r.strict.show_percent(),
-            r.captures.show(1),
-            r.collisions.show(2)
-        );
-    }
+    let headers =
+        ["n_r", "Arena", "Runs", "Correct (95 % CI)", "Strict (≤ 1 collision)", "Captures a run", "Collisions a run"];
+    let cells: Vec<Vec<String>> = rows
+        .iter()
+        .map(|r| {
+            vec![
+                r.size.to_string(),
+                r.arena.clone(),
+                r.runs.to_string(),
+                r.correct.show_percent(),
+                r.strict.show_percent(),
+                r.captures.show(1),
+                r.collisions.show(2),
+            ]
+        })
+        .collect();
+    let mut s = table::markdown(&headers, "rlrrrrr", &cells);
     let _ = writeln!(
         s,
         "\nRECNA trained by the default pipeline on demonstrations in {train} only (data seeds 1..={}, reservoir seeds 1..={} for each; {} DAgger rounds), each model run through the protocol ({} steps) with noise seed = its reservoir seed. Means with Student's t 95 % intervals; correct and strict with Wilson's.",
@@ -267,25 +263,36 @@ fn markdown(rows: &[Row], a: &GeneralizeArgs, train: &str) -> String {
 }
 
 fn csv(rows: &[Row]) -> String {
-    let mut s = String::from(
-        "n_r,arena,runs,correct,correct_lo,correct_hi,strict,captures,collisions,collisions_lo,collisions_hi\n",
-    );
-    for r in rows {
-        let _ = writeln!(
-            s,
-            "{},{},{},{:.4},{:.4},{:.4},{:.4},{:.3},{:.3},{:.3},{:.3}",
-            r.size,
-            r.arena,
-            r.runs,
-            r.correct.mean,
-            r.correct.lo,
-            r.correct.hi,
-            r.strict.mean,
-            r.captures.mean,
-            r.collisions.mean,
-            r.collisions.lo,
-            r.collisions.hi
-        );
-    }
-    s
+    let headers = [
+        "n_r",
+        "arena",
+        "runs",
+        "correct",
+        "correct_lo",
+        "correct_hi",
+        "strict",
+        "captures",
+        "collisions",
+        "collisions_lo",
+        "collisions_hi",
+    ];
+    let cells: Vec<Vec<String>> = rows
+        .iter()
+        .map(|r| {
+            vec![
+                r.size.to_string(),
+                r.arena.clone(),
+                r.runs.to_string(),
+                format!("{:.4}", r.correct.mean),
+                format!("{:.4}", r.correct.lo),
+                format!("{:.4}", r.correct.hi),
+                format!("{:.4}", r.strict.mean),
+                format!("{:.3}", r.captures.mean),
+                format!("{:.3}", r.collisions.mean),
+                format!("{:.3}", r.collisions.lo),
+                format!("{:.3}", r.collisions.hi),
+            ]
+        })
+        .collect();
+    table::csv(&headers, &cells)
 }

@@ -10,6 +10,7 @@ mod generalize;
 mod memory;
 mod reproduce;
 mod stats;
+mod table;
 mod teachers;
 
 use clap::{Parser, Subcommand};

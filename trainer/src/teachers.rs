@@ -9,6 +9,7 @@
 
 use crate::commands::load_arena;
 use crate::stats::{mean_interval, proportion_interval, Interval};
+use crate::table;
 use anyhow::{ensure, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
@@ -17,7 +18,6 @@ use recna::arena::Arena;
 use recna::collect::{collect, condition, CollectConfig, StageStats};
 use recna::controller::{Behavior, TeacherPair};
 use recna::episode::Driver;
-use recna::io::write_atomic;
 use recna::protocol::{evaluate_driver, ProtocolConfig, RunSummary};
 use recna::teacher::{Drive, Teacher};
 use recna::World;
@@ -202,38 +202,42 @@ pub fn run(a: &TeachersArgs) -> Result<()> {
     let mut md = markdown(&rows, a, &cond.name);
     stages_markdown(&mut md, &stages, &cond.name);
     println!("{md}");
-    write_atomic(&a.out.join("table.md"), md.as_bytes())?;
-    write_atomic(&a.out.join("table.csv"), csv(&rows).as_bytes())?;
     let runs: Vec<&Record> = records.iter().map(|(_, r)| r).collect();
     let json = serde_json::json!({ "rows": rows, "stages": stages, "runs": runs });
-    write_atomic(&a.out.join("runs.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
+    table::write_suite(&a.out, &md, &csv(&rows), &json)?;
     println!("wrote {0}/table.md, table.csv and runs.json", a.out.display());
     Ok(())
 }
 
 fn markdown(rows: &[Row], a: &TeachersArgs, cond: &str) -> String {
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "| Pair | Arena | Runs | Correct (95 % CI) | Strict (≤ 1 collision) | Collisions a run | EE collisions + target touches a run | TS captures per 1,000 TS steps | TS phases with a capture |"
-    );
-    let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---:|---:|---:|");
-    for r in rows {
-        let _ = writeln!(
-            s,
-            "| {:?} | {} | {} | {} | {} | {} | {} | {} | {} of {} |",
-            r.pair,
-            r.arena,
-            r.runs,
-            r.correct.show_percent(),
-            r.strict.show_percent(),
-            r.collisions.show(2),
-            r.ee_failures.show(2),
-            r.ts_captures_per_1000.show(2),
-            r.ts_phases_with_capture.0,
-            r.ts_phases_with_capture.1
-        );
-    }
+    let headers = [
+        "Pair",
+        "Arena",
+        "Runs",
+        "Correct (95 % CI)",
+        "Strict (≤ 1 collision)",
+        "Collisions a run",
+        "EE collisions + target touches a run",
+        "TS captures per 1,000 TS steps",
+        "TS phases with a capture",
+    ];
+    let cells: Vec<Vec<String>> = rows
+        .iter()
+        .map(|r| {
+            vec![
+                format!("{:?}", r.pair),
+                r.arena.clone(),
+                r.runs.to_string(),
+                r.correct.show_percent(),
+                r.strict.show_percent(),
+                r.collisions.show(2),
+                r.ee_failures.show(2),
+                r.ts_captures_per_1000.show(2),
+                format!("{} of {}", r.ts_phases_with_capture.0, r.ts_phases_with_capture.1),
+            ]
+        })
+        .collect();
+    let mut s = table::markdown(&headers, "llrrrrrrr", &cells);
     let _ = writeln!(
         s,
         "\nThe pair conditioned from naive in {cond} with noise seed s (s = 1..={}), then run through the protocol ({} steps, a switch every 5,000) with noise seed s in each arena; the naive pair (weights zero, no learning) in {cond}. Means with Student's t 95 % intervals; correct with Wilson's.",
@@ -286,30 +290,45 @@ fn stages_markdown(md: &mut String, stages: &[Stages], arena: &str) {
 }
 
 fn csv(rows: &[Row]) -> String {
-    let mut s = String::from(
-        "pair,arena,runs,correct,correct_lo,correct_hi,strict,collisions,collisions_lo,collisions_hi,ee_failures,ts_captures_per_1000,ts_phases_with_capture,ts_phases\n",
-    );
-    for r in rows {
-        let _ = writeln!(
-            s,
-            "{:?},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{}",
-            r.pair,
-            r.arena,
-            r.runs,
-            r.correct.mean,
-            r.correct.lo,
-            r.correct.hi,
-            r.strict.mean,
-            r.collisions.mean,
-            r.collisions.lo,
-            r.collisions.hi,
-            r.ee_failures.mean,
-            r.ts_captures_per_1000.mean,
-            r.ts_phases_with_capture.0,
-            r.ts_phases_with_capture.1
-        );
-    }
-    s
+    let headers = [
+        "pair",
+        "arena",
+        "runs",
+        "correct",
+        "correct_lo",
+        "correct_hi",
+        "strict",
+        "collisions",
+        "collisions_lo",
+        "collisions_hi",
+        "ee_failures",
+        "ts_captures_per_1000",
+        "ts_phases_with_capture",
+        "ts_phases",
+    ];
+    let f = |v: f64| format!("{v:.4}");
+    let cells: Vec<Vec<String>> = rows
+        .iter()
+        .map(|r| {
+            vec![
+                format!("{:?}", r.pair),
+                r.arena.clone(),
+                r.runs.to_string(),
+                f(r.correct.mean),
+                f(r.correct.lo),
+                f(r.correct.hi),
+                f(r.strict.mean),
+                f(r.collisions.mean),
+                f(r.collisions.lo),
+                f(r.collisions.hi),
+                f(r.ee_failures.mean),
+                f(r.ts_captures_per_1000.mean),
+                r.ts_phases_with_capture.0.to_string(),
+                r.ts_phases_with_capture.1.to_string(),
+            ]
+        })
+        .collect();
+    table::csv(&headers, &cells)
 }
 
 #[cfg(test)]
