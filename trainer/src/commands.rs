@@ -1,6 +1,6 @@
 //! The single-step commands: collect, train, eval, arena, export-reservoir.
 
-use crate::args::{ArenaArgs, CollectArgs, EvalArgs, ExportArgs, FitArgs, TrainArgs};
+use crate::args::{ArenaArgs, CollectArgs, EvalArgs, ExportArgs, FitArgs, ReservoirArgs, TrainArgs};
 use crate::memory::{count, Need, DATA_CSV_ROW_BYTES, TRAJECTORY_CSV_ROW_BYTES};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -141,11 +141,7 @@ pub fn train_model(
 
 /// `recna train`.
 pub fn train(a: &TrainArgs) -> Result<()> {
-    let params = a.params.params(a.reservoir, a.seed);
-    params.validate().context("--reservoir and the reservoir flags")?;
-    if let Some(bytes) = reservoir_bytes(a.reservoir) {
-        Need::default().add("--reservoir", 1, bytes).check()?;
-    }
+    let params = checked_params(&a.params, a.reservoir, a.seed)?;
     let mut dataset = Dataset::default();
     for path in &a.data {
         dataset.samples.extend(Dataset::load(path)?.samples);
@@ -159,14 +155,7 @@ pub fn train(a: &TrainArgs) -> Result<()> {
     let model = train_model(&dataset, source, params, &train, true).with_context(|| {
         format!("training on {}", a.data.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "))
     })?;
-    model.save(&a.out)?;
-    let t = &model.file.training;
-    println!(
-        "trained n_r = {} (seed {}) on {} samples: NMSE {:.4}, training {:.3} s (harvest + solve); checksum {}",
-        a.reservoir, a.seed, t.samples, t.nmse, t.seconds, model.file.reservoir.checksum
-    );
-    println!("wrote {}", a.out.display());
-    Ok(())
+    save_trained(&model, &a.out)
 }
 
 /// What the teachers recorded, and where: the input of [`train_dagger`].
@@ -225,14 +214,33 @@ fn print_stages(c: &Collection) {
     );
 }
 
+/// The reservoir settings of `train` and `fit`, checked, and refused before
+/// anything is drawn when the reservoir cannot fit in memory.
+fn checked_params(args: &ReservoirArgs, size: usize, seed: u64) -> Result<ReservoirParams> {
+    let params = args.params(size, seed);
+    params.validate().context("--reservoir and the reservoir flags")?;
+    if let Some(bytes) = reservoir_bytes(size) {
+        Need::default().add("--reservoir", 1, bytes).check()?;
+    }
+    Ok(params)
+}
+
+/// Writes a trained model and says what it is.
+fn save_trained(model: &Model, out: &Path) -> Result<()> {
+    model.save(out)?;
+    let (p, t) = (&model.file.reservoir.params, &model.file.training);
+    println!(
+        "trained n_r = {} (seed {}) on {} samples: NMSE {:.4}, training {:.3} s (harvest + solve); checksum {}",
+        p.size, p.seed, t.samples, t.nmse, t.seconds, model.file.reservoir.checksum
+    );
+    println!("wrote {}", out.display());
+    Ok(())
+}
+
 /// `recna fit`: the whole default pipeline in one command: condition the
 /// teachers from naive in the arena, record the two stages there, train.
 pub fn fit(a: &FitArgs) -> Result<()> {
-    let params = a.params.params(a.reservoir, a.seed);
-    params.validate().context("--reservoir and the reservoir flags")?;
-    if let Some(bytes) = reservoir_bytes(a.reservoir) {
-        Need::default().add("--reservoir", 1, bytes).check()?;
-    }
+    let params = checked_params(&a.params, a.reservoir, a.seed)?;
     let arena = load_arena(&a.arena)?;
     let cfg = CollectConfig { seed: a.data_seed, ..Default::default() };
     println!(
@@ -253,14 +261,7 @@ pub fn fit(a: &FitArgs) -> Result<()> {
     let demos = Demonstrations { data: &data, teachers: &teachers, arena: &arena, source };
     let (model, _) = train_dagger(&demos, params, &train, a.dagger_rounds, true)
         .with_context(|| format!("training on the demonstrations in {}", a.arena.display()))?;
-    model.save(&a.out)?;
-    let t = &model.file.training;
-    println!(
-        "trained n_r = {} (seed {}) on {} samples: NMSE {:.4}, training {:.3} s; checksum {}",
-        a.reservoir, a.seed, t.samples, t.nmse, t.seconds, model.file.reservoir.checksum
-    );
-    println!("wrote {}", a.out.display());
-    Ok(())
+    save_trained(&model, &a.out)
 }
 
 /// `recna eval`.
