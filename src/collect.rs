@@ -36,6 +36,11 @@ pub struct CollectConfig {
     /// demonstrations; the teacher and reservoir state carry on).
     #[serde(default = "one")]
     pub start_poses: usize,
+    /// Standard deviation (degrees) of Gaussian noise added to the turn the
+    /// recording teacher executes, while the turn it intended is recorded
+    /// (DART: Laskey et al., 2017). 0 is the paper's plain recording.
+    #[serde(default)]
+    pub turn_noise_deg: f64,
 }
 
 fn one() -> usize {
@@ -51,6 +56,7 @@ impl Default for CollectConfig {
             teacher: TeacherParams::default(),
             seed: 1,
             start_poses: 1,
+            turn_noise_deg: 0.0,
         }
     }
 }
@@ -157,7 +163,16 @@ pub fn record(
 ) -> Result<StageStats, ArenaError> {
     let world = World::new(arena.clone(), cfg.robot, phase_seed(cfg.seed, 10 + behavior.index() as u64))?;
     teacher.reset_state();
-    let mut episode = Episode::new(world, Driver::Teacher(Box::new(teacher.clone())), Schedule::single(behavior));
+    let own = Driver::Teacher(Box::new(teacher.clone()));
+    let mut episode = if cfg.turn_noise_deg > 0.0 {
+        // The noisy copy drives; the same teacher, seeing the same frames and
+        // outcomes, labels each frame with the turn it intended.
+        let noise = Rng::stream(cfg.seed, crate::rng::streams::TURN_NOISE + behavior.index() as u64);
+        let noisy = NoisyTeacher { teacher: teacher.clone(), noise, sd_deg: cfg.turn_noise_deg };
+        Episode::new(world, Driver::Custom(Box::new(noisy)), Schedule::single(behavior)).with_labeller(own)
+    } else {
+        Episode::new(world, own, Schedule::single(behavior))
+    };
     let mut stats = StageStats { steps, ..Default::default() };
     let stretch = steps.div_ceil(cfg.start_poses.max(1)).max(1);
     let mut poses = Rng::stream(cfg.seed, crate::rng::streams::START_POSES + behavior.index() as u64);
@@ -173,7 +188,7 @@ pub fn record(
             behavior: behavior.index() as u8,
             distance: row.frame.distance,
             colour: row.frame.colour_codes(),
-            turn_deg: row.turn_deg,
+            turn_deg: row.label_deg.unwrap_or(row.turn_deg),
             x: row.pose.position.x,
             y: row.pose.position.y,
             heading_deg: row.pose.heading_rad.to_degrees(),
@@ -181,10 +196,31 @@ pub fn record(
             collided: row.collided,
         });
     }
-    if let Driver::Teacher(t) = episode.into_drivers().0 {
+    let (driver, labeller) = episode.into_drivers();
+    if let Driver::Teacher(t) = labeller.unwrap_or(driver) {
         *teacher = *t;
     }
     Ok(stats)
+}
+
+/// A recording teacher whose executed turn is perturbed (DART); it hears the
+/// outcomes as the teacher itself would.
+struct NoisyTeacher {
+    teacher: Teacher,
+    noise: Rng,
+    sd_deg: f64,
+}
+
+impl crate::controller::Controller for NoisyTeacher {
+    fn act(&mut self, frame: &crate::robot::SensorFrame, _: Behavior) -> f64 {
+        self.teacher.act(frame) + self.sd_deg * self.noise.normal()
+    }
+
+    fn observe(&mut self, outcome: &crate::world::StepOutcome) {
+        self.teacher.observe(outcome);
+    }
+
+    fn hold(&mut self, _: &crate::robot::SensorFrame, _: Behavior) {}
 }
 
 /// A pose whose body is at least 5 d.u. clear of every obstacle and target,

@@ -83,6 +83,32 @@ fn column_name(k: usize) -> String {
     }
 }
 
+#[cfg(test)]
+impl Sample {
+    /// A sample of readings, behaviour and turn only, at the origin (for
+    /// tests of fits).
+    pub(crate) fn bare(
+        step: u64,
+        behavior: u8,
+        distance: [f64; N_SENSORS],
+        colour: [f64; N_SENSORS],
+        turn_deg: f64,
+    ) -> Sample {
+        Sample {
+            step,
+            behavior,
+            distance,
+            colour,
+            turn_deg,
+            x: 0.0,
+            y: 0.0,
+            heading_deg: 0.0,
+            captured: false,
+            collided: false,
+        }
+    }
+}
+
 impl Dataset {
     /// The CSV text (6 decimals for readings, enough for noise of std 0.1).
     pub fn to_csv(&self) -> String {

@@ -7,6 +7,7 @@
 
 pub mod activation;
 pub mod arena;
+pub mod baselines;
 pub mod collect;
 pub mod controller;
 pub mod dataset;

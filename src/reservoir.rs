@@ -88,7 +88,7 @@ impl ReservoirParams {
         };
         check((1..=10_000).contains(&self.size), "size", self.size as f64, "an integer in 1..=10000")?;
         let sr = self.spectral_radius;
-        check(sr.is_finite() && sr > 0.0, "spectral_radius", sr, "positive and finite")?;
+        check(sr.is_finite() && sr >= 0.0, "spectral_radius", sr, "non-negative and finite (0: no recurrent weights)")?;
         let v = self.input_value;
         check(v.is_finite() && v >= 0.0, "input_value", v, "non-negative and finite")?;
         let p = self.input_probability;
@@ -215,6 +215,11 @@ impl Reservoir {
     pub fn generate(params: ReservoirParams) -> Result<Reservoir, ParamError> {
         params.validate()?;
         let (w, w_in, bias) = draw(&params);
+        if params.spectral_radius == 0.0 {
+            // No recurrent weights: x(n) = tanh(W_in u(n) + b), a memoryless
+            // random-feature map (the paper's comparisons, "W = 0").
+            return Ok(Self::assemble(params, 0.0, w, w_in, bias));
+        }
         let rho = spectral_radius(&w, params.size);
         if !(rho.is_finite() && rho > 0.0) {
             return Err(ParamError {
@@ -229,8 +234,15 @@ impl Reservoir {
     /// Rebuilds a reservoir from its parameters and a stored scale factor.
     pub fn with_scale(params: ReservoirParams, scale_factor: f64) -> Result<Reservoir, ParamError> {
         params.validate()?;
-        if !(scale_factor.is_finite() && scale_factor > 0.0) {
-            return Err(ParamError { field: "scale_factor", value: scale_factor, rule: "positive and finite" });
+        // Zero only for a reservoir without recurrent weights (spectral radius 0).
+        let ok =
+            scale_factor.is_finite() && (scale_factor > 0.0 || params.spectral_radius == 0.0 && scale_factor == 0.0);
+        if !ok {
+            return Err(ParamError {
+                field: "scale_factor",
+                value: scale_factor,
+                rule: "positive and finite (0 only with spectral_radius 0)",
+            });
         }
         let (w, w_in, bias) = draw(&params);
         Ok(Self::assemble(params, scale_factor, w, w_in, bias))

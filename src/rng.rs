@@ -20,6 +20,12 @@ pub mod streams {
     /// Procedural arenas; the attempt's index is added
     /// (`arena::generate`).
     pub const ARENA_GENERATOR: u64 = 0x6172_656e_6100_0000;
+    /// The comparisons' initial weights, split and batch order
+    /// (`baselines`).
+    pub const BASELINES: u64 = 0x6261_7365_6c69_6e65;
+    /// The executed-turn noise of noise-injected demonstrations (DART); the
+    /// behaviour's index is added (`collect`).
+    pub const TURN_NOISE: u64 = 0x7475_726e_0000;
 }
 
 /// The project's one random generator.

@@ -61,3 +61,32 @@ fn same_seed_same_bytes() {
     let back = crate::dataset::Dataset::from_csv(&a, "a.csv").unwrap();
     assert_eq!(back.to_csv(), a);
 }
+
+/// DART: the executed turn is perturbed, the intended one recorded. The
+/// first frame is the same as without noise, so is its recorded turn; the
+/// path then leaves the plain recording's; the recorded turns stay within
+/// the robot's ±15°, and the noise is the same for the same seed.
+#[test]
+fn noise_injected_recording_keeps_the_intended_turn() {
+    let e1 = arena("e1");
+    let plain = CollectConfig { steps_per_stage: 2000, conditioning_steps: 3000, seed: 3, ..Default::default() };
+    let noisy = CollectConfig { turn_noise_deg: 5.0, ..plain };
+    let a = collect(&e1, &plain).unwrap().dataset.samples;
+    let b = collect(&e1, &noisy).unwrap().dataset.samples;
+    assert_eq!(a[0].turn_deg, b[0].turn_deg);
+    assert_ne!((a[500].x, a[500].y), (b[500].x, b[500].y));
+    assert!(b.iter().all(|s| s.turn_deg.abs() <= 15.0));
+    // The recorded turn is not the executed one: the heading changes by
+    // something else than the recorded turn.
+    let executed_differs = b.windows(2).filter(|w| w[0].behavior == w[1].behavior).any(|w| {
+        let turned = (w[1].heading_deg - w[0].heading_deg + 540.0).rem_euclid(360.0) - 180.0;
+        (turned - w[0].turn_deg).abs() > 0.5
+    });
+    assert!(executed_differs);
+    let plain_heading_is_the_turn = a.windows(2).take(200).all(|w| {
+        let turned = (w[1].heading_deg - w[0].heading_deg + 540.0).rem_euclid(360.0) - 180.0;
+        (turned - w[0].turn_deg).abs() < 1e-6
+    });
+    assert!(plain_heading_is_the_turn, "without noise the recorded turn is the executed one");
+    assert_eq!(collect(&e1, &noisy).unwrap().dataset.samples, b);
+}

@@ -165,3 +165,28 @@ fn paired_update_gives_the_bits_of_two_single_updates() {
         assert!(y1.iter().zip(&s1).all(|(a, b)| a.to_bits() == b.to_bits()), "n = {n}, update 1");
     }
 }
+
+/// Spectral radius 0 is the memoryless comparison (W = 0): the state is
+/// tanh(W_in u + b) of the current input alone, whatever came before; a
+/// stored scale of 0 is accepted only with it.
+#[test]
+fn spectral_radius_zero_has_no_memory() {
+    let p = ReservoirParams { spectral_radius: 0.0, ..ReservoirParams::recna(50, 5) };
+    let r = Reservoir::generate(p).unwrap();
+    assert_eq!(r.scale_factor, 0.0);
+    assert!(r.w_rows().iter().flatten().all(|&v| v == 0.0));
+    let mut scratch = Vec::new();
+    let u = [0.3f32; N_INPUTS];
+    let (mut a, mut b) = (r.zero_state(), r.zero_state());
+    r.update(&mut a, &u, &mut scratch);
+    let other = [0.9f32; N_INPUTS];
+    for _ in 0..5 {
+        r.update(&mut b, &other, &mut scratch);
+    }
+    r.update(&mut b, &u, &mut scratch);
+    assert_eq!(a, b, "the state forgets everything but the last input");
+    assert!(a[..50].iter().any(|&v| v != 0.0));
+    assert_eq!(Reservoir::with_scale(p, 0.0).unwrap().checksum(), r.checksum());
+    let e = Reservoir::with_scale(ReservoirParams::recna(50, 5), 0.0).unwrap_err();
+    assert_eq!(e.field, "scale_factor");
+}

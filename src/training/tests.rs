@@ -15,18 +15,7 @@ fn synthetic(n: usize, seed: u64) -> Dataset {
                 colour[i] = [-1.0, 0.0, 1.0][(rng.next_u64() % 3) as usize];
             }
             let turn = 10.0 * (distance[3] - distance[13]) + 2.0 * colour[8];
-            Sample {
-                step: t as u64,
-                behavior: u8::from(t >= n / 2),
-                distance,
-                colour,
-                turn_deg: turn.clamp(-15.0, 15.0),
-                x: 0.0,
-                y: 0.0,
-                heading_deg: 0.0,
-                captured: false,
-                collided: false,
-            }
+            Sample::bare(t as u64, u8::from(t >= n / 2), distance, colour, turn.clamp(-15.0, 15.0))
         })
         .collect();
     Dataset { samples }

@@ -110,6 +110,9 @@ fn malformed_data_and_flags() {
     fails_with(&["train", "--data", data.to_str().unwrap(), "--reservoir", "ten", "--out", "m.json"], "invalid value");
     fails_with(&["train", "--data", data.to_str().unwrap(), "--reservoir", "0", "--out", "m.json"], "");
     fails_with(&["frobnicate"], "unrecognized subcommand");
+    let e1 = "assets/arenas/e1.json";
+    fails_with(&["collect", "--arena", e1, "--turn-noise", "NaN", "--out", "d.csv"], "--turn-noise");
+    fails_with(&["generalize", "--turn-noise=-1", "--out", "g"], "--turn-noise");
 }
 
 /// Collects a small data file into `path`.

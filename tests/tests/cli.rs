@@ -334,3 +334,67 @@ fn fit_with_dagger_rounds_grows_the_data() {
     // their 3 x 15 held steps.
     assert_eq!(m["training"]["samples"], 45_000 + 2 * (20_000 - 45));
 }
+
+/// `recna generalize --methods`: one table row per method and arena, each
+/// method's runs driven by what it names (RECNA, a custom controller, the
+/// teachers), and the same records on one thread or two.
+#[test]
+fn generalize_compares_methods_independently_of_threads() {
+    let d = scratch("generalize");
+    let run = |threads: &str, out: &str| {
+        let args = [
+            "generalize",
+            "--set",
+            "validation",
+            "--arenas",
+            "1",
+            "--sizes",
+            "60",
+            "--reservoir-seeds",
+            "2",
+            "--data-seeds",
+            "1",
+            "--steps",
+            "1200",
+            "--eval-arenas",
+            "assets/arenas/e2.json",
+            "--methods",
+            "one-shot,no-recurrence,linear-inputs,teachers",
+            "--out",
+            out,
+        ];
+        std::process::Command::new(common::recna_bin())
+            .current_dir(common::root())
+            .env("RAYON_NUM_THREADS", threads)
+            .args(args)
+            .output()
+            .expect("recna runs")
+    };
+    let (one, two) = (d.join("one"), d.join("two"));
+    for (t, out) in [("1", &one), ("2", &two)] {
+        let o = run(t, out.to_str().unwrap());
+        assert!(o.status.success(), "{}", text(&o));
+    }
+    let read = |p: &std::path::Path| std::fs::read_to_string(p.join("runs.json")).unwrap();
+    assert_eq!(read(&one), read(&two), "the records do not depend on the thread count");
+    let json: serde_json::Value = serde_json::from_str(&read(&one)).unwrap();
+    let runs = json["runs"].as_array().unwrap();
+    // 4 methods x 2 seeds x 2 arenas.
+    assert_eq!(runs.len(), 16);
+    for (method, driver) in
+        [("one-shot", "recna"), ("no-recurrence", "recna"), ("linear-inputs", "custom"), ("teachers", "teachers")]
+    {
+        let mine: Vec<_> = runs.iter().filter(|r| r["method"] == method).collect();
+        assert_eq!(mine.len(), 4, "{method}");
+        assert!(mine.iter().all(|r| r["summary"]["driver"] == driver), "{method} is driven by {driver}");
+    }
+    let hash = |m: &str| {
+        runs.iter().find(|r| r["method"] == m && r["reservoir_seed"] == 1).unwrap()["summary"]["trajectory_hash"]
+            .clone()
+    };
+    assert_ne!(hash("one-shot"), hash("no-recurrence"), "W = 0 drives differently");
+    let md = std::fs::read_to_string(one.join("table.md")).unwrap();
+    assert!(md.contains("| no-recurrence | 60 | E2 |") && md.contains("| teachers | – | E2 |"), "{md}");
+    let bad = recna(&["generalize", "--methods", "mlp3", "--out", d.join("x").to_str().unwrap()]);
+    assert_clean_failure(&bad, "an unknown method", "mlp3");
+}

@@ -34,6 +34,10 @@ pub struct CollectArgs {
     /// Start poses per recorded stage (1 = the paper's single run).
     #[arg(long, default_value_t = CollectConfig::default().start_poses)]
     pub start_poses: usize,
+    /// Noise injected into the recording teacher's executed turn (standard
+    /// deviation, degrees; its intended turn is recorded: DART). 0 = the paper's recording.
+    #[arg(long, default_value_t = CollectConfig::default().turn_noise_deg)]
+    pub turn_noise: f64,
     /// Also write the conditioning curves (collisions and captures per 1,000 steps) as JSON.
     #[arg(long)]
     pub curves: Option<PathBuf>,

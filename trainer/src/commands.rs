@@ -62,6 +62,11 @@ pub fn check_collect_memory(
 pub fn collect(a: &CollectArgs) -> Result<()> {
     anyhow::ensure!(a.steps > 0, "--steps must be at least 1");
     anyhow::ensure!(a.start_poses > 0, "--start-poses must be at least 1");
+    anyhow::ensure!(
+        a.turn_noise.is_finite() && (0.0..=90.0).contains(&a.turn_noise),
+        "--turn-noise must be a standard deviation in [0, 90] degrees, not {}",
+        a.turn_noise
+    );
     check_collect_memory("--steps", a.steps, "--conditioning-steps", a.conditioning_steps, 1)?;
     let arena = load_arena(&a.arena)?;
     let cfg = CollectConfig {
@@ -69,6 +74,7 @@ pub fn collect(a: &CollectArgs) -> Result<()> {
         conditioning_steps: a.conditioning_steps,
         seed: a.seed,
         start_poses: a.start_poses,
+        turn_noise_deg: a.turn_noise,
         ..Default::default()
     };
     let c = run_collect(&arena, &cfg)?;

@@ -17,12 +17,15 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use recna::arena::generate::{generate, GeneratorConfig};
 use recna::arena::Arena;
-use recna::collect::{collect, CollectConfig};
-use recna::controller::TeacherPair;
+use recna::baselines::{LinearPolicy, Mlp, MlpConfig};
+use recna::collect::{collect, record, CollectConfig};
+use recna::controller::{Behavior, TeacherPair};
 use recna::dataset::Dataset;
+use recna::episode::Driver;
 use recna::model::TrainingSource;
-use recna::protocol::{evaluate, ProtocolConfig, RunSummary, TrajectoryRow};
+use recna::protocol::{evaluate_driver, ProtocolConfig, RunSummary, TrajectoryRow};
 use recna::recna::Recna;
+use recna::reservoir::ReservoirParams;
 use recna::training::TrainParams;
 use recna::World;
 use serde::Serialize;
@@ -49,6 +52,87 @@ impl ArenaSet {
         }
     }
 }
+
+/// How the controller of a suite row is made. Every method learns from
+/// demonstrations in the training arena only.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// The paper's one-shot fit: RECNA on the recorded stages.
+    OneShot,
+    /// One-shot, then `--dagger-rounds` rounds of DAgger in the training arena.
+    Dagger,
+    /// RECNA on noise-injected stages (DART): the recording teacher's
+    /// executed turn perturbed by N(0, `--turn-noise`²), its intended turn recorded.
+    Dart,
+    /// RECNA on more varied stages in the training arena: twice as long, each
+    /// from 5 start poses (the first the arena's, then seeded random ones).
+    Varied,
+    /// Beyond the paper (domain randomisation): the training arena's stages
+    /// plus stages of 5,625 steps a behaviour in each of the generated
+    /// arenas 1500-1503 (training seeds), with the same teachers.
+    Randomized,
+    /// The paper's settings all at once: its behaviour column, plain least
+    /// squares (ridge 1e-8) and one state through both stages.
+    PaperLiteral,
+    /// A reservoir without recurrent weights (W = 0: no memory).
+    NoRecurrence,
+    /// A linear readout of the 35 inputs alone (no reservoir).
+    LinearInputs,
+    /// An MLP with one hidden layer of 64 tanh units, backpropagation.
+    Mlp1,
+    /// An MLP with two hidden layers of 64 tanh units, backpropagation.
+    Mlp2,
+    /// The teacher pair itself (the ceiling): the teachers that recorded
+    /// the demonstrations drive, one run for each reservoir seed's noise seed.
+    Teachers,
+}
+
+impl Method {
+    fn name(self) -> &'static str {
+        match self {
+            Method::OneShot => "one-shot",
+            Method::Dagger => "dagger",
+            Method::Dart => "dart",
+            Method::Varied => "varied",
+            Method::Randomized => "randomized",
+            Method::PaperLiteral => "paper-literal",
+            Method::NoRecurrence => "no-recurrence",
+            Method::LinearInputs => "linear-inputs",
+            Method::Mlp1 => "mlp1",
+            Method::Mlp2 => "mlp2",
+            Method::Teachers => "teachers",
+        }
+    }
+
+    /// The demonstrations this method learns from.
+    fn demos(self) -> Demos {
+        match self {
+            Method::Dart => Demos::Dart,
+            Method::Varied => Demos::Varied,
+            Method::Randomized => Demos::Randomized,
+            _ => Demos::Plain,
+        }
+    }
+
+    /// Whether the row has a reservoir (a size).
+    fn has_reservoir(self) -> bool {
+        !matches!(self, Method::LinearInputs | Method::Mlp1 | Method::Mlp2 | Method::Teachers)
+    }
+}
+
+/// The kinds of demonstrations the methods use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Demos {
+    Plain,
+    Dart,
+    Varied,
+    Randomized,
+}
+
+/// Generator seeds of the randomised demonstrations' arenas (within the
+/// training range 1000-1999).
+const RANDOMIZED_ARENAS: std::ops::Range<u64> = 1500..1504;
 
 /// `recna generalize`.
 #[derive(clap::Args, Clone, Debug)]
@@ -84,10 +168,15 @@ pub struct GeneralizeArgs {
     /// Steps of each protocol run.
     #[arg(long, default_value_t = ProtocolConfig::default().steps)]
     pub steps: usize,
-    /// Rounds of DAgger after the one-shot fit (0: the paper's one-shot fit;
-    /// see `recna fit --dagger-rounds`), in the training arena.
-    #[arg(long, default_value_t = 0)]
+    /// The methods compared (comma separated; see `--help` of each value).
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "one-shot")]
+    pub methods: Vec<Method>,
+    /// Rounds of DAgger of the `dagger` method (see `recna fit --dagger-rounds`).
+    #[arg(long, default_value_t = 3)]
     pub dagger_rounds: usize,
+    /// Standard deviation of the executed-turn noise of the `dart` method, degrees.
+    #[arg(long, default_value_t = 5.0)]
+    pub turn_noise: f64,
     /// Reservoir and training settings.
     #[command(flatten)]
     pub reservoir: ReservoirArgs,
@@ -96,6 +185,7 @@ pub struct GeneralizeArgs {
 /// One protocol run of the suite.
 #[derive(Clone, Debug, Serialize)]
 struct Record {
+    method: Method,
     size: usize,
     data_seed: u64,
     reservoir_seed: u64,
@@ -109,6 +199,7 @@ type Evaluated = (usize, Record, Option<Vec<TrajectoryRow>>);
 /// One (size, arena) row.
 #[derive(Clone, Debug, Serialize)]
 struct Row {
+    method: Method,
     size: usize,
     arena: String,
     runs: usize,
@@ -118,9 +209,10 @@ struct Row {
     collisions: Interval,
 }
 
-fn row(size: usize, arena: &str, runs: &[&RunSummary]) -> Row {
+fn row(method: Method, size: usize, arena: &str, runs: &[&RunSummary]) -> Row {
     let f = |g: &dyn Fn(&RunSummary) -> f64| mean_interval(&runs.iter().map(|s| g(s)).collect::<Vec<_>>());
     Row {
+        method,
         size,
         arena: arena.into(),
         runs: runs.len(),
@@ -131,6 +223,101 @@ fn row(size: usize, arena: &str, runs: &[&RunSummary]) -> Row {
     }
 }
 
+/// The demonstrations of one kind and data seed, and the teachers that
+/// recorded them.
+struct Recorded {
+    demos: Demos,
+    data_seed: u64,
+    data: Dataset,
+    teachers: TeacherPair,
+}
+
+/// Records the demonstrations of `kind` for data seed `seed` in `arena`.
+fn record_demos(arena: &Arc<Arena>, kind: Demos, seed: u64, turn_noise: f64) -> Result<Recorded> {
+    let plain = CollectConfig { seed, ..Default::default() };
+    let cfg = match kind {
+        Demos::Plain | Demos::Randomized => plain,
+        Demos::Dart => CollectConfig { turn_noise_deg: turn_noise, ..plain },
+        Demos::Varied => CollectConfig { steps_per_stage: 2 * plain.steps_per_stage, start_poses: 5, ..plain },
+    };
+    let c = collect(arena, &cfg)?;
+    let mut teachers = TeacherPair { ee: c.ee_teacher, ts: c.ts_teacher };
+    let mut samples = c.dataset.samples;
+    if kind == Demos::Randomized {
+        let steps = plain.steps_per_stage / 4;
+        for g in RANDOMIZED_ARENAS {
+            let other = Arc::new(generate(g, &GeneratorConfig::default()).with_context(|| format!("arena {g}"))?);
+            let cfg = CollectConfig { seed: seed * 10_000 + g, ..plain };
+            for (teacher, behavior) in [(&mut teachers.ee, Behavior::Ee), (&mut teachers.ts, Behavior::Ts)] {
+                let first = samples.last().map_or(0, |s| s.step + 1);
+                record(&other, teacher, behavior, steps, first, &cfg, &mut samples)?;
+            }
+        }
+    }
+    // What a CSV round trip gives, as `recna fit` trains on.
+    let data = Dataset::from_csv(&Dataset { samples }.to_csv(), "the demonstrations")?;
+    Ok(Recorded { demos: kind, data_seed: seed, data, teachers })
+}
+
+/// A job's fitted controller, from which each run gets a fresh driver.
+enum Trained {
+    Recna(Box<recna::model::Model>),
+    Linear(LinearPolicy),
+    Mlp(Mlp),
+    Teachers(Box<TeacherPair>),
+}
+
+impl Trained {
+    /// A driver in its starting state (zero reservoir state, teachers'
+    /// short-term state reset).
+    fn driver(&self) -> Driver {
+        match self {
+            Trained::Recna(m) => Driver::Recna(Box::new(Recna::new(m.reservoir.clone(), &m.readout))),
+            Trained::Linear(p) => Driver::Custom(Box::new(p.clone())),
+            Trained::Mlp(p) => Driver::Custom(Box::new(p.clone())),
+            Trained::Teachers(pair) => {
+                let mut pair = pair.as_ref().clone();
+                pair.ee.reset_state();
+                pair.ts.reset_state();
+                Driver::Teachers(Box::new(pair))
+            }
+        }
+    }
+}
+
+/// The controller of one suite job.
+fn build(
+    a: &GeneralizeArgs,
+    method: Method,
+    size: usize,
+    seed: u64,
+    rec: &Recorded,
+    train_arena: &Arc<Arena>,
+) -> Result<Trained> {
+    let train = TrainParams { single_thread: true, ..a.reservoir.train_params() };
+    let source = TrainingSource { data_files: Vec::new(), demo_arenas: vec![a.train_arena.display().to_string()] };
+    let demos = Demonstrations { data: &rec.data, teachers: &rec.teachers, arena: train_arena, source };
+    let params = a.reservoir.params(size, seed);
+    let recna = |params: ReservoirParams, train: &TrainParams, rounds: usize| -> Result<Trained> {
+        Ok(Trained::Recna(Box::new(train_dagger(&demos, params, train, rounds, false)?.0)))
+    };
+    match method {
+        Method::OneShot | Method::Dart | Method::Varied | Method::Randomized => recna(params, &train, 0),
+        Method::Dagger => recna(params, &train, a.dagger_rounds),
+        Method::PaperLiteral => {
+            let paper = ReservoirParams::paper(size, seed);
+            recna(paper, &TrainParams { ridge: 1e-8, reset_each_stage: false, ..train }, 0)
+        }
+        Method::NoRecurrence => recna(ReservoirParams { spectral_radius: 0.0, ..params }, &train, 0),
+        Method::LinearInputs => Ok(Trained::Linear(LinearPolicy::fit(&rec.data, train.ridge)?)),
+        Method::Mlp1 | Method::Mlp2 => {
+            let layers = if method == Method::Mlp1 { 1 } else { 2 };
+            Ok(Trained::Mlp(Mlp::fit(&rec.data, &MlpConfig::new(layers, seed))?))
+        }
+        Method::Teachers => Ok(Trained::Teachers(Box::new(rec.teachers.clone()))),
+    }
+}
+
 /// Runs the suite and writes its tables and figure.
 pub fn run(a: &GeneralizeArgs) -> Result<()> {
     ensure!(a.steps > 0, "--steps must be at least 1");
@@ -138,6 +325,13 @@ pub fn run(a: &GeneralizeArgs) -> Result<()> {
     ensure!(a.data_seeds > 0 && a.data_seeds <= 100, "--data-seeds: 1 to 100");
     ensure!(a.arenas <= 1000, "--arenas: at most 1,000");
     ensure!(!a.sizes.is_empty(), "--sizes: at least one size");
+    ensure!(!a.methods.is_empty(), "--methods: at least one method");
+    ensure!(a.dagger_rounds <= 20, "--dagger-rounds: at most 20");
+    ensure!(
+        a.turn_noise.is_finite() && (0.0..=90.0).contains(&a.turn_noise),
+        "--turn-noise must be a standard deviation in [0, 90] degrees, not {}",
+        a.turn_noise
+    );
     for &size in &a.sizes {
         a.reservoir.params(size, 1).validate().with_context(|| format!("--sizes {size}"))?;
     }
@@ -150,40 +344,47 @@ pub fn run(a: &GeneralizeArgs) -> Result<()> {
     }
     let files = a.eval_arenas.len();
     let protocol = ProtocolConfig { steps: a.steps, ..Default::default() };
+    let mut kinds: Vec<Demos> = a.methods.iter().map(|m| m.demos()).collect();
+    kinds.dedup();
+    kinds.sort_by_key(|k| *k as u8);
+    kinds.dedup();
     println!("recording demonstrations in {} for data seeds 1..={}", train_arena.name, a.data_seeds);
-    let data: Vec<(Dataset, TeacherPair)> = (1..=a.data_seeds)
-        .into_par_iter()
-        .map(|seed| -> Result<(Dataset, TeacherPair)> {
-            let c = collect(&train_arena, &CollectConfig { seed, ..Default::default() })?;
-            // What a CSV round trip gives, as `recna fit` trains on.
-            let demos = Dataset::from_csv(&c.dataset.to_csv(), "the demonstrations")?;
-            Ok((demos, TeacherPair { ee: c.ee_teacher, ts: c.ts_teacher }))
-        })
-        .collect::<Result<_>>()?;
-    let jobs: Vec<(usize, u64, u64)> = a
-        .sizes
+    let recorded: Vec<Recorded> = kinds
         .iter()
-        .flat_map(|&n| (1..=a.data_seeds).flat_map(move |d| (1..=a.reservoir_seeds).map(move |r| (n, d, r))))
-        .collect();
+        .flat_map(|&k| (1..=a.data_seeds).map(move |d| (k, d)))
+        .collect::<Vec<_>>()
+        .into_par_iter()
+        .map(|(k, d)| record_demos(&train_arena, k, d, a.turn_noise))
+        .collect::<Result<_>>()?;
+    let mut jobs: Vec<(Method, usize, u64, u64)> = Vec::new();
+    for &m in &a.methods {
+        let sizes: &[usize] = if m.has_reservoir() { &a.sizes } else { &[0] };
+        for &n in sizes {
+            for d in 1..=a.data_seeds {
+                jobs.extend((1..=a.reservoir_seeds).map(|r| (m, n, d, r)));
+            }
+        }
+    }
     let bar = ProgressBar::new((jobs.len() * arenas.len()) as u64);
     bar.set_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} runs {elapsed}/{duration}").expect("a valid template"),
     );
-    let train = TrainParams { single_thread: true, ..a.reservoir.train_params() };
     let results: Vec<Vec<Evaluated>> = jobs
         .par_iter()
-        .map(|&(size, d, r)| -> Result<Vec<Evaluated>> {
-            let source =
-                TrainingSource { data_files: Vec::new(), demo_arenas: vec![a.train_arena.display().to_string()] };
-            let (recorded, teachers) = &data[(d - 1) as usize];
-            let demos = Demonstrations { data: recorded, teachers, arena: &train_arena, source };
-            let (model, _) = train_dagger(&demos, a.reservoir.params(size, r), &train, a.dagger_rounds, false)?;
+        .map(|&(method, size, d, r)| -> Result<Vec<Evaluated>> {
+            let rec = recorded
+                .iter()
+                .find(|x| x.demos == method.demos() && x.data_seed == d)
+                .expect("every kind and data seed was recorded");
+            let trained = build(a, method, size, r, rec, &train_arena)
+                .with_context(|| format!("{} (size {size}, data seed {d}, seed {r})", method.name()))?;
             let mut out = Vec::new();
             for (k, arena) in arenas.iter().enumerate() {
                 let world = World::new(arena.clone(), Default::default(), r)?;
-                let run = evaluate(world, Recna::new(model.reservoir.clone(), &model.readout), &protocol, r);
-                let keep = (d == 1 && r == 1 && size == a.sizes[0]).then_some(run.trajectory);
-                out.push((k, Record { size, data_seed: d, reservoir_seed: r, summary: run.summary }, keep));
+                let run = evaluate_driver(world, trained.driver(), &protocol, r);
+                let keep = (d == 1 && r == 1 && method == a.methods[0] && (size == a.sizes[0] || size == 0))
+                    .then_some(run.trajectory);
+                out.push((k, Record { method, size, data_seed: d, reservoir_seed: r, summary: run.summary }, keep));
                 bar.inc(1);
             }
             Ok(out)
@@ -192,34 +393,41 @@ pub fn run(a: &GeneralizeArgs) -> Result<()> {
     bar.finish_and_clear();
     let records: Vec<Evaluated> = results.into_iter().flatten().collect();
     let mut rows = Vec::new();
-    for &size in &a.sizes {
+    let mut groups: Vec<(Method, usize)> = Vec::new();
+    for &(m, n, _, _) in &jobs {
+        if !groups.contains(&(m, n)) {
+            groups.push((m, n));
+        }
+    }
+    for &(method, size) in &groups {
         let pick = |keep: &dyn Fn(usize) -> bool| {
             records
                 .iter()
-                .filter(|(k, rec, _)| rec.size == size && keep(*k))
+                .filter(|(k, rec, _)| rec.method == method && rec.size == size && keep(*k))
                 .map(|(_, rec, _)| &rec.summary)
                 .collect::<Vec<_>>()
         };
         for (k, arena) in arenas.iter().enumerate().take(files) {
-            rows.push(row(size, &arena.name, &pick(&|j| j == k)));
+            rows.push(row(method, size, &arena.name, &pick(&|j| j == k)));
         }
         if a.arenas > 0 {
             let label = format!("{} generated ({:?}, {}-{})", a.arenas, a.set, first, first + a.arenas - 1);
-            rows.push(row(size, &label, &pick(&|j| j >= files)));
+            rows.push(row(method, size, &label, &pick(&|j| j >= files)));
         }
     }
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let md = markdown(&rows, a, &train_arena.name);
     println!("{md}");
     let runs: Vec<&Record> = records.iter().map(|(_, r, _)| r).collect();
+    let (m0, n0) = groups[0];
     let per_arena: Vec<Row> = (0..arenas.len())
         .map(|k| {
             let summaries: Vec<&RunSummary> = records
                 .iter()
-                .filter(|(j, rec, _)| *j == k && rec.size == a.sizes[0])
+                .filter(|(j, rec, _)| *j == k && rec.method == m0 && rec.size == n0)
                 .map(|(_, rec, _)| &rec.summary)
                 .collect();
-            row(a.sizes[0], &arenas[k].name, &summaries)
+            row(m0, n0, &arenas[k].name, &summaries)
         })
         .collect();
     let json = serde_json::json!({ "set": a.set, "rows": rows, "per_arena": per_arena, "runs": runs });
@@ -229,7 +437,8 @@ pub fn run(a: &GeneralizeArgs) -> Result<()> {
     if !kept.is_empty() {
         let dir = a.out.join("figures");
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-        let title = format!("RECNA {} units (data seed 1, reservoir seed 1) in the {:?} arenas", a.sizes[0], a.set);
+        let who = if n0 > 0 { format!("{} {n0} units", m0.name()) } else { m0.name().to_string() };
+        let title = format!("{who} (data seed 1, seed 1) in the {:?} arenas", a.set);
         save(&dir, "arena-grid", &Figure::Grid { title: &title, panels: &kept })?;
     }
     println!("wrote {0}/table.md, table.csv, runs.json and figures/", a.out.display());
@@ -237,13 +446,23 @@ pub fn run(a: &GeneralizeArgs) -> Result<()> {
 }
 
 fn markdown(rows: &[Row], a: &GeneralizeArgs, train: &str) -> String {
-    let headers =
-        ["n_r", "Arena", "Runs", "Correct (95 % CI)", "Strict (≤ 1 collision)", "Captures a run", "Collisions a run"];
+    let headers = [
+        "Method",
+        "n_r",
+        "Arena",
+        "Runs",
+        "Correct (95 % CI)",
+        "Strict (≤ 1 collision)",
+        "Captures a run",
+        "Collisions a run",
+    ];
+    let size = |n: usize| if n == 0 { "–".to_string() } else { n.to_string() };
     let cells: Vec<Vec<String>> = rows
         .iter()
         .map(|r| {
             vec![
-                r.size.to_string(),
+                r.method.name().to_string(),
+                size(r.size),
                 r.arena.clone(),
                 r.runs.to_string(),
                 r.correct.show_percent(),
@@ -253,17 +472,40 @@ fn markdown(rows: &[Row], a: &GeneralizeArgs, train: &str) -> String {
             ]
         })
         .collect();
-    let mut s = table::markdown(&headers, "rlrrrrr", &cells);
+    let mut s = table::markdown(&headers, "lrlrrrrr", &cells);
     let _ = writeln!(
         s,
-        "\nRECNA trained by the default pipeline on demonstrations in {train} only (data seeds 1..={}, reservoir seeds 1..={} for each; {} DAgger rounds), each model run through the protocol ({} steps) with noise seed = its reservoir seed. Means with Student's t 95 % intervals; correct and strict with Wilson's.",
-        a.data_seeds, a.reservoir_seeds, a.dagger_rounds, a.steps
+        "\nEvery method learns from demonstrations in {train} only (data seeds 1..={}, seeds 1..={} for each: the reservoir's or the network's draw, and the run's sensor noise), each controller run through the protocol ({} steps) with noise seed = its seed. Means with Student's t 95 % intervals; correct and strict with Wilson's. Methods:",
+        a.data_seeds, a.reservoir_seeds, a.steps
     );
+    for m in &a.methods {
+        let what = match m {
+            Method::OneShot => "the paper's one-shot fit of RECNA on the recorded stages".to_string(),
+            Method::Dagger => format!("one-shot, then {} rounds of DAgger in {train}", a.dagger_rounds),
+            Method::Dart => format!("RECNA on noise-injected stages (DART, executed turn + N(0, {}°²))", a.turn_noise),
+            Method::Varied => "RECNA on stages twice as long, each from 5 start poses".into(),
+            Method::Randomized => format!(
+                "RECNA on the stages plus stages in generated arenas {}-{} (beyond the paper)",
+                RANDOMIZED_ARENAS.start,
+                RANDOMIZED_ARENAS.end - 1
+            ),
+            Method::PaperLiteral => {
+                "the paper's behaviour column, plain least squares and one state through both stages".into()
+            }
+            Method::NoRecurrence => "RECNA with W = 0 (no memory)".into(),
+            Method::LinearInputs => "a linear readout of the 35 inputs, no reservoir".into(),
+            Method::Mlp1 => "an MLP, one hidden layer of 64 tanh units (Adam, early stopping)".into(),
+            Method::Mlp2 => "an MLP, two hidden layers of 64 tanh units (Adam, early stopping)".into(),
+            Method::Teachers => "the teacher pair that recorded the demonstrations (the ceiling)".into(),
+        };
+        let _ = writeln!(s, "- `{}`: {what}.", m.name());
+    }
     s
 }
 
 fn csv(rows: &[Row]) -> String {
     let headers = [
+        "method",
         "n_r",
         "arena",
         "runs",
@@ -280,6 +522,7 @@ fn csv(rows: &[Row]) -> String {
         .iter()
         .map(|r| {
             vec![
+                r.method.name().to_string(),
                 r.size.to_string(),
                 r.arena.clone(),
                 r.runs.to_string(),
