@@ -5,7 +5,9 @@
 #   400 and 600 units) become assets/models/recna-{100,200,400,600}.json;
 # - docs/results/extension/: RECNA's generalization extension (demonstrations
 #   in E1 and E3, 600 units, evaluated in E1 and E2); its seed-1 model becomes
-#   assets/models/recna-600-e1e3.json.
+#   assets/models/recna-600-e1e3.json;
+# - assets/models/recna-600-dagger.json: the default pipeline (`recna fit`:
+#   E1 demonstrations, then 3 DAgger rounds), 600 units, seed 1.
 # Re-bless the screenshot goldens afterwards (UPDATE_SNAPSHOTS=1), looking at
 # each.
 set -euo pipefail
@@ -19,4 +21,5 @@ recna reproduce --out docs/results/extension --sizes 600 \
   --extra-demo-arenas assets/arenas/e3.json --general-arenas assets/arenas/e2.json \
   --no-paper-rows
 cp docs/results/extension/model-600.json assets/models/recna-600-e1e3.json
-echo "wrote assets/models/recna-{100,200,400,600,600-e1e3}.json"
+recna fit --arena assets/arenas/e1.json --reservoir 600 --seed 1 --out assets/models/recna-600-dagger.json
+echo "wrote assets/models/recna-{100,200,400,600,600-e1e3,600-dagger}.json"

@@ -184,11 +184,19 @@ fn extra_demonstration_arenas_are_appended() {
 }
 
 /// The shipped models do what `docs/results` says of their seed-1 runs: the
-/// 600-unit model is correct in E1, the extension's model in E1 and in E2.
+/// 600-unit model is correct in E1, the extension's model in E1 and in E2,
+/// the default pipeline's (DAgger) model in E1 and E3.
 #[test]
 fn shipped_models_behave_as_documented() {
     let d = scratch("shipped");
-    for (model, arena) in [("recna-600", "e1"), ("recna-600-e1e3", "e1"), ("recna-600-e1e3", "e2")] {
+    let runs = [
+        ("recna-600", "e1"),
+        ("recna-600-e1e3", "e1"),
+        ("recna-600-e1e3", "e2"),
+        ("recna-600-dagger", "e1"),
+        ("recna-600-dagger", "e3"),
+    ];
+    for (model, arena) in runs {
         let out = d.join(format!("{model}-{arena}"));
         let o = recna(&[
             "eval",
@@ -280,8 +288,9 @@ fn generated_arena_is_written_deterministically_and_evaluates() {
     assert_clean_failure(&o, "--size 60x180", "--size: generator config: `width_du` 60 d.u. is too small");
 }
 
-/// `recna fit` is the default pipeline in one command: the model it writes
-/// for the shipped settings drives exactly as the shipped model does.
+/// `recna fit` is the default pipeline in one command; with no DAgger round
+/// it is the paper's one-shot pipeline, and the model it writes for the
+/// shipped settings drives exactly as the shipped model does.
 #[test]
 fn fit_retrains_the_shipped_model() {
     let d = scratch("fit");
@@ -294,6 +303,8 @@ fn fit_retrains_the_shipped_model() {
         "100",
         "--seed",
         "1",
+        "--dagger-rounds",
+        "0",
         "--out",
         model.to_str().unwrap(),
     ]);

@@ -13,6 +13,12 @@ use std::path::PathBuf;
 /// The seed of an evaluation run's world (sensor noise) when none is given.
 pub const DEFAULT_EVAL_SEED: u64 = 1;
 
+/// DAgger rounds of the default pipeline (`recna fit`, the `dagger` method of
+/// `recna generalize`): chosen on the validation arenas, where 3 rounds gave
+/// 41 % [37, 45] correct runs against 34 % [31, 38] for the one-shot fit,
+/// 37 % for DART and 32 % for more varied demonstrations (README, "Methods").
+pub const DEFAULT_DAGGER_ROUNDS: usize = 3;
+
 /// `recna collect`.
 #[derive(clap::Args, Clone, Debug)]
 pub struct CollectArgs {
@@ -333,8 +339,9 @@ pub struct FitArgs {
     pub data_seed: u64,
     /// Rounds of DAgger after the one-shot fit (0: the paper's one-shot fit):
     /// the model drives the protocol in the arena, the teachers label every
-    /// frame, the labels join the data, the readout is fitted again.
-    #[arg(long, default_value_t = 0)]
+    /// frame, the labels join the data, the readout is fitted again. The
+    /// default, 3, was chosen on the validation arenas (README, "Methods").
+    #[arg(long, default_value_t = DEFAULT_DAGGER_ROUNDS)]
     pub dagger_rounds: usize,
     /// The model file to write.
     #[arg(long)]

@@ -169,10 +169,11 @@ pub struct GeneralizeArgs {
     #[arg(long, default_value_t = ProtocolConfig::default().steps)]
     pub steps: usize,
     /// The methods compared (comma separated; see `--help` of each value).
-    #[arg(long, value_enum, value_delimiter = ',', default_value = "one-shot")]
+    /// The default, `dagger`, is the default pipeline (`recna fit`'s).
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "dagger")]
     pub methods: Vec<Method>,
     /// Rounds of DAgger of the `dagger` method (see `recna fit --dagger-rounds`).
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, default_value_t = crate::args::DEFAULT_DAGGER_ROUNDS)]
     pub dagger_rounds: usize,
     /// Standard deviation of the executed-turn noise of the `dart` method, degrees.
     #[arg(long, default_value_t = 5.0)]

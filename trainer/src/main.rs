@@ -29,7 +29,7 @@ enum Command {
     Collect(args::CollectArgs),
     /// Train a reservoir's readout on collected data and write the model.
     Train(args::TrainArgs),
-    /// The whole default pipeline in one command: condition the teachers in an arena, record their demonstrations there, train, write the model.
+    /// The whole default pipeline in one command: condition the teachers in an arena, record their demonstrations there, train, run 3 rounds of DAgger there (`--dagger-rounds 0`: the paper's one-shot fit), write the model.
     Fit(args::FitArgs),
     /// Run the paper's protocol (EE, TS, EE, TS; 15-step pause at each switch).
     Eval(args::EvalArgs),
