@@ -67,12 +67,14 @@ impl Figure<'_> {
     }
 }
 
-/// Writes `<stem>.svg` and `<stem>.png` into `dir`.
+/// Writes `stem.svg` and `stem.png` in `dir`; a grid of trajectories is
+/// written as PNG only (its SVG, one element per trajectory point, runs to
+/// megabytes).
 pub fn save(dir: &Path, stem: &str, fig: &Figure) -> Result<()> {
     register_font();
     let size = fig.size();
     let svg = dir.join(format!("{stem}.svg"));
-    {
+    if !matches!(fig, Figure::Grid { .. }) {
         let root = SVGBackend::new(&svg, size).into_drawing_area();
         render(&root, fig)?;
         root.present().map_err(err)?;
