@@ -44,7 +44,8 @@ fn field(text: &str) -> String {
 pub fn write_suite(out: &Path, md: &str, csv: &str, json: &serde_json::Value) -> Result<()> {
     write_atomic(&out.join("table.md"), md.as_bytes())?;
     write_atomic(&out.join("table.csv"), csv.as_bytes())?;
-    write_atomic(&out.join("runs.json"), serde_json::to_string_pretty(json)?.as_bytes())?;
+    // Compact: a suite holds thousands of runs.
+    write_atomic(&out.join("runs.json"), serde_json::to_string(json)?.as_bytes())?;
     Ok(())
 }
 
