@@ -23,6 +23,7 @@ pub mod recna;
 pub mod reservoir;
 pub mod rng;
 pub mod robot;
+pub mod spectral;
 pub mod split_update;
 pub mod teacher;
 pub mod training;

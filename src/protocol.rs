@@ -58,7 +58,7 @@ impl ProtocolConfig {
 }
 
 /// One step of a protocol run.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TrajectoryRow {
     /// The step's index, from 0.
     pub step: usize,

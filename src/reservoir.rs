@@ -203,12 +203,7 @@ fn draw(params: &ReservoirParams) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     (w, w_in, bias)
 }
 
-/// Largest |eigenvalue| of a square row-major matrix, from its real Schur form.
-pub fn spectral_radius(w: &[f64], n: usize) -> f64 {
-    let m = nalgebra::DMatrix::from_row_slice(n, n, w);
-    let schur = nalgebra::linalg::Schur::new(m);
-    schur.complex_eigenvalues().iter().map(|z| (z.re * z.re + z.im * z.im).sqrt()).fold(0.0, f64::max)
-}
+pub use crate::spectral::{spectral_radius, spectral_radius_dense};
 
 impl Reservoir {
     /// Draws a reservoir and scales W to the target spectral radius.

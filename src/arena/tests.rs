@@ -225,7 +225,9 @@ fn grid_matches_brute_force_in_random_arenas() {
 }
 
 /// Trajectory hashes of shipped models (and of a collection) recorded before
-/// the spatial index existed: the index must not change a single bit.
+/// the spatial index existed: the index must not change a single bit. (The
+/// 600-unit model's hash was recorded again when the model was retrained
+/// with the Arnoldi spectral radius, with the index unchanged.)
 #[test]
 fn shipped_trajectories_are_unchanged_by_the_index() {
     use crate::protocol::{evaluate, ProtocolConfig};
@@ -234,7 +236,7 @@ fn shipped_trajectories_are_unchanged_by_the_index() {
         ("recna-100", "e1", "3fb521abc5a13b1e"),
         ("recna-100", "e2", "9cd59a8becc82b25"),
         ("recna-100", "e3", "be154bc19788fc0f"),
-        ("recna-600-e1e3", "e2", "7ae099048588b246"),
+        ("recna-600-e1e3", "e2", "08d7eb15ae4c046d"),
     ];
     for (m, a, hash) in pinned {
         let model = crate::model::Model::load(&root.join(format!("assets/models/{m}.json"))).unwrap();

@@ -346,6 +346,22 @@ fn fit_with_dagger_rounds_grows_the_data() {
     assert_eq!(m["training"]["samples"], 45_000 + 2 * (20_000 - 45));
 }
 
+/// A small generalization suite: one validation arena and E2, 60 units,
+/// data seed 1.
+const SMALL_SUITE: [&str; 11] = [
+    "generalize",
+    "--set",
+    "validation",
+    "--arenas",
+    "1",
+    "--sizes",
+    "60",
+    "--data-seeds",
+    "1",
+    "--eval-arenas",
+    "assets/arenas/e2.json",
+];
+
 /// `recna generalize --methods`: one table row per method and arena, each
 /// method's runs driven by what it names (RECNA, a custom controller, the
 /// teachers), and the same records on one thread or two.
@@ -353,27 +369,9 @@ fn fit_with_dagger_rounds_grows_the_data() {
 fn generalize_compares_methods_independently_of_threads() {
     let d = scratch("generalize");
     let run = |threads: &str, out: &str| {
-        let args = [
-            "generalize",
-            "--set",
-            "validation",
-            "--arenas",
-            "1",
-            "--sizes",
-            "60",
-            "--reservoir-seeds",
-            "2",
-            "--data-seeds",
-            "1",
-            "--steps",
-            "1200",
-            "--eval-arenas",
-            "assets/arenas/e2.json",
-            "--methods",
-            "one-shot,no-recurrence,linear-inputs,teachers",
-            "--out",
-            out,
-        ];
+        let mut args = SMALL_SUITE.to_vec();
+        args.extend(["--reservoir-seeds", "2", "--steps", "1200"]);
+        args.extend(["--methods", "one-shot,no-recurrence,linear-inputs,teachers", "--out", out]);
         std::process::Command::new(common::recna_bin())
             .current_dir(common::root())
             .env("RAYON_NUM_THREADS", threads)
@@ -408,4 +406,41 @@ fn generalize_compares_methods_independently_of_threads() {
     assert!(md.contains("| no-recurrence | 60 | E2 |") && md.contains("| teachers | – | E2 |"), "{md}");
     let bad = recna(&["generalize", "--methods", "mlp3", "--out", d.join("x").to_str().unwrap()]);
     assert_clean_failure(&bad, "an unknown method", "mlp3");
+}
+
+/// `recna generalize --shard K/N` then `--merge`: the same tables, records
+/// and figure as one unsharded run; a missing shard or one from other
+/// settings is refused by name.
+#[test]
+fn generalize_shards_merge_to_the_unsharded_run() {
+    let d = scratch("generalize-shards");
+    let suite_with = |steps: &str, extra: &[&str]| {
+        let mut args = SMALL_SUITE.to_vec();
+        args.extend(["--reservoir-seeds", "3", "--steps", steps, "--methods", "one-shot,teachers"]);
+        args.extend_from_slice(extra);
+        recna(&args)
+    };
+    let suite = |extra: &[&str]| suite_with("600", extra);
+    let (whole, parts, merged) = (d.join("whole"), d.join("parts"), d.join("merged"));
+    let o = suite(&["--out", whole.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    for k in ["1/2", "2/2"] {
+        let o = suite(&["--shard", k, "--out", parts.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", text(&o));
+    }
+    assert!(!parts.join("table.md").exists(), "a shard writes only its records");
+    let (s1, s2) = (parts.join("shard-1-of-2.json"), parts.join("shard-2-of-2.json"));
+    let o = suite(&["--merge", s1.to_str().unwrap(), s2.to_str().unwrap(), "--out", merged.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    for f in ["table.md", "table.csv", "runs.json", "figures/arena-grid.png"] {
+        let (a, b) = (std::fs::read(whole.join(f)).unwrap(), std::fs::read(merged.join(f)).unwrap());
+        assert!(a == b, "{f} differs between the unsharded and the merged run");
+    }
+    let o = suite(&["--merge", s1.to_str().unwrap(), "--out", d.join("x").to_str().unwrap()]);
+    assert_clean_failure(&o, "a missing shard", "shard 2/2 missing");
+    let both = format!("{},{}", s1.display(), s2.display());
+    let o = suite_with("700", &["--merge", &both, "--out", d.join("y").to_str().unwrap()]);
+    assert_clean_failure(&o, "shards of other settings", "other settings");
+    let o = suite(&["--shard", "3/2", "--out", d.join("z").to_str().unwrap()]);
+    assert_clean_failure(&o, "a bad shard", "3/2");
 }

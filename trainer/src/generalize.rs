@@ -10,6 +10,7 @@
 use crate::args::ReservoirArgs;
 use crate::commands::{load_arena, train_dagger, Demonstrations};
 use crate::figures::{save, Figure};
+use crate::shard::{self, Shard};
 use crate::stats::{mean_interval, proportion_interval, Interval};
 use crate::table;
 use anyhow::{ensure, Context, Result};
@@ -28,7 +29,7 @@ use recna::recna::Recna;
 use recna::reservoir::ReservoirParams;
 use recna::training::TrainParams;
 use recna::World;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -55,7 +56,7 @@ impl ArenaSet {
 
 /// How the controller of a suite row is made. Every method learns from
 /// demonstrations in the training arena only.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Method {
     /// The paper's one-shot fit: RECNA on the recorded stages.
@@ -89,20 +90,10 @@ pub enum Method {
 }
 
 impl Method {
-    fn name(self) -> &'static str {
-        match self {
-            Method::OneShot => "one-shot",
-            Method::Dagger => "dagger",
-            Method::Dart => "dart",
-            Method::Varied => "varied",
-            Method::Randomized => "randomized",
-            Method::PaperLiteral => "paper-literal",
-            Method::NoRecurrence => "no-recurrence",
-            Method::LinearInputs => "linear-inputs",
-            Method::Mlp1 => "mlp1",
-            Method::Mlp2 => "mlp2",
-            Method::Teachers => "teachers",
-        }
+    /// The method's name on the command line, in tables and in records.
+    fn name(self) -> String {
+        use clap::ValueEnum;
+        self.to_possible_value().expect("no method is hidden").get_name().to_string()
     }
 
     /// The demonstrations this method learns from.
@@ -178,13 +169,24 @@ pub struct GeneralizeArgs {
     /// Standard deviation of the executed-turn noise of the `dart` method, degrees.
     #[arg(long, default_value_t = 5.0)]
     pub turn_noise: f64,
+    /// Run only shard K of N of the suite's jobs (job i, in a fixed order,
+    /// is shard i mod N + 1's) and write their records to
+    /// OUT/shard-K-of-N.json, for a Slurm job array or GNU parallel; then
+    /// `--merge` builds the tables.
+    #[arg(long, value_name = "K/N", value_parser = shard::parse_shard, conflicts_with = "merge")]
+    pub shard: Option<Shard>,
+    /// Build the tables and figure from the shard files of a sharded run
+    /// (all N of them; give the flags the shards ran with): the same bytes
+    /// as one unsharded run.
+    #[arg(long, value_name = "FILES", num_args = 1.., value_delimiter = ',')]
+    pub merge: Vec<PathBuf>,
     /// Reservoir and training settings.
     #[command(flatten)]
     pub reservoir: ReservoirArgs,
 }
 
 /// One protocol run of the suite.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 struct Record {
     method: Method,
     size: usize,
@@ -319,7 +321,11 @@ fn build(
     }
 }
 
-/// Runs the suite and writes its tables and figure.
+/// A job of the suite: (method, size, data seed, reservoir seed).
+type Job = (Method, usize, u64, u64);
+
+/// Runs the suite (or a shard of it, or merges the shards) and writes its
+/// tables and figure.
 pub fn run(a: &GeneralizeArgs) -> Result<()> {
     ensure!(a.steps > 0, "--steps must be at least 1");
     ensure!(a.reservoir_seeds > 0 && a.reservoir_seeds <= 1000, "--reservoir-seeds: 1 to 1,000");
@@ -336,6 +342,23 @@ pub fn run(a: &GeneralizeArgs) -> Result<()> {
     for &size in &a.sizes {
         a.reservoir.params(size, 1).validate().with_context(|| format!("--sizes {size}"))?;
     }
+    // A method or size named twice runs once.
+    let mut a = a.clone();
+    let mut seen = Vec::new();
+    a.methods.retain(|m| {
+        !seen.contains(m) && {
+            seen.push(*m);
+            true
+        }
+    });
+    let mut seen = Vec::new();
+    a.sizes.retain(|n| {
+        !seen.contains(n) && {
+            seen.push(*n);
+            true
+        }
+    });
+    let a = &a;
     let train_arena = load_arena(&a.train_arena)?;
     let mut arenas: Vec<Arc<Arena>> = a.eval_arenas.iter().map(|p| load_arena(p)).collect::<Result<_>>()?;
     let first = a.set.first_seed();
@@ -343,21 +366,7 @@ pub fn run(a: &GeneralizeArgs) -> Result<()> {
         arenas
             .push(Arc::new(generate(s, &GeneratorConfig::default()).with_context(|| format!("generating arena {s}"))?));
     }
-    let files = a.eval_arenas.len();
-    let protocol = ProtocolConfig { steps: a.steps, ..Default::default() };
-    let mut kinds: Vec<Demos> = a.methods.iter().map(|m| m.demos()).collect();
-    kinds.dedup();
-    kinds.sort_by_key(|k| *k as u8);
-    kinds.dedup();
-    println!("recording demonstrations in {} for data seeds 1..={}", train_arena.name, a.data_seeds);
-    let recorded: Vec<Recorded> = kinds
-        .iter()
-        .flat_map(|&k| (1..=a.data_seeds).map(move |d| (k, d)))
-        .collect::<Vec<_>>()
-        .into_par_iter()
-        .map(|(k, d)| record_demos(&train_arena, k, d, a.turn_noise))
-        .collect::<Result<_>>()?;
-    let mut jobs: Vec<(Method, usize, u64, u64)> = Vec::new();
+    let mut jobs: Vec<Job> = Vec::new();
     for &m in &a.methods {
         let sizes: &[usize] = if m.has_reservoir() { &a.sizes } else { &[0] };
         for &n in sizes {
@@ -366,18 +375,61 @@ pub fn run(a: &GeneralizeArgs) -> Result<()> {
             }
         }
     }
+    let fingerprint = {
+        let settings = GeneralizeArgs { out: PathBuf::new(), shard: None, merge: Vec::new(), ..a.clone() };
+        let all: Vec<&Arena> = std::iter::once(train_arena.as_ref()).chain(arenas.iter().map(|x| x.as_ref())).collect();
+        shard::fingerprint(&format!("{settings:?}"), &format!("{all:?}"))
+    };
+    let per_job: Vec<Vec<Evaluated>> = if a.merge.is_empty() {
+        let mine = a.shard.unwrap_or(Shard::ALL);
+        let results = run_jobs(a, &jobs, mine, &train_arena, &arenas)?;
+        if let Some(k) = a.shard {
+            let path = shard::write(&a.out, k, &fingerprint, jobs.len(), results)?;
+            println!(
+                "wrote {} ({} of the suite's {} jobs)",
+                path.display(),
+                jobs.iter().enumerate().filter(|(i, _)| k.owns(*i)).count(),
+                jobs.len()
+            );
+            return Ok(());
+        }
+        results.into_iter().map(|(_, r)| r).collect()
+    } else {
+        shard::merge(&a.merge, &fingerprint, jobs.len())?
+    };
+    let records: Vec<Evaluated> = per_job.into_iter().flatten().collect();
+    report(a, &jobs, &records, &arenas, &train_arena.name)
+}
+
+/// Records the demonstrations the shard's jobs need, trains their
+/// controllers and runs them in every arena; returns (job index, its runs).
+fn run_jobs(
+    a: &GeneralizeArgs,
+    jobs: &[Job],
+    mine: Shard,
+    train_arena: &Arc<Arena>,
+    arenas: &[Arc<Arena>],
+) -> Result<Vec<(usize, Vec<Evaluated>)>> {
+    let protocol = ProtocolConfig { steps: a.steps, ..Default::default() };
+    let jobs: Vec<(usize, Job)> = jobs.iter().copied().enumerate().filter(|(i, _)| mine.owns(*i)).collect();
+    let mut needed: Vec<(Demos, u64)> = jobs.iter().map(|(_, (m, _, d, _))| (m.demos(), *d)).collect();
+    needed.sort_by_key(|&(k, d)| (k as u8, d));
+    needed.dedup();
+    println!("recording demonstrations in {} for data seeds 1..={}", train_arena.name, a.data_seeds);
+    let recorded: Vec<Recorded> =
+        needed.into_par_iter().map(|(k, d)| record_demos(train_arena, k, d, a.turn_noise)).collect::<Result<_>>()?;
     let bar = ProgressBar::new((jobs.len() * arenas.len()) as u64);
     bar.set_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} runs {elapsed}/{duration}").expect("a valid template"),
     );
-    let results: Vec<Vec<Evaluated>> = jobs
+    let results: Vec<(usize, Vec<Evaluated>)> = jobs
         .par_iter()
-        .map(|&(method, size, d, r)| -> Result<Vec<Evaluated>> {
+        .map(|&(i, (method, size, d, r))| -> Result<(usize, Vec<Evaluated>)> {
             let rec = recorded
                 .iter()
                 .find(|x| x.demos == method.demos() && x.data_seed == d)
                 .expect("every kind and data seed was recorded");
-            let trained = build(a, method, size, r, rec, &train_arena)
+            let trained = build(a, method, size, r, rec, train_arena)
                 .with_context(|| format!("{} (size {size}, data seed {d}, seed {r})", method.name()))?;
             let mut out = Vec::new();
             for (k, arena) in arenas.iter().enumerate() {
@@ -388,14 +440,26 @@ pub fn run(a: &GeneralizeArgs) -> Result<()> {
                 out.push((k, Record { method, size, data_seed: d, reservoir_seed: r, summary: run.summary }, keep));
                 bar.inc(1);
             }
-            Ok(out)
+            Ok((i, out))
         })
         .collect::<Result<_>>()?;
     bar.finish_and_clear();
-    let records: Vec<Evaluated> = results.into_iter().flatten().collect();
+    Ok(results)
+}
+
+/// Builds the suite's tables and figure from every job's runs, in job order.
+fn report(
+    a: &GeneralizeArgs,
+    jobs: &[Job],
+    records: &[Evaluated],
+    arenas: &[Arc<Arena>],
+    train_name: &str,
+) -> Result<()> {
+    let files = a.eval_arenas.len();
+    let first = a.set.first_seed();
     let mut rows = Vec::new();
     let mut groups: Vec<(Method, usize)> = Vec::new();
-    for &(m, n, _, _) in &jobs {
+    for &(m, n, _, _) in jobs {
         if !groups.contains(&(m, n)) {
             groups.push((m, n));
         }
@@ -417,7 +481,7 @@ pub fn run(a: &GeneralizeArgs) -> Result<()> {
         }
     }
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
-    let md = markdown(&rows, a, &train_arena.name);
+    let md = markdown(&rows, a, train_name);
     println!("{md}");
     let runs: Vec<&Record> = records.iter().map(|(_, r, _)| r).collect();
     let (m0, n0) = groups[0];

@@ -1,0 +1,336 @@
+//! The spectral radius of a dense square matrix: the implicitly restarted
+//! Arnoldi method (Sorensen 1992, the algorithm of ARPACK's `dnaupd`) for the
+//! eigenvalue of largest modulus, with a dense real Schur decomposition as
+//! the reference and the fallback.
+//!
+//! A reservoir's W is a dense N(0, 1) draw, whose eigenvalues fill a disc
+//! (the circular law): the outermost ones are close in modulus, so a power
+//! iteration would crawl. Arnoldi's Krylov space finds the edge of the
+//! spectrum well; the restarts keep its basis small (m = 60 vectors) by
+//! filtering out the Ritz values of smaller modulus as exact shifts. The
+//! answer is accepted only when the Ritz pair's true residual, computed with
+//! W itself, is below `1e-13 |λ|`; otherwise (no convergence within the
+//! restart budget) the dense Schur decomposition decides. The cost is a few
+//! hundred products W v, O(n²) each, against the O(n³) of a full Schur
+//! decomposition: at 2,000 units about 30 times fewer flops.
+//!
+//! Everything is deterministic (a fixed start vector, fixed loop orders), so
+//! the same matrix gives the same bits on every run and platform.
+
+use nalgebra::{Complex, DMatrix, DVector};
+
+/// Below this size the dense Schur decomposition is as fast and exact.
+const DENSE_BELOW: usize = 160;
+/// Krylov basis size.
+const BASIS: usize = 60;
+/// Ritz values kept at a restart (the rest are the shifts).
+const KEPT: usize = 16;
+/// Restart budget before falling back to the dense decomposition.
+const MAX_RESTARTS: usize = 300;
+/// Accepted relative residual of the dominant Ritz pair.
+const TOLERANCE: f64 = 1e-13;
+
+/// Largest |eigenvalue| of a square row-major matrix, from its real Schur
+/// form (O(n³); the reference).
+pub fn spectral_radius_dense(w: &[f64], n: usize) -> f64 {
+    let m = DMatrix::from_row_slice(n, n, w);
+    let schur = nalgebra::linalg::Schur::new(m);
+    schur.complex_eigenvalues().iter().map(|z| z.norm()).fold(0.0, f64::max)
+}
+
+/// Largest |eigenvalue| of a square row-major matrix `w` (n × n): implicitly
+/// restarted Arnoldi from n = 160 up, the dense Schur form below that or
+/// when Arnoldi does not converge.
+pub fn spectral_radius(w: &[f64], n: usize) -> f64 {
+    assert_eq!(w.len(), n * n, "spectral_radius: w must be n × n");
+    if n < DENSE_BELOW {
+        return spectral_radius_dense(w, n);
+    }
+    match arnoldi_dominant(w, n) {
+        Some(rho) => rho,
+        None => spectral_radius_dense(w, n),
+    }
+}
+
+/// y = W x for row-major W (n × n), each row summed in 8 fixed lanes.
+fn matvec(w: &[f64], x: &[f64], y: &mut [f64]) {
+    let n = x.len();
+    if n >= 1000 {
+        // Two cores: halves of the rows (each row's sum is the same either
+        // way, so the bits do not depend on the split).
+        let half = n / 2;
+        let (y0, y1) = y.split_at_mut(half);
+        let (w0, w1) = w.split_at(half * n);
+        std::thread::scope(|s| {
+            s.spawn(|| rows(w1, x, y1));
+            rows(w0, x, y0);
+        });
+    } else {
+        rows(w, x, y);
+    }
+}
+
+/// Dot products of the rows of `w` with `x`, compiled for the widest SIMD
+/// the CPU has (the lane layout, and so the bits, are the same in each).
+fn rows(w: &[f64], x: &[f64], y: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU has AVX-512F.
+            return unsafe { rows_avx512(w, x, y) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2.
+            return unsafe { rows_avx2(w, x, y) };
+        }
+    }
+    rows_portable(w, x, y)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn rows_avx512(w: &[f64], x: &[f64], y: &mut [f64]) {
+    rows_portable(w, x, y)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn rows_avx2(w: &[f64], x: &[f64], y: &mut [f64]) {
+    rows_portable(w, x, y)
+}
+
+#[inline(always)]
+fn rows_portable(w: &[f64], x: &[f64], y: &mut [f64]) {
+    for (row, yi) in w.chunks_exact(x.len()).zip(y.iter_mut()) {
+        *yi = dot(row, x);
+    }
+}
+
+/// A dot product summed in 8 lanes (multiply, then add), the lanes reduced
+/// in a fixed order, then the tail.
+#[inline(always)]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 8];
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for l in 0..8 {
+            acc[l] += x[l] * y[l];
+        }
+    }
+    let mut s = ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7]));
+    for (x, y) in ra.iter().zip(rb) {
+        s += x * y;
+    }
+    s
+}
+
+fn norm(a: &[f64]) -> f64 {
+    dot(a, a).sqrt()
+}
+
+/// The Arnoldi factorisation W V_j = V_j H_j + f e_jᵀ, grown column by
+/// column; `v` holds the basis vectors (each of length n).
+struct Factorisation<'a> {
+    w: &'a [f64],
+    n: usize,
+    v: Vec<Vec<f64>>,
+    /// H, BASIS × BASIS (upper Hessenberg).
+    h: DMatrix<f64>,
+    /// The residual f (orthogonal to every column of V).
+    f: Vec<f64>,
+}
+
+impl Factorisation<'_> {
+    /// Extends the factorisation from `from` to `BASIS` columns: classical
+    /// Gram-Schmidt with one reorthogonalisation (DGKS). Returns false on an
+    /// exact invariant subspace with no usable next vector (left to the
+    /// dense fallback).
+    fn extend(&mut self, from: usize) -> bool {
+        let n = self.n;
+        let mut wv = vec![0.0; n];
+        for j in from..BASIS {
+            let beta = norm(&self.f);
+            if j > 0 {
+                if !(beta > 0.0 && beta.is_finite()) {
+                    return false;
+                }
+                self.h[(j, j - 1)] = beta;
+                let next: Vec<f64> = self.f.iter().map(|x| x / beta).collect();
+                if self.v.len() > j {
+                    self.v[j] = next;
+                } else {
+                    self.v.push(next);
+                }
+            }
+            matvec(self.w, &self.v[j], &mut wv);
+            self.f.copy_from_slice(&wv);
+            for pass in 0..2 {
+                for i in 0..=j {
+                    let c = dot(&self.v[i], &self.f);
+                    for (fk, vk) in self.f.iter_mut().zip(&self.v[i]) {
+                        *fk -= c * vk;
+                    }
+                    if pass == 0 {
+                        self.h[(i, j)] = c;
+                    } else {
+                        self.h[(i, j)] += c;
+                    }
+                }
+            }
+        }
+        true
+    }
+}
+
+/// The dominant eigenvalue's modulus by implicitly restarted Arnoldi, or
+/// None when it does not converge within the budget.
+fn arnoldi_dominant(w: &[f64], n: usize) -> Option<f64> {
+    // A fixed, dense start vector (no zero entries, no structure).
+    let mut start: Vec<f64> = (0..n).map(|i| 1.0 + 0.5 * libm::sin(1.0 + i as f64 * 0.618_033_988_749_895)).collect();
+    let s = norm(&start);
+    start.iter_mut().for_each(|x| *x /= s);
+    let mut fac = Factorisation { w, n, v: vec![start], h: DMatrix::zeros(BASIS, BASIS), f: vec![0.0; n] };
+    let mut from = 0;
+    for _ in 0..MAX_RESTARTS {
+        if !fac.extend(from) {
+            return None;
+        }
+        let beta = norm(&fac.f);
+        let hm = fac.h.clone();
+        let mut ritz: Vec<Complex<f64>> =
+            nalgebra::linalg::Schur::new(hm.clone()).complex_eigenvalues().iter().copied().collect();
+        // Largest modulus first; ties broken by the real, then imaginary part.
+        ritz.sort_by(|a, b| b.norm().total_cmp(&a.norm()).then(b.re.total_cmp(&a.re)).then(b.im.total_cmp(&a.im)));
+        let top = ritz[0];
+        let y = eigenvector(&hm, top)?;
+        // Ritz estimate: |β| |e_mᵀ y| with ‖y‖ = 1.
+        let estimate = beta * y[BASIS - 1].norm();
+        if estimate <= TOLERANCE * top.norm() && true_residual_ok(&fac, &y, top) {
+            return Some(top.norm());
+        }
+        // Keep the KEPT largest Ritz values; a conjugate pair is not split.
+        let mut kept = KEPT;
+        if ritz[kept - 1].im != 0.0 && (ritz[kept].conj() - ritz[kept - 1]).norm() <= 1e-12 * ritz[kept].norm().max(1.0)
+        {
+            kept += 1;
+        }
+        let (h_new, q) = apply_shifts(hm, &ritz[kept..]);
+        // V_k ← V_m Q[:, :k]; f ← v_{k+1} h+_{k+1,k} + f q_{m,k}.
+        let mut v_new = vec![vec![0.0; n]; kept + 1];
+        for (c, vc) in v_new.iter_mut().enumerate() {
+            for (r, vr) in fac.v.iter().enumerate().take(BASIS) {
+                let qrc = q[(r, c)];
+                for (a, b) in vc.iter_mut().zip(vr) {
+                    *a += qrc * b;
+                }
+            }
+        }
+        let sub = h_new[(kept, kept - 1)];
+        let tail = q[(BASIS - 1, kept - 1)];
+        let next = v_new.pop().expect("kept + 1 vectors");
+        for (fk, nk) in fac.f.iter_mut().zip(&next) {
+            *fk = nk * sub + *fk * tail;
+        }
+        fac.v.truncate(kept);
+        for (dst, src) in fac.v.iter_mut().zip(v_new) {
+            *dst = src;
+        }
+        fac.h.fill(0.0);
+        for c in 0..kept {
+            for r in 0..=(c + 1).min(kept - 1) {
+                fac.h[(r, c)] = h_new[(r, c)];
+            }
+        }
+        from = kept;
+    }
+    None
+}
+
+/// A unit eigenvector of the small matrix `h` for its eigenvalue `lambda`,
+/// by two steps of inverse iteration with a slightly perturbed shift.
+fn eigenvector(h: &DMatrix<f64>, lambda: Complex<f64>) -> Option<DVector<Complex<f64>>> {
+    let m = h.nrows();
+    let shift = lambda * Complex::new(1.0 + 1e-10, 1e-10);
+    let a = DMatrix::from_fn(m, m, |r, c| {
+        Complex::new(h[(r, c)], 0.0) - if r == c { shift } else { Complex::new(0.0, 0.0) }
+    });
+    let lu = a.lu();
+    let mut y = DVector::from_element(m, Complex::new(1.0, 0.0));
+    for _ in 0..3 {
+        y = lu.solve(&y)?;
+        let s = y.norm();
+        if !(s.is_finite() && s > 0.0) {
+            return None;
+        }
+        y /= Complex::new(s, 0.0);
+    }
+    Some(y)
+}
+
+/// Checks the Ritz pair (λ, V y) against W itself: ‖W x − λ x‖ ≤ tol |λ| ‖x‖.
+fn true_residual_ok(fac: &Factorisation, y: &DVector<Complex<f64>>, lambda: Complex<f64>) -> bool {
+    let n = fac.n;
+    let (mut xr, mut xi) = (vec![0.0; n], vec![0.0; n]);
+    for (j, vj) in fac.v.iter().enumerate().take(BASIS) {
+        for ((a, b), v) in xr.iter_mut().zip(xi.iter_mut()).zip(vj) {
+            *a += y[j].re * v;
+            *b += y[j].im * v;
+        }
+    }
+    let (mut wr, mut wi) = (vec![0.0; n], vec![0.0; n]);
+    matvec(fac.w, &xr, &mut wr);
+    matvec(fac.w, &xi, &mut wi);
+    let mut r2 = 0.0;
+    let mut x2 = 0.0;
+    for k in 0..n {
+        let rr = wr[k] - (lambda.re * xr[k] - lambda.im * xi[k]);
+        let ri = wi[k] - (lambda.re * xi[k] + lambda.im * xr[k]);
+        r2 += rr * rr + ri * ri;
+        x2 += xr[k] * xr[k] + xi[k] * xi[k];
+    }
+    r2.sqrt() <= 2.0 * TOLERANCE * lambda.norm() * x2.sqrt()
+}
+
+/// Applies the unwanted Ritz values as exact shifts to the Hessenberg
+/// matrix (explicit QR steps: single for a real shift, double for a
+/// conjugate pair), returning Qᵀ H Q and the accumulated Q.
+fn apply_shifts(mut h: DMatrix<f64>, shifts: &[Complex<f64>]) -> (DMatrix<f64>, DMatrix<f64>) {
+    let m = h.nrows();
+    let mut q_acc = DMatrix::<f64>::identity(m, m);
+    let mut i = 0;
+    while i < shifts.len() {
+        let mu = shifts[i];
+        let pair =
+            mu.im != 0.0 && i + 1 < shifts.len() && (shifts[i + 1].conj() - mu).norm() <= 1e-12 * mu.norm().max(1.0);
+        let shifted = if pair {
+            // (H − μ)(H − μ̄) = H² − 2 Re μ H + |μ|² I, real.
+            let mut m2 = &h * &h - &h * (2.0 * mu.re);
+            for d in 0..m {
+                m2[(d, d)] += mu.norm_sqr();
+            }
+            i += 2;
+            m2
+        } else {
+            let mut m1 = h.clone();
+            for d in 0..m {
+                m1[(d, d)] -= mu.re;
+            }
+            i += 1;
+            m1
+        };
+        let q = shifted.qr().q();
+        h = q.transpose() * &h * &q;
+        // Restore the Hessenberg shape the exact arithmetic would give.
+        for c in 0..m {
+            for r in (c + 2)..m {
+                h[(r, c)] = 0.0;
+            }
+        }
+        q_acc *= q;
+    }
+    (h, q_acc)
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,75 @@
+use super::*;
+use crate::rng::Rng;
+
+fn gaussian(n: usize, seed: u64) -> Vec<f64> {
+    let mut rng = Rng::stream(seed, crate::rng::streams::RESERVOIR);
+    (0..n * n).map(|_| rng.normal()).collect()
+}
+
+fn relative_gap(n: usize, seed: u64) -> f64 {
+    let w = gaussian(n, seed);
+    let dense = spectral_radius_dense(&w, n);
+    let arnoldi = arnoldi_dominant(&w, n).expect("Arnoldi converges on a Gaussian matrix");
+    (arnoldi - dense).abs() / dense
+}
+
+#[test]
+fn arnoldi_matches_the_dense_schur_result_on_reservoir_draws() {
+    // The reservoir's own draws (W before scaling) at several sizes and seeds.
+    for (n, seed) in [(160, 1), (200, 2), (300, 3), (400, 1), (600, 1), (600, 2)] {
+        let gap = relative_gap(n, seed);
+        assert!(gap < 1e-12, "n = {n}, seed {seed}: Arnoldi vs dense relative gap {gap:e}");
+    }
+}
+
+#[test]
+fn arnoldi_finds_a_dominant_real_eigenvalue_and_a_dominant_pair() {
+    let n = 200;
+    // Diagonal-plus-small: eigenvalues near 1..n/100 with a known top one.
+    let mut w = gaussian(n, 7);
+    w.iter_mut().for_each(|x| *x *= 1e-3);
+    w[0] += 5.0; // a real eigenvalue near 5 dominates
+    let dense = spectral_radius_dense(&w, n);
+    let fast = spectral_radius(&w, n);
+    assert!((fast - dense).abs() < 1e-12 * dense, "real: {fast} vs {dense}");
+    // A rotation block [[0, -3], [3, 0]] dominates: eigenvalues ±3i.
+    let mut w = gaussian(n, 8);
+    w.iter_mut().for_each(|x| *x *= 1e-3);
+    w[1] -= 3.0;
+    w[n] += 3.0;
+    let dense = spectral_radius_dense(&w, n);
+    let fast = spectral_radius(&w, n);
+    assert!((fast - dense).abs() < 1e-12 * dense, "pair: {fast} vs {dense}");
+    assert!((dense - 3.0).abs() < 0.01);
+}
+
+#[test]
+fn small_matrices_use_the_dense_result() {
+    assert_eq!(spectral_radius(&[0.0, -2.0, 2.0, 0.0], 2), spectral_radius_dense(&[0.0, -2.0, 2.0, 0.0], 2));
+    let w = gaussian(100, 1);
+    assert_eq!(spectral_radius(&w, 100), spectral_radius_dense(&w, 100));
+}
+
+#[test]
+fn a_nilpotent_matrix_falls_back_to_the_dense_result() {
+    // A shift matrix: the Krylov space is invariant after n steps of
+    // nothing, the spectral radius is 0; Arnoldi must not invent one.
+    let n = 200;
+    let mut w = vec![0.0; n * n];
+    for i in 1..n {
+        w[i * n + i - 1] = 1.0;
+    }
+    let rho = spectral_radius(&w, n);
+    assert!(rho < 1e-6, "nilpotent: {rho}");
+}
+
+/// The check at the sizes the README reports (slow in a debug build: run
+/// with `cargo test --release -p recna -- --ignored arnoldi_large`).
+#[test]
+#[ignore]
+fn arnoldi_large_sizes_match_dense() {
+    for (n, seed) in [(1000, 1), (1000, 2), (2000, 1)] {
+        let gap = relative_gap(n, seed);
+        assert!(gap < 1e-12, "n = {n}, seed {seed}: gap {gap:e}");
+    }
+}
