@@ -17,15 +17,15 @@ fi
 if [ ! -x web/node_modules/.bin/wasm-opt ]; then
   (cd web && npm install --silent --no-audit --no-fund)
 fi
-cargo build --release --target wasm32-unknown-unknown -p recna-viewer --lib
+cargo build --profile web --target wasm32-unknown-unknown -p recna-viewer --lib
 # Where cargo put it: CARGO_TARGET_DIR, build.target-dir or target/.
 target_dir=$(cargo metadata --format-version 1 --no-deps | sed -n 's/.*"target_directory":"\([^"]*\)".*/\1/p')
 dist=web/dist
 rm -rf "$dist"
 mkdir -p "$dist/pkg" "$dist/arenas" "$dist/models"
-wasm-bindgen --target web --no-typescript --out-dir "$dist/pkg" "$target_dir/wasm32-unknown-unknown/release/recna_viewer.wasm"
+wasm-bindgen --target web --no-typescript --out-dir "$dist/pkg" "$target_dir/wasm32-unknown-unknown/web/recna_viewer.wasm"
 if [ -x web/node_modules/.bin/wasm-opt ]; then
-  web/node_modules/.bin/wasm-opt -Oz --strip-debug --strip-producers --enable-bulk-memory --enable-nontrapping-float-to-int --enable-sign-ext --enable-mutable-globals \
+  web/node_modules/.bin/wasm-opt -Oz --strip-debug --strip-producers --enable-simd --enable-bulk-memory --enable-nontrapping-float-to-int --enable-sign-ext --enable-mutable-globals \
     "$dist/pkg/recna_viewer_bg.wasm" -o "$dist/pkg/recna_viewer_bg.opt.wasm"
   mv "$dist/pkg/recna_viewer_bg.opt.wasm" "$dist/pkg/recna_viewer_bg.wasm"
 fi

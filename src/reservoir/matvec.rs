@@ -234,6 +234,51 @@ pub(super) fn matvec_pair_avx2(w: &[f32], stride: usize, n: usize, x: [&[f32]; 2
     }
 }
 
+/// Rows the wasm kernel processes together (independent accumulator chains;
+/// each row's own sum order is unchanged).
+#[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+const WASM_ROWS: usize = 2;
+
+/// The matrix-vector product in wasm's 128-bit SIMD: 16 lanes as four
+/// `f32x4` accumulators a row, reduced as [`reduce_lanes`] does (lanes k and
+/// k + 8, then k and k + 4, then (0 + 2) + (1 + 3)): the same bits as every
+/// other kernel.
+#[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+fn matvec_simd128(w: &[f32], stride: usize, n: usize, x: &[f32], out: &mut [f32]) {
+    use std::arch::wasm32::*;
+    assert!(w.len() >= n * stride && x.len() >= stride && out.len() >= n && stride.is_multiple_of(LANES));
+    let reduce = |a: &[v128; 4]| -> f32 {
+        let a4 = f32x4_add(f32x4_add(a[0], a[2]), f32x4_add(a[1], a[3]));
+        (f32x4_extract_lane::<0>(a4) + f32x4_extract_lane::<2>(a4))
+            + (f32x4_extract_lane::<1>(a4) + f32x4_extract_lane::<3>(a4))
+    };
+    let mut i = 0;
+    while i < n {
+        let rows = WASM_ROWS.min(n - i);
+        let mut acc = [[f32x4_splat(0.0); 4]; WASM_ROWS];
+        for c in (0..stride).step_by(LANES) {
+            // SAFETY: c + 16 <= stride, so the 16 floats at c are inside `x`
+            // and inside each row i + r < n of `w` (asserted above); wasm
+            // loads need no alignment.
+            unsafe {
+                let xp = x.as_ptr().add(c);
+                let xv = [0, 4, 8, 12].map(|q| v128_load(xp.add(q) as *const v128));
+                for (r, a) in acc.iter_mut().enumerate().take(rows) {
+                    let wp = w.as_ptr().add((i + r) * stride + c);
+                    for q in 0..4 {
+                        let m = v128_load(wp.add(4 * q) as *const v128);
+                        a[q] = f32x4_add(a[q], f32x4_mul(m, xv[q]));
+                    }
+                }
+            }
+        }
+        for (r, a) in acc.iter().enumerate().take(rows) {
+            out[i + r] = reduce(a);
+        }
+        i += rows;
+    }
+}
+
 /// Two matrix-vector products sharing each load of W, on the widest SIMD
 /// the CPU has; each product has [`matvec`]'s bits.
 pub(super) fn matvec_pair(w: &[f32], stride: usize, n: usize, x: [&[f32]; 2], out: [&mut [f32]; 2]) {
@@ -249,8 +294,8 @@ pub(super) fn matvec_pair(w: &[f32], stride: usize, n: usize, x: [&[f32]; 2], ou
         }
     }
     let [out0, out1] = out;
-    matvec_lanes(w, stride, n, x[0], out0);
-    matvec_lanes(w, stride, n, x[1], out1);
+    matvec(w, stride, n, x[0], out0);
+    matvec(w, stride, n, x[1], out1);
 }
 
 /// The matrix-vector product, on the widest SIMD the CPU has; the lane
@@ -267,5 +312,8 @@ pub(super) fn matvec(w: &[f32], stride: usize, n: usize, x: &[f32], out: &mut [f
             return unsafe { matvec_avx2(w, stride, n, x, out) };
         }
     }
+    #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+    return matvec_simd128(w, stride, n, x, out);
+    #[allow(unreachable_code)]
     matvec_lanes(w, stride, n, x, out);
 }

@@ -7,7 +7,7 @@ use glyphon::{
     TextBounds, TextRenderer, Viewport,
 };
 
-static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans-subset.ttf");
 
 pub struct TextLayer {
     font_system: FontSystem,
