@@ -90,24 +90,31 @@ fn collect_train_eval_export_end_to_end() {
     assert_eq!(f["readout"][0].as_array().unwrap().len(), 51);
 }
 
+/// A small `recna reproduce`: [`SMALL_REPRODUCE`] with `extra` flags.
+fn small_reproduce(extra: &[&str]) -> std::process::Output {
+    let mut args = SMALL_REPRODUCE.to_vec();
+    args.extend_from_slice(extra);
+    recna(&args)
+}
+
+const SMALL_REPRODUCE: [&str; 11] = [
+    "reproduce",
+    "--sizes",
+    "20,40",
+    "--runs",
+    "2",
+    "--stage-steps",
+    "1500",
+    "--conditioning-steps",
+    "3000",
+    "--eval-steps",
+    "1200",
+];
+
 #[test]
 fn small_reproduce_end_to_end() {
     let d = scratch("reproduce");
-    let o = recna(&[
-        "reproduce",
-        "--out",
-        d.to_str().unwrap(),
-        "--sizes",
-        "20,40",
-        "--runs",
-        "2",
-        "--stage-steps",
-        "1500",
-        "--conditioning-steps",
-        "3000",
-        "--eval-steps",
-        "1200",
-    ]);
+    let o = small_reproduce(&["--out", d.to_str().unwrap()]);
     assert!(o.status.success(), "{}", text(&o));
     let md = std::fs::read_to_string(d.join("table.md")).unwrap();
     assert!(md.contains("| RECNA | E1 | 20 |"), "{md}");
@@ -130,6 +137,44 @@ fn small_reproduce_end_to_end() {
             assert!(std::fs::metadata(&f).map(|m| m.len() > 1000).unwrap_or(false), "{} written", f.display());
         }
     }
+
+    // Three shards, then a merge: the same runs, trajectories and figures
+    // as the unsharded run (only the measured training times differ).
+    let (parts, merged) = (scratch("reproduce-shards"), scratch("reproduce-merged"));
+    for k in ["1/3", "2/3", "3/3"] {
+        let o = small_reproduce(&["--shard", k, "--out", parts.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", text(&o));
+    }
+    let files: Vec<String> =
+        (1..=3).map(|k| parts.join(format!("shard-{k}-of-3.json")).display().to_string()).collect();
+    let o = small_reproduce(&["--merge", &files.join(","), "--out", merged.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    let runs = |dir: &std::path::Path| -> Vec<serde_json::Value> {
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("table.json")).unwrap()).unwrap();
+        let mut runs = json["runs"].as_array().unwrap().clone();
+        runs.iter_mut().for_each(|r| {
+            r.as_object_mut().unwrap().remove("train_seconds");
+        });
+        runs
+    };
+    assert_eq!(runs(&d), runs(&merged), "the merged runs are the unsharded run's");
+    for f in ["trajectory-recna-40-e2.csv", "trajectory-recna-20-e1.csv", "figures/fig5-e1.svg", "data.csv"] {
+        assert!(std::fs::read(d.join(f)).unwrap() == std::fs::read(merged.join(f)).unwrap(), "{f} differs");
+    }
+    let model = |dir: &std::path::Path| -> serde_json::Value {
+        let mut m: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("model-40.json")).unwrap()).unwrap();
+        // The time is measured; the data file is each shard's own copy
+        // (same data_hash) unless the shards share the results folder.
+        let t = m["training"].as_object_mut().unwrap();
+        t.remove("seconds");
+        t.remove("data_files");
+        m
+    };
+    assert_eq!(model(&d), model(&merged), "the merged run saves the same models");
+    let o = small_reproduce(&["--merge", &files[..2].join(","), "--out", scratch("reproduce-gap").to_str().unwrap()]);
+    assert_clean_failure(&o, "a missing shard", "shard 3/3 missing");
 }
 
 /// Demonstrations from a second arena: collected with teachers conditioned

@@ -8,7 +8,7 @@ use crate::memory::{count, Need};
 use anyhow::{ensure, Context, Result};
 use recna::dataset::Sample;
 use recna::protocol::{PhaseSummary, ProtocolConfig};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Which settings a run uses: RECNA's defaults, or one of the paper's
 /// settings put back (an ablation). Serialised as its [`Setting::key`]
@@ -28,6 +28,17 @@ pub enum Setting {
 impl Serialize for Setting {
     fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         s.serialize_str(self.key())
+    }
+}
+
+impl<'de> Deserialize<'de> for Setting {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let key = String::deserialize(d)?;
+        [Setting::Recna]
+            .into_iter()
+            .chain(Setting::ABLATIONS)
+            .find(|s| s.key() == key)
+            .ok_or_else(|| serde::de::Error::custom(format!("unknown setting `{key}`")))
     }
 }
 

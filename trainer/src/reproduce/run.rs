@@ -3,23 +3,25 @@
 
 use super::plan::{Job, Plan, Setting};
 use crate::commands::train_model;
-use anyhow::Result;
+use crate::shard::Shard;
+use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use recna::arena::Arena;
 use recna::dataset::Dataset;
+use recna::io::write_atomic;
 use recna::model::{Model, TrainingSource};
 use recna::protocol::{evaluate, RunSummary, TrajectoryRow};
 use recna::recna::Recna;
 use recna::recna::N_PROBES;
 use recna::training::TrainParams;
 use recna::World;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::sync::Arc;
 
 /// One evaluated run.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct RunRecord {
     /// The settings.
     pub setting: Setting,
@@ -38,7 +40,7 @@ pub struct RunRecord {
 }
 
 /// A seed-1 run's trajectory, kept for the figures and the CSV files.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct KeptTrajectory {
     /// The settings.
     pub setting: Setting,
@@ -61,8 +63,13 @@ pub struct Outcome {
     pub kept: Vec<KeptTrajectory>,
 }
 
-/// A job's evaluated runs, each with its trajectory when it is kept.
-type JobOutput = Vec<(RunRecord, Option<KeptTrajectory>)>;
+/// A job's evaluated runs, each with its trajectory when it is kept, and
+/// the model file (JSON) when the job's model is saved (seed 1, RECNA).
+#[derive(Serialize, Deserialize)]
+pub struct JobOutput {
+    runs: Vec<(RunRecord, Option<KeptTrajectory>)>,
+    model: Option<(usize, String)>,
+}
 
 /// The data and arenas every job shares.
 pub struct Inputs<'a> {
@@ -78,18 +85,31 @@ pub struct Inputs<'a> {
     pub reservoir: &'a crate::args::ReservoirArgs,
 }
 
-/// Runs every job (in parallel; the results do not depend on the thread
-/// count) and saves the seed-1 RECNA models into `out`.
-pub fn run_all(plan: &Plan, inputs: &Inputs, out: &Path) -> Result<Outcome> {
-    let total: usize = plan.jobs.iter().map(|j| plan.evals(j, inputs.general.len())).sum();
+/// Runs the jobs of shard `mine` (in parallel; the results do not depend on
+/// the thread count) and returns (job index, its output).
+pub fn run_jobs(plan: &Plan, inputs: &Inputs, mine: Shard) -> Result<Vec<(usize, JobOutput)>> {
+    let jobs: Vec<(usize, &Job)> = plan.jobs.iter().enumerate().filter(|(i, _)| mine.owns(*i)).collect();
+    let total: usize = jobs.iter().map(|(_, j)| plan.evals(j, inputs.general.len())).sum();
     let bar = ProgressBar::new(total as u64);
     bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} runs  {elapsed} {msg}").expect("template"));
-    let results: Vec<Result<JobOutput>> =
-        plan.jobs.par_iter().map(|job| run_job(plan, inputs, job, out, &bar)).collect();
+    let results: Vec<Result<(usize, JobOutput)>> =
+        jobs.par_iter().map(|&(i, job)| Ok((i, run_job(plan, inputs, job, &bar)?))).collect();
     bar.finish_with_message("done");
+    results.into_iter().collect()
+}
+
+/// Every job's output, in the plan's order, into what the report reads;
+/// saves the seed-1 RECNA models into `out`.
+pub fn outcome(outputs: Vec<JobOutput>, out: &Path) -> Result<Outcome> {
     let mut outcome = Outcome::default();
-    for r in results {
-        for (rec, kept) in r? {
+    for job in outputs {
+        if let Some((size, json)) = job.model {
+            let path = out.join(format!("model-{size}.json"));
+            // Checked like any model file before it is written.
+            Model::from_json(&json, &path.display().to_string())?;
+            write_atomic(&path, json.as_bytes()).with_context(|| format!("writing {}", path.display()))?;
+        }
+        for (rec, kept) in job.runs {
             outcome.kept.extend(kept);
             outcome.records.push(rec);
         }
@@ -97,7 +117,7 @@ pub fn run_all(plan: &Plan, inputs: &Inputs, out: &Path) -> Result<Outcome> {
     Ok(outcome)
 }
 
-fn run_job(plan: &Plan, inputs: &Inputs, job: &Job, out: &Path, bar: &ProgressBar) -> Result<JobOutput> {
+fn run_job(plan: &Plan, inputs: &Inputs, job: &Job, bar: &ProgressBar) -> Result<JobOutput> {
     let args = job.setting.args(inputs.reservoir);
     // One training per core already: each harvests on one thread.
     let train = TrainParams { single_thread: true, ..args.train_params() };
@@ -132,13 +152,6 @@ fn run_job(plan: &Plan, inputs: &Inputs, job: &Job, out: &Path, bar: &ProgressBa
         ));
         bar.inc(1);
     }
-    if job.seed == 1 && job.setting == Setting::Recna {
-        save_model(out, &model, job.size)?;
-    }
-    Ok(records)
-}
-
-fn save_model(out: &Path, model: &Model, size: usize) -> Result<()> {
-    model.save(&out.join(format!("model-{size}.json")))?;
-    Ok(())
+    let model = (job.seed == 1 && job.setting == Setting::Recna).then(|| (job.size, model.to_json()));
+    Ok(JobOutput { runs: records, model })
 }
