@@ -77,11 +77,22 @@ pub fn run(quick: bool) -> Result<()> {
         let how = if two_threads { "update on both cores, as `recna eval`; target <= 0.5 s" } else { "one core" };
         println!("| eval n_r = 600, 20,000 closed-loop steps | {t:.3} | {how} |");
     }
-    let t0 = Instant::now();
-    let _ = Reservoir::generate(ReservoirParams::recna(600, 1))?;
-    println!(
-        "| generate n_r = 600 (draw + Schur spectral radius) | {:.3} | once per model, not training |",
-        t0.elapsed().as_secs_f64()
-    );
+    let gen_sizes: &[usize] = if quick { &[600] } else { &[600, 1000, 2000] };
+    for &n in gen_sizes {
+        let (t, res) = best_of(reps, || Reservoir::generate(ReservoirParams::recna(n, 1)));
+        let res = res?;
+        let mut note = "once per model, not training".to_string();
+        if n <= 1000 && !quick {
+            // The dense reference: the scaled f32 W's spectral radius.
+            let w: Vec<f64> = res.w_rows().into_iter().flatten().map(f64::from).collect();
+            let t0 = Instant::now();
+            let dense = recna::reservoir::spectral_radius_dense(&w, n);
+            note = format!(
+                "dense Schur {:.3} s; its spectral radius of the scaled f32 W {dense:.12} (target 0.9)",
+                t0.elapsed().as_secs_f64()
+            );
+        }
+        println!("| generate n_r = {n} (draw + Arnoldi spectral radius) | {t:.3} | {note} |");
+    }
     Ok(())
 }
