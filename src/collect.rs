@@ -183,18 +183,7 @@ pub fn record(
         let row = episode.step();
         stats.captures += u64::from(row.captured);
         stats.collisions += u64::from(row.collided);
-        out.push(Sample {
-            step: first_step + k as u64,
-            behavior: behavior.index() as u8,
-            distance: row.frame.distance,
-            colour: row.frame.colour_codes(),
-            turn_deg: row.label_deg.unwrap_or(row.turn_deg),
-            x: row.pose.position.x,
-            y: row.pose.position.y,
-            heading_deg: row.pose.heading_rad.to_degrees(),
-            captured: row.captured,
-            collided: row.collided,
-        });
+        out.push(row.sample(first_step + k as u64, row.label_deg.unwrap_or(row.turn_deg)));
     }
     let (driver, labeller) = episode.into_drivers();
     if let Driver::Teacher(t) = labeller.unwrap_or(driver) {

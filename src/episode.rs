@@ -46,6 +46,7 @@
 
 use crate::arena::{ArenaError, Pose};
 use crate::controller::{Behavior, Controller, TeacherPair};
+use crate::dataset::Sample;
 use crate::recna::{Recna, N_PROBES};
 use crate::robot::SensorFrame;
 use crate::teacher::Teacher;
@@ -287,6 +288,26 @@ impl TrajectoryHash {
     }
 }
 
+impl StepRow {
+    /// The row as a recorded sample (a `recna collect` CSV row) with step
+    /// index `step` and the recorded turn `turn_deg` (the executed turn, or
+    /// the label when a labeller's turn is what is recorded).
+    pub fn sample(&self, step: u64, turn_deg: f64) -> Sample {
+        Sample {
+            step,
+            behavior: self.behavior.index() as u8,
+            distance: self.frame.distance,
+            colour: self.frame.colour_codes(),
+            turn_deg,
+            x: self.pose.position.x,
+            y: self.pose.position.y,
+            heading_deg: self.pose.heading_rad.to_degrees(),
+            captured: self.captured,
+            collided: self.collided,
+        }
+    }
+}
+
 /// A robot, its driver, an optional labeller and a behaviour schedule.
 pub struct Episode {
     world: World,
@@ -410,6 +431,19 @@ impl Episode {
     /// One step (see the module's doc); returns its row and what the world
     /// did (a default outcome for a held step).
     pub fn step_outcome(&mut self) -> (StepRow, StepOutcome) {
+        self.step_overridden(None)
+    }
+
+    /// One step in which `turn_deg` is executed instead of the driver's
+    /// turn (a person at the keyboard): the driver and the labeller still
+    /// act on the frame and hear the outcome, so their state follows the
+    /// robot; the row's turn is the executed one (clamped), its label the
+    /// labeller's. A held step holds whatever the override.
+    pub fn step_with_turn(&mut self, turn_deg: f64) -> StepRow {
+        self.step_overridden(Some(turn_deg)).0
+    }
+
+    fn step_overridden(&mut self, turn_override: Option<f64>) -> (StepRow, StepOutcome) {
         let t = self.steps;
         let (behavior, held) = self.schedule.begin_step(t);
         let pose = self.world.pose();
@@ -424,7 +458,8 @@ impl Episode {
             self.world.hold();
             (0.0, self.labeller.as_ref().map(|_| 0.0), StepOutcome::default())
         } else {
-            let turn = self.driver.controller().act(&frame, behavior);
+            let own = self.driver.controller().act(&frame, behavior);
+            let turn = turn_override.unwrap_or(own);
             let label = self.labeller.as_mut().map(|l| applied(l.controller().act(&frame, behavior), max));
             let outcome = self.world.step(turn);
             self.driver.controller().observe(&outcome);

@@ -37,6 +37,40 @@ function refreshStats() {
     `collisions ${s.collisions} · ${s.units} units · ${s.arena} · ${s.backend} · ${fps.toFixed(0)} fps · trajectory ${s.trajectory_hash}`;
 }
 
+function refreshRecordings() {
+  if (!handle) return;
+  const r = JSON.parse(handle.recordings());
+  window.recnaRecordings = r;
+  $("record").textContent = r.recording === null ? "● Record" : `■ Stop (${r.recording} steps)`;
+  $("download").disabled = r.recordings.length === 0;
+  const body = $("recordings").querySelector("tbody");
+  body.replaceChildren(...r.recordings.map((x, i) => {
+    const tr = document.createElement("tr");
+    for (const v of [i + 1, x.source, x.behavior, x.steps, x.captures, x.collisions]) {
+      const td = document.createElement("td");
+      td.textContent = String(v);
+      tr.append(td);
+    }
+    const del = document.createElement("button");
+    del.textContent = "remove";
+    del.title = `remove recording ${i + 1}`;
+    del.onclick = () => { handle.remove_recording(i); refreshRecordings(); };
+    const td = document.createElement("td");
+    td.append(del);
+    tr.append(td);
+    return tr;
+  }));
+}
+
+function download(name, text) {
+  const url = URL.createObjectURL(new Blob([text], { type: "text/csv" }));
+  const a = document.createElement("a");
+  a.href = url;
+  a.download = name;
+  a.click();
+  setTimeout(() => URL.revokeObjectURL(url), 1000);
+}
+
 function loop(now) {
   if (handle) {
     try {
@@ -49,6 +83,7 @@ function loop(now) {
     fps = 0.9 * fps + 0.1 * (1000 / Math.max(1, now - lastFrame));
     lastFrame = now;
     refreshStats();
+    if (window.recnaRecordings && window.recnaRecordings.recording !== null) refreshRecordings();
   }
   requestAnimationFrame(loop);
 }
@@ -76,13 +111,34 @@ function wire() {
   $("trail").onchange = (e) => handle.set_trail(e.target.checked);
   $("protocol").onchange = (e) => { handle.set_protocol(e.target.checked); refreshStats(); };
   $("teacher").onchange = (e) => handle.set_teacher_drives(e.target.checked);
-  window.addEventListener("keydown", (e) => {
-    if (e.target.tagName === "SELECT" || e.target.tagName === "INPUT") return;
+  $("person").onchange = (e) => { handle.set_person_drives(e.target.checked); refreshStats(); };
+  $("record").onclick = () => {
+    if (window.recnaRecordings.recording === null) handle.start_recording(); else handle.stop_recording();
+    refreshRecordings();
+  };
+  $("download").onclick = () => download("recna-demonstrations.csv", handle.recordings_csv());
+  const turnKeys = { arrowleft: 15, arrowright: -15 };
+  const held = new Set();
+  const steer = () => handle.set_person_turn(held.has("arrowleft") ? 15 : held.has("arrowright") ? -15 : 0);
+  window.addEventListener("keyup", (e) => {
     const k = e.key.toLowerCase();
+    if (k in turnKeys) { held.delete(k); steer(); }
+  });
+  window.addEventListener("keydown", (e) => {
+    const k = e.key.toLowerCase();
+    // The arrows steer while you drive (anywhere but in a menu, where they pick).
+    if (k in turnKeys && $("person").checked && e.target.tagName !== "SELECT") {
+      e.preventDefault();
+      held.add(k);
+      steer();
+      return;
+    }
+    if (e.target.tagName === "SELECT" || e.target.tagName === "INPUT") return;
     if (k === "t") $("switch").click();
     else if (k === " ") { e.preventDefault(); $("pause").click(); }
     else if (k === "s") $("step").click();
     else if (k === "r") $("reset").click();
+    else if (k === "d") $("record").click();
   });
 }
 
@@ -98,6 +154,7 @@ async function main() {
     window.recna = handle;
     wire();
     refreshStats();
+    refreshRecordings();
     requestAnimationFrame(loop);
   } catch (e) {
     showError(String(e.message || e));

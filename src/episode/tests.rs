@@ -152,3 +152,26 @@ fn restart_gives_the_same_run_again() {
     assert_eq!(first, again);
     assert_eq!(hash, e.trajectory_hash());
 }
+
+/// A person's turn (the keyboard) is executed instead of the driver's: the
+/// run is a replay of those turns, and the driver's state still follows the
+/// robot (RECNA's reservoir runs on the same frames).
+#[test]
+fn an_overriding_turn_is_executed_and_the_driver_rides_along() {
+    let turns: Vec<f64> = (0..400).map(|k| if (k / 50) % 2 == 0 { 15.0 } else { -7.5 }).collect();
+    let mut person = Episode::new(world(4), Driver::Recna(Box::new(small_recna())), Schedule::on_demand(Behavior::Ee));
+    let mut replay =
+        Episode::new(world(4), Driver::Replay(Replay::new(turns.clone())), Schedule::on_demand(Behavior::Ee));
+    let mut alone = Episode::new(world(4), Driver::Recna(Box::new(small_recna())), Schedule::on_demand(Behavior::Ee));
+    let mut differs = false;
+    for &t in &turns {
+        let (a, b) = (person.step_with_turn(t), replay.step());
+        assert_eq!((a.pose, a.turn_deg, a.collided, a.captured), (b.pose, b.turn_deg, b.collided, b.captured));
+        differs |= alone.step().pose != a.pose;
+    }
+    assert_eq!(person.trajectory_hash(), replay.trajectory_hash());
+    assert!(differs, "the person, not RECNA, steered");
+    let row = person.step_with_turn(40.0);
+    assert_eq!(row.turn_deg, 15.0, "clamped like any command");
+    assert!(row.probes.is_some(), "the reservoir ran on the frames");
+}

@@ -7,6 +7,7 @@
 
 use recna::collect::{condition, CollectConfig};
 use recna::controller::{Behavior, TeacherPair};
+use recna::dataset::{Dataset, Sample};
 use recna::episode::{Driver, Episode, Schedule, StepRow};
 use recna::geometry::Vec2;
 use recna::model::Model;
@@ -38,7 +39,7 @@ pub enum DriverKind {
 pub struct PlotSample {
     /// The probed units' states after the step.
     pub probes: [f32; N_PROBES],
-    /// RECNA's turn, degrees.
+    /// RECNA's turn, degrees (while a person drives: the person's).
     pub recna_turn: f64,
     /// The selected teacher's turn on the same frame, degrees.
     pub teacher_turn: f64,
@@ -55,6 +56,45 @@ pub struct TrailPoint {
     pub position: Vec2,
     /// The behaviour selected during the step.
     pub behavior: Behavior,
+}
+
+/// A recorded demonstration: what was executed while recording (moving
+/// steps only), labelled with the behaviour selected at each step.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Recording {
+    /// Who drove: `recna`, `teacher` or `person`.
+    pub source: &'static str,
+    /// The rows, in the `recna collect` CSV's layout.
+    pub samples: Vec<Sample>,
+    /// Targets captured while recording.
+    pub captures: u64,
+    /// Collisions while recording.
+    pub collisions: u64,
+}
+
+impl Recording {
+    /// The behaviour of the recording, if it is one: `ee`, `ts` or `mixed`
+    /// (none yet: `empty`).
+    pub fn behavior(&self) -> &'static str {
+        match (self.samples.iter().any(|s| s.behavior == 0), self.samples.iter().any(|s| s.behavior == 1)) {
+            (true, true) => "mixed",
+            (true, false) => "ee",
+            (false, true) => "ts",
+            (false, false) => "empty",
+        }
+    }
+}
+
+/// The recordings as one `recna collect` CSV (steps numbered on through all
+/// of them), which `recna train` reads.
+pub fn recordings_csv(recordings: &[Recording]) -> String {
+    let samples = recordings
+        .iter()
+        .flat_map(|r| r.samples.iter())
+        .enumerate()
+        .map(|(k, s)| Sample { step: k as u64, ..*s })
+        .collect();
+    Dataset { samples }.to_csv()
 }
 
 /// Everything the viewer drives.
@@ -80,6 +120,15 @@ pub struct App {
     /// The plots' sliding window; the step at which sample `k` was taken is
     /// `steps() - history.len() + k`.
     pub history: VecDeque<PlotSample>,
+    /// A person drives (the keyboard): `person_turn_deg` is executed every
+    /// step while RECNA and the teachers ride along on the same frames.
+    pub person: bool,
+    /// The person's turn, degrees (left positive; clamped to ±15° by the robot).
+    pub person_turn_deg: f64,
+    /// The demonstration being recorded, if any.
+    pub recording: Option<Recording>,
+    /// The finished recordings.
+    pub recordings: Vec<Recording>,
 }
 
 /// The teacher pair conditioned from naive in `arena` with `seed` (the
@@ -130,6 +179,10 @@ impl App {
             trail: Vec::new(),
             switch_marks: Vec::new(),
             history: VecDeque::with_capacity(PLOT_WINDOW),
+            person: false,
+            person_turn_deg: 0.0,
+            recording: None,
+            recordings: Vec::new(),
         })
     }
 
@@ -232,11 +285,44 @@ impl App {
     /// One simulation step.
     pub fn step(&mut self) {
         let before = self.behavior();
-        let row = self.episode.step();
+        let row = if self.person { self.episode.step_with_turn(self.person_turn_deg) } else { self.episode.step() };
         if row.behavior != before {
             self.switch_marks.push(row.pose.position);
         }
+        if let Some(rec) = &mut self.recording {
+            // The pause after a switch is not a demonstration.
+            if !row.held {
+                rec.samples.push(row.sample(rec.samples.len() as u64, row.turn_deg));
+                rec.captures += u64::from(row.captured);
+                rec.collisions += u64::from(row.collided);
+            }
+        }
         self.record(&row);
+    }
+
+    /// Starts recording what is executed from the next step (the driver's or
+    /// the person's turns, labelled with the selected behaviour); a
+    /// recording in progress is finished first.
+    pub fn start_recording(&mut self) {
+        self.stop_recording();
+        let source = if self.person {
+            "person"
+        } else {
+            match self.driver() {
+                DriverKind::Recna => "recna",
+                DriverKind::Teacher => "teacher",
+            }
+        };
+        self.recording = Some(Recording { source, samples: Vec::new(), captures: 0, collisions: 0 });
+    }
+
+    /// Finishes the recording in progress (kept unless it is empty).
+    pub fn stop_recording(&mut self) {
+        if let Some(rec) = self.recording.take() {
+            if !rec.samples.is_empty() {
+                self.recordings.push(rec);
+            }
+        }
     }
 
     /// Keeps what the screen shows of one step.

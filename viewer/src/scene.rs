@@ -264,7 +264,11 @@ fn plot_layer(app: &App, area: PixelRect, scene: &mut Scene) {
     let rect = PixelRect { x: area.x, y: area.y + 6.0 * (ph + gap), w: area.w, h: ph };
     let recna: Vec<f64> = history.iter().map(|s| s.recna_turn).collect();
     let mut series = vec![(recna, ROBOT)];
-    let title = if app.driver() == DriverKind::Teacher {
+    let title = if app.person {
+        // The executed turn is the person's (kept as `recna_turn`).
+        series[0].1 = EE_TRAIL;
+        "turn (deg): you driving"
+    } else if app.driver() == DriverKind::Teacher {
         series.push((history.iter().map(|s| s.teacher_turn).collect(), EE_TRAIL));
         "turn: RECNA (red), teacher driving (black)"
     } else {
@@ -291,9 +295,10 @@ fn header_labels(app: &App, scene: &mut Scene) {
         "{} steps/frame{}   driver {}   RECNA {} units{}",
         app.steps_per_frame,
         if app.paused { " (paused)" } else { "" },
-        match app.driver() {
-            DriverKind::Recna => "RECNA",
-            DriverKind::Teacher => "teacher",
+        match (app.person, app.driver()) {
+            (true, _) => "you (\u{2190} \u{2192})",
+            (false, DriverKind::Recna) => "RECNA",
+            (false, DriverKind::Teacher) => "teacher",
         },
         app.recna().reservoir().size(),
         if app.protocol() { "   paper's protocol" } else { "" }

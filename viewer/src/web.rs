@@ -142,6 +142,63 @@ impl WebHandle {
         self.app.set_driver(if on { DriverKind::Teacher } else { DriverKind::Recna });
     }
 
+    /// Lets a person drive (the page's arrow keys set the turn with
+    /// [`WebHandle::set_person_turn`]) or gives the robot back.
+    pub fn set_person_drives(&mut self, on: bool) {
+        self.app.person = on;
+        self.app.person_turn_deg = 0.0;
+    }
+
+    /// The person's turn, degrees, left positive (clamped to ±15° by the robot).
+    pub fn set_person_turn(&mut self, deg: f64) {
+        self.app.person_turn_deg = if deg.is_finite() { deg } else { 0.0 };
+    }
+
+    /// Starts recording a demonstration of whoever drives (a recording in
+    /// progress is finished first).
+    pub fn start_recording(&mut self) {
+        self.app.start_recording();
+    }
+
+    /// Finishes the recording in progress.
+    pub fn stop_recording(&mut self) {
+        self.app.stop_recording();
+    }
+
+    /// Removes finished recording `i` (nothing if there is none).
+    pub fn remove_recording(&mut self, i: usize) {
+        if i < self.app.recordings.len() {
+            self.app.recordings.remove(i);
+        }
+    }
+
+    /// The finished recordings as JSON: source, behaviour, steps, captures,
+    /// collisions of each, and whether one is in progress.
+    pub fn recordings(&self) -> String {
+        let list: Vec<_> = self
+            .app
+            .recordings
+            .iter()
+            .map(|r| {
+                serde_json::json!({
+                    "source": r.source,
+                    "behavior": r.behavior(),
+                    "steps": r.samples.len(),
+                    "captures": r.captures,
+                    "collisions": r.collisions,
+                })
+            })
+            .collect();
+        let recording = self.app.recording.as_ref().map(|r| r.samples.len());
+        serde_json::json!({ "recordings": list, "recording": recording }).to_string()
+    }
+
+    /// All finished recordings as one `recna collect` CSV (what `recna
+    /// train --data` reads).
+    pub fn recordings_csv(&self) -> String {
+        crate::app::recordings_csv(&self.app.recordings)
+    }
+
     pub fn set_rays(&mut self, on: bool) {
         self.app.show_rays = on;
     }
@@ -170,6 +227,11 @@ impl WebHandle {
         app.paused = self.app.paused;
         app.set_protocol(self.app.protocol());
         app.set_driver(self.app.driver());
+        app.person = self.app.person;
+        app.person_turn_deg = self.app.person_turn_deg;
+        // Recordings outlive a change of model or arena.
+        self.app.stop_recording();
+        app.recordings = std::mem::take(&mut self.app.recordings);
         self.app = app;
         Ok(())
     }
@@ -188,9 +250,10 @@ impl WebHandle {
             backend: &self.backend,
             trajectory_hash: self.app.trajectory_hash(),
             holding: self.app.holding(),
-            driver: match self.app.driver() {
-                DriverKind::Recna => "recna",
-                DriverKind::Teacher => "teacher",
+            driver: match (self.app.person, self.app.driver()) {
+                (true, _) => "person",
+                (false, DriverKind::Recna) => "recna",
+                (false, DriverKind::Teacher) => "teacher",
             },
             steps_per_frame: self.app.steps_per_frame,
         };

@@ -109,3 +109,49 @@ fn protocol_run_matches_recna_eval() {
     assert_eq!(a.trajectory_hash(), run.summary.trajectory_hash);
     assert_eq!(a.world().captures(), run.summary.captures);
 }
+
+/// A person at the keyboard drives while recording: the recording holds
+/// exactly the executed turns, labelled with the selected behaviour, not the
+/// pause after a switch, and its CSV is what `recna train` reads.
+#[test]
+fn a_person_drives_and_the_recording_is_a_collect_csv() {
+    let mut a = app();
+    a.person = true;
+    a.start_recording();
+    a.person_turn_deg = 15.0;
+    for _ in 0..40 {
+        a.step();
+    }
+    a.person_turn_deg = -40.0; // clamped by the robot
+    for _ in 0..40 {
+        a.step();
+    }
+    a.switch_behavior();
+    for _ in 0..(recna::episode::SWITCH_PAUSE_STEPS + 20) {
+        a.step();
+    }
+    a.stop_recording();
+    assert_eq!(a.recordings.len(), 1);
+    let rec = &a.recordings[0];
+    assert_eq!(rec.source, "person");
+    assert_eq!(rec.behavior(), "mixed");
+    assert_eq!(rec.samples.len(), 100, "held steps are not recorded");
+    assert!(rec.samples[..40].iter().all(|s| s.turn_deg == 15.0 && s.behavior == 0));
+    assert!(rec.samples[40..80].iter().all(|s| s.turn_deg == -15.0));
+    assert!(rec.samples[80..].iter().all(|s| s.behavior == 1));
+    // A second, teacher-driven recording; both in one CSV, steps numbered on.
+    a.person = false;
+    a.set_driver(crate::app::DriverKind::Teacher);
+    a.start_recording();
+    for _ in 0..30 {
+        a.step();
+    }
+    a.start_recording(); // finishes the first
+    a.stop_recording(); // empty: dropped
+    assert_eq!(a.recordings.len(), 2);
+    assert_eq!(a.recordings[1].source, "teacher");
+    let csv = crate::app::recordings_csv(&a.recordings);
+    let data = recna::dataset::Dataset::from_csv(&csv, "recordings").unwrap();
+    assert_eq!(data.samples.len(), 130);
+    assert!(data.samples.iter().enumerate().all(|(k, s)| s.step == k as u64));
+}
