@@ -26,6 +26,8 @@ async function fetchText(url) {
 
 const modelUrl = (units) => params.get("model") || `models/recna-${units}.json`;
 const arenaUrl = (name) => `arenas/${name}.json`;
+// A link reproduces a run: ?arena=e2&model=...&seed=3 (and backend=webgl|webgpu).
+if (params.get("arena")) document.getElementById("arena").value = params.get("arena");
 
 function refreshStats() {
   if (!handle) return;
@@ -117,6 +119,22 @@ function wire() {
     refreshRecordings();
   };
   $("download").onclick = () => download("recna-demonstrations.csv", handle.recordings_csv());
+  const upload = async (file) => {
+    try {
+      handle.add_recording_csv(await file.text(), file.name);
+      $("error").hidden = true;
+    } catch (e) {
+      showError(String(e.message || e));
+    }
+    refreshRecordings();
+  };
+  $("upload").onchange = (e) => { if (e.target.files[0]) upload(e.target.files[0]); e.target.value = ""; };
+  window.addEventListener("dragover", (e) => e.preventDefault());
+  window.addEventListener("drop", (e) => {
+    e.preventDefault();
+    const f = e.dataTransfer && e.dataTransfer.files[0];
+    if (f) upload(f);
+  });
   const turnKeys = { arrowleft: 15, arrowright: -15 };
   const held = new Set();
   const steer = () => handle.set_person_turn(held.has("arrowleft") ? 15 : held.has("arrowright") ? -15 : 0);

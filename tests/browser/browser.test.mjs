@@ -4,7 +4,7 @@
 import { test } from "node:test";
 import assert from "node:assert/strict";
 import { spawn, execFileSync } from "node:child_process";
-import { mkdtempSync, mkdirSync, readFileSync, rmSync } from "node:fs";
+import { mkdtempSync, mkdirSync, readFileSync, rmSync, writeFileSync } from "node:fs";
 import { createRequire } from "node:module";
 import { tmpdir } from "node:os";
 import { join, dirname } from "node:path";
@@ -194,7 +194,21 @@ test("a person drives with the arrow keys, records a demonstration, and recna tr
   assert.ok(turns.filter((x) => x === 0).length >= 50, "released, the robot went straight");
   execFileSync(join(root, "target", "release", "recna"), ["train", "--data", csv, "--reservoir", "50", "--out", join(tmp, "m.json")], { cwd: root });
   assert.ok(JSON.parse(readFileSync(join(tmp, "m.json"), "utf8")).readout, "recna train fitted the recording");
-  await page.click("#recordings tbody button");
+  // The downloaded file uploads again as a recording, row for row.
+  await page.setInputFiles("#upload", csv);
+  await page.waitForFunction(() => window.recnaRecordings.recordings.length === 2);
+  const up = (await page.evaluate(() => window.recnaRecordings)).recordings[1];
+  assert.deepEqual([up.source, up.steps], ["file", r.recordings[0].steps]);
+  const both = await page.evaluate(() => window.recna.recordings_csv());
+  assert.equal(both.trim().split("\n").length, 1 + 2 * (rows.length - 1), "both recordings in one CSV");
+  // A file that is not a collect CSV is refused in words, naming it.
+  const bad = join(tmp, "notes.csv");
+  writeFileSync(bad, "hello,world\n1,2\n");
+  await page.setInputFiles("#upload", bad);
+  await page.waitForFunction(() => window.recnaError);
+  assert.match(await page.locator("#error").textContent(), /notes\.csv/);
+  assert.equal((await page.evaluate(() => window.recnaRecordings)).recordings.length, 2, "nothing added");
+  for (let i = 0; i < 2; i++) await page.click("#recordings tbody button");
   assert.equal(await page.locator("#recordings tbody tr").count(), 0, "removed");
   assert.equal(await page.locator("#download").isDisabled(), true);
 });

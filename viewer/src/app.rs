@@ -62,7 +62,7 @@ pub struct TrailPoint {
 /// steps only), labelled with the behaviour selected at each step.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Recording {
-    /// Who drove: `recna`, `teacher` or `person`.
+    /// Who drove: `recna`, `teacher` or `person`; `file` for an uploaded CSV.
     pub source: &'static str,
     /// The rows, in the `recna collect` CSV's layout.
     pub samples: Vec<Sample>,

@@ -165,6 +165,19 @@ impl WebHandle {
         self.app.stop_recording();
     }
 
+    /// Adds the rows of a `recna collect` CSV (an uploaded file) as a
+    /// recording; `name` is the file's, for the error message.
+    pub fn add_recording_csv(&mut self, csv: &str, name: &str) -> Result<(), JsValue> {
+        let data = recna::dataset::Dataset::from_csv(csv, name).map_err(js_err)?;
+        if data.samples.is_empty() {
+            return Err(JsValue::from_str(&format!("{name}: no rows")));
+        }
+        let captures = data.samples.iter().filter(|s| s.captured).count() as u64;
+        let collisions = data.samples.iter().filter(|s| s.collided).count() as u64;
+        self.app.recordings.push(crate::app::Recording { source: "file", samples: data.samples, captures, collisions });
+        Ok(())
+    }
+
     /// Removes finished recording `i` (nothing if there is none).
     pub fn remove_recording(&mut self, i: usize) {
         if i < self.app.recordings.len() {
