@@ -118,6 +118,23 @@ function wire() {
     if (window.recnaRecordings.recording === null) handle.start_recording(); else handle.stop_recording();
     refreshRecordings();
   };
+  $("evaluate").onclick = () => {
+    $("evaluation").textContent = "running 20,000 steps…";
+    // Let the message paint before the run blocks the page for a second or two.
+    setTimeout(() => {
+      try {
+        const t0 = performance.now();
+        const r = JSON.parse(handle.evaluate_protocol());
+        window.recnaEvaluation = r;
+        const phases = r.phases.map((p) => `${p.behavior.toUpperCase()} ${p.captures}c/${p.collisions}x${p.stuck ? " stuck" : ""}`).join(", ");
+        $("evaluation").textContent = `${r.arena}, ${window.recnaStats.units} units, seed ${r.seed}: ` +
+          `${r.correct ? "correct ✓" : "not correct ✗"} · ${r.captures} captures, ${r.collisions} collisions · phases ${phases} · ` +
+          `trajectory ${r.trajectory_hash} (recna eval gives the same) · ${((performance.now() - t0) / 1000).toFixed(1)} s`;
+      } catch (e) {
+        showError(String(e.message || e));
+      }
+    }, 20);
+  };
   $("download").onclick = () => download("recna-demonstrations.csv", handle.recordings_csv());
   const upload = async (file) => {
     try {

@@ -125,6 +125,13 @@ for (const [backend, flags, expect] of [["webgl", [], "gl"], ["webgpu", WEBGPU, 
     console.log(`${backend}: ${rate.toFixed(0)} steps/s (600 units, rendering paused); fps at default speed logged below`);
     assert.equal(hash, nativeHash(steps), "browser trajectory = native trajectory");
     await page.uncheck("#protocol");
+    // The page's protocol evaluation is `recna eval`'s run (20,000 steps).
+    await page.click("#evaluate");
+    await page.waitForFunction(() => window.recnaEvaluation, null, { timeout: 60000 });
+    const ev = await page.evaluate(() => window.recnaEvaluation);
+    assert.equal(ev.steps, 20000);
+    assert.equal(ev.trajectory_hash, nativeHash(20000), "the page's evaluation = recna eval");
+    assert.match(await page.locator("#evaluation").textContent(), /E1, 600 units, seed 1: (correct|not correct)/);
     await page.click("#pause");
     await page.waitForTimeout(1000);
     const fps = await page.evaluate(() => Number(document.getElementById("status").textContent.match(/(\d+) fps/)[1]));

@@ -165,6 +165,25 @@ impl WebHandle {
         self.app.stop_recording();
     }
 
+    /// Runs the paper's protocol (20,000 steps, a switch every 5,000) with
+    /// the current model in the current arena, from the start pose with the
+    /// page's seed, at full speed and without drawing, and returns its
+    /// summary as JSON: the `summary.json` that `recna eval --model M --arena
+    /// A --seed S` writes for the same run (the same trajectory hash).
+    /// The run on screen is not touched.
+    pub fn evaluate_protocol(&self) -> Result<String, JsValue> {
+        use recna::protocol::{evaluate, ProtocolConfig};
+        let world = recna::World::new(self.app.arena.clone(), Default::default(), self.seed).map_err(js_err)?;
+        let model = self.app.model();
+        let run = evaluate(
+            world,
+            recna::recna::Recna::new(model.reservoir.clone(), &model.readout),
+            &ProtocolConfig::default(),
+            self.seed,
+        );
+        serde_json::to_string(&run.summary).map_err(js_err)
+    }
+
     /// Adds the rows of a `recna collect` CSV (an uploaded file) as a
     /// recording; `name` is the file's, for the error message.
     pub fn add_recording_csv(&mut self, csv: &str, name: &str) -> Result<(), JsValue> {
