@@ -1,5 +1,5 @@
 // The page owns the DOM and the controls; the wasm handle owns the run.
-import init, { start } from "./pkg/recna_viewer.js";
+import init, { start, random_arena_json } from "./pkg/recna_viewer.js";
 
 const params = new URLSearchParams(location.search);
 const backend = params.get("backend") || "auto";
@@ -26,7 +26,7 @@ async function fetchText(url) {
 
 const modelUrl = (units) => params.get("model") || `models/recna-${units}.json`;
 const arenaUrl = (name) => `arenas/${name}.json`;
-// A link reproduces a run: ?arena=e2&model=...&seed=3 (and backend=webgl|webgpu).
+// A link reproduces a run: ?arena=e2 (or ?arena=random&arena-seed=N), &model=..., &seed=3, &backend=webgl|webgpu.
 if (params.get("arena")) document.getElementById("arena").value = params.get("arena");
 
 function refreshStats() {
@@ -90,11 +90,21 @@ function loop(now) {
   requestAnimationFrame(loop);
 }
 
+// The current arena's JSON, for "Download arena".
+let arenaJson = "";
+
+// A shipped arena by name, or a generated one ("random": the seed input's).
+function arenaText(name) {
+  if (name === "random") return random_arena_json(BigInt(Number($("arena-seed").value) || 0)) + "\n";
+  return fetchText(arenaUrl(name));
+}
+
 async function reload(what) {
   try {
     const model = what.model ? await fetchText(modelUrl(what.model)) : "";
-    const arena = what.arena ? await fetchText(arenaUrl(what.arena)) : "";
+    const arena = what.arena ? await arenaText(what.arena) : "";
     handle.load(model, arena);
+    if (arena) arenaJson = arena;
     refreshStats();
   } catch (e) {
     showError(String(e.message || e));
@@ -108,6 +118,12 @@ function wire() {
   $("reset").onclick = () => { handle.reset(); refreshStats(); };
   $("speed").onchange = (e) => handle.set_steps_per_frame(Number(e.target.value));
   $("arena").onchange = (e) => reload({ arena: e.target.value });
+  $("random-arena").onclick = () => {
+    $("arena-seed").value = String(Number($("arena-seed").value || 0) + ($("arena").value === "random" ? 1 : 0));
+    $("arena").value = "random";
+    reload({ arena: "random" });
+  };
+  $("download-arena").onclick = () => download(`${window.recnaStats.arena}.json`, arenaJson);
   $("model").onchange = (e) => reload({ model: e.target.value });
   $("rays").onchange = (e) => handle.set_rays(e.target.checked);
   $("trail").onchange = (e) => handle.set_trail(e.target.checked);
@@ -180,11 +196,13 @@ function wire() {
 async function main() {
   try {
     await init();
+    if (params.get("arena-seed")) $("arena-seed").value = params.get("arena-seed");
     const [model, arena, teacherArena] = await Promise.all([
       fetchText(modelUrl($("model").value)),
-      fetchText(arenaUrl($("arena").value)),
+      arenaText($("arena").value),
       fetchText(arenaUrl("e1")),
     ]);
+    arenaJson = arena;
     handle = await start($("view"), backend, model, arena, teacherArena, seed);
     window.recna = handle;
     wire();

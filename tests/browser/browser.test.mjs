@@ -219,3 +219,31 @@ test("a person drives with the arrow keys, records a demonstration, and recna tr
   assert.equal(await page.locator("#recordings tbody tr").count(), 0, "removed");
   assert.equal(await page.locator("#download").isDisabled(), true);
 });
+
+test("a generated arena in the page is recna arena's, byte for byte, and a link reproduces it", async (t) => {
+  const server = await serve();
+  const { ctx, close } = await launch([]);
+  const tmp = mkdtempSync(join(tmpdir(), "recna-arena-"));
+  t.after(async () => { await close(); server.stop(); rmSync(tmp, { recursive: true, force: true }); });
+  const page = await ctx.newPage();
+  await page.goto(`${server.url}?backend=webgl`);
+  await page.waitForFunction(() => window.recnaStats || window.recnaError, null, { timeout: 60000 });
+  await page.fill("#arena-seed", "2000");
+  await page.click("#random-arena");
+  await page.waitForFunction(() => window.recnaStats.arena !== "E1", null, { timeout: 30000 });
+  const name = (await stats(page)).arena;
+  const [download] = await Promise.all([page.waitForEvent("download"), page.click("#download-arena")]);
+  const mine = join(tmp, "page.json");
+  await download.saveAs(mine);
+  const cli = join(tmp, "cli.json");
+  execFileSync(join(root, "target", "release", "recna"), ["arena", "--seed", "2000", "--out", cli], { cwd: root });
+  assert.ok(readFileSync(mine).equals(readFileSync(cli)), "the page's arena file = recna arena --seed 2000");
+  // The next one, and a link that opens it.
+  await page.click("#random-arena");
+  await page.waitForFunction((n) => window.recnaStats.arena !== n, name, { timeout: 30000 });
+  const next = (await stats(page)).arena;
+  const page2 = await ctx.newPage();
+  await page2.goto(`${server.url}?backend=webgl&arena=random&arena-seed=2001`);
+  await page2.waitForFunction(() => window.recnaStats || window.recnaError, null, { timeout: 60000 });
+  assert.equal((await stats(page2)).arena, next);
+});

@@ -293,6 +293,14 @@ impl WebHandle {
     }
 }
 
+/// A procedural arena (`recna arena --seed SEED` with the default size) as
+/// the JSON text that command writes, without its final newline.
+#[wasm_bindgen]
+pub fn random_arena_json(seed: u64) -> Result<String, JsValue> {
+    let g = recna::arena::generate::generate_json(seed, &Default::default()).map_err(js_err)?;
+    Ok(g.json)
+}
+
 /// What the page reads of a run (`WebHandle::stats`).
 #[derive(serde::Serialize)]
 struct Stats<'a> {
