@@ -55,7 +55,8 @@ pub fn spectral_radius(w: &[f64], n: usize) -> f64 {
 /// y = W x for row-major W (n × n), each row summed in 8 fixed lanes.
 fn matvec(w: &[f64], x: &[f64], y: &mut [f64]) {
     let n = x.len();
-    if n >= 1000 {
+    // Not on wasm (no threads there) nor on one core.
+    if n >= 1000 && crate::two_threads::two_cores_available() {
         // Two cores: halves of the rows (each row's sum is the same either
         // way, so the bits do not depend on the split).
         let half = n / 2;
