@@ -64,8 +64,8 @@ function refreshRecordings() {
   }));
 }
 
-function download(name, text) {
-  const url = URL.createObjectURL(new Blob([text], { type: "text/csv" }));
+function download(name, text, type = "text/csv") {
+  const url = URL.createObjectURL(new Blob([text], { type }));
   const a = document.createElement("a");
   a.href = url;
   a.download = name;
@@ -123,10 +123,29 @@ function wire() {
     $("arena").value = "random";
     reload({ arena: "random" });
   };
-  $("download-arena").onclick = () => download(`${window.recnaStats.arena}.json`, arenaJson);
+  $("download-arena").onclick = () => download(`${window.recnaStats.arena}.json`, arenaJson, "application/json");
+  $("download-model").onclick = () => download(`recna-${window.recnaStats.units}.json`, handle.model_json(), "application/json");
+  // A file replaces the arena or the model; the loader's message names the file and field.
+  const loadFile = async (input, which) => {
+    const f = input.files[0];
+    input.value = "";
+    if (!f) return;
+    const text = await f.text();
+    try {
+      if (which === "arena") handle.load("", text); else handle.load(text, "");
+      if (which === "arena") arenaJson = text;
+      $("error").hidden = true;
+      refreshStats();
+    } catch (e) {
+      showError(`${f.name}: ${String(e.message || e)}`);
+    }
+  };
+  $("upload-arena").onchange = (e) => loadFile(e.target, "arena");
+  $("upload-model").onchange = (e) => loadFile(e.target, "model");
   $("model").onchange = (e) => reload({ model: e.target.value });
   $("rays").onchange = (e) => handle.set_rays(e.target.checked);
   $("trail").onchange = (e) => handle.set_trail(e.target.checked);
+  $("statemap").onchange = (e) => handle.set_state_map(e.target.checked);
   $("protocol").onchange = (e) => { handle.set_protocol(e.target.checked); refreshStats(); };
   $("teacher").onchange = (e) => handle.set_teacher_drives(e.target.checked);
   $("person").onchange = (e) => { handle.set_person_drives(e.target.checked); refreshStats(); };

@@ -246,4 +246,20 @@ test("a generated arena in the page is recna arena's, byte for byte, and a link 
   await page2.goto(`${server.url}?backend=webgl&arena=random&arena-seed=2001`);
   await page2.waitForFunction(() => window.recnaStats || window.recnaError, null, { timeout: 60000 });
   assert.equal((await stats(page2)).arena, next);
+  // Models in and out: the shipped file downloads as itself; another uploads.
+  const [dm] = await Promise.all([page2.waitForEvent("download"), page2.click("#download-model")]);
+  const model = join(tmp, "model.json");
+  await dm.saveAs(model);
+  assert.ok(readFileSync(model).equals(readFileSync(join(root, "assets", "models", "recna-600.json"))), "the model file, byte for byte");
+  await page2.setInputFiles("#upload-model", join(root, "assets", "models", "recna-100.json"));
+  await page2.waitForFunction(() => window.recnaStats.units === 100, null, { timeout: 30000 });
+  // A broken arena file is refused with the loader's words; the run goes on.
+  const broken = join(tmp, "broken.json");
+  const spec = JSON.parse(readFileSync(cli, "utf8"));
+  spec.start.heading_deg = "north";
+  writeFileSync(broken, JSON.stringify(spec));
+  await page2.setInputFiles("#upload-arena", broken);
+  await page2.waitForFunction(() => !document.getElementById("error").hidden);
+  assert.match(await page2.locator("#error").textContent(), /broken\.json.*heading_deg/);
+  assert.equal((await stats(page2)).arena, next, "the arena is unchanged");
 });

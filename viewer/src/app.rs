@@ -5,6 +5,7 @@
 //! states and turns, the speed. It has no simulation loop of its own and no
 //! GPU code.
 
+use crate::state_map::StateMap;
 use recna::collect::{condition, CollectConfig};
 use recna::controller::{Behavior, TeacherPair};
 use recna::dataset::{Dataset, Sample};
@@ -129,6 +130,11 @@ pub struct App {
     pub recording: Option<Recording>,
     /// The finished recordings.
     pub recordings: Vec<Recording>,
+    /// Keep and draw the state map (off by default: it costs a copy of the
+    /// state a step and a principal-component fit every 200 steps).
+    pub show_state_map: bool,
+    /// The reservoir's recent states and their two principal components.
+    pub state_map: StateMap,
 }
 
 /// The teacher pair conditioned from naive in `arena` with `seed` (the
@@ -183,6 +189,8 @@ impl App {
             person_turn_deg: 0.0,
             recording: None,
             recordings: Vec::new(),
+            show_state_map: false,
+            state_map: StateMap::default(),
         })
     }
 
@@ -262,6 +270,7 @@ impl App {
         self.trail.clear();
         self.switch_marks.clear();
         self.history.clear();
+        self.state_map.clear();
     }
 
     /// The trajectory hash so far (16 hex digits): the figure `recna eval`
@@ -328,6 +337,11 @@ impl App {
     /// Keeps what the screen shows of one step.
     fn record(&mut self, row: &StepRow) {
         self.frame = row.frame;
+        if self.show_state_map {
+            let recna = self.episode.recna().expect("the viewer's episode always holds RECNA");
+            let n = recna.reservoir().size();
+            self.state_map.push(&recna.state()[..n], row.behavior);
+        }
         if self.trail.len() == TRAIL_LIMIT {
             self.trail.drain(..TRAIL_LIMIT / 2);
         }

@@ -7,6 +7,7 @@
 pub mod app;
 pub mod render;
 pub mod scene;
+pub mod state_map;
 pub mod text;
 
 #[cfg(not(target_arch = "wasm32"))]

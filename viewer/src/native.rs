@@ -41,6 +41,10 @@ struct RunArgs {
     /// Seed of the sensor noise and the teachers' conditioning.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Show the state map (the last 600 states on their first two principal
+    /// components) in place of three unit traces.
+    #[arg(long)]
+    state_map: bool,
 }
 
 #[derive(Subcommand)]
@@ -93,7 +97,9 @@ fn open(run: &RunArgs) -> Result<App> {
     let model = Model::load(&run.model)?;
     let arena = Arc::new(Arena::load(&run.arena)?);
     let teacher_arena = Arc::new(Arena::load(&run.teacher_arena)?);
-    App::new(model, arena, &teacher_arena, run.seed)
+    let mut app = App::new(model, arena, &teacher_arena, run.seed)?;
+    app.show_state_map = run.state_map;
+    Ok(app)
 }
 
 /// Runs `app` as `shot` asks (steps, switch, behaviour).

@@ -256,10 +256,16 @@ fn plot_layer(app: &App, area: PixelRect, scene: &mut Scene) {
     let gap = 4.0;
     let ph = (area.h - gap * (rows - 1.0)) / rows;
     let probes = app.recna().probes();
-    for k in 0..6 {
+    // With the state map, it takes the place of the last three unit traces.
+    let traces = if app.show_state_map { 3 } else { 6 };
+    for k in 0..traces {
         let rect = PixelRect { x: area.x, y: area.y + k as f32 * (ph + gap), w: area.w, h: ph };
         let values: Vec<f64> = history.iter().map(|s| f64::from(s.probes[k])).collect();
         plot(scene, rect, &history, &[(values, PROBE_COLOURS[k])], -1.0, 1.0, &format!("x[{}]", probes[k]));
+    }
+    if app.show_state_map {
+        let rect = PixelRect { x: area.x, y: area.y + 3.0 * (ph + gap), w: area.w, h: 3.0 * ph + 2.0 * gap };
+        state_map_panel(scene, rect, &app.state_map.points());
     }
     let rect = PixelRect { x: area.x, y: area.y + 6.0 * (ph + gap), w: area.w, h: ph };
     let recna: Vec<f64> = history.iter().map(|s| s.recna_turn).collect();
@@ -279,6 +285,40 @@ fn plot_layer(app: &App, area: PixelRect, scene: &mut Scene) {
     let rect = PixelRect { x: area.x, y: area.y + 7.0 * (ph + gap), w: area.w, h: ph };
     let input: Vec<f64> = history.iter().map(|s| s.behavior.input()).collect();
     plot(scene, rect, &history, &[(input, TS_TRAIL)], -0.1, 1.1, "behaviour input (0 EE, 1 TS)");
+}
+
+/// The state map: each kept state as a dot at its (PC1, PC2), dark while
+/// EE was selected and orange while TS was, the newest state ringed.
+fn state_map_panel(scene: &mut Scene, rect: PixelRect, points: &[([f64; 2], Behavior)]) {
+    scene.overlay.push(Primitive::Rect {
+        min: [rect.x, rect.y],
+        max: [rect.x + rect.w, rect.y + rect.h],
+        colour: PANEL,
+    });
+    let title = "state map: last 600 states on PC1 (→), PC2 (↑)";
+    scene.labels.push(Label { text: title.into(), x: rect.x + 3.0, y: rect.y + 1.0, size: 11.0, colour: TEXT });
+    if points.is_empty() {
+        return;
+    }
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for (p, _) in points {
+        for d in 0..2 {
+            lo[d] = lo[d].min(p[d]);
+            hi[d] = hi[d].max(p[d]);
+        }
+    }
+    let top = 16.0;
+    let inner = PixelRect { x: rect.x + 6.0, y: rect.y + top, w: rect.w - 12.0, h: rect.h - top - 6.0 };
+    let at = |p: [f64; 2]| -> [f32; 2] {
+        let u = |d: usize| if hi[d] > lo[d] { ((p[d] - lo[d]) / (hi[d] - lo[d])) as f32 } else { 0.5 };
+        [inner.x + inner.w * u(0), inner.y + inner.h * (1.0 - u(1))]
+    };
+    for (p, b) in points {
+        scene.overlay.push(Primitive::Disc { center: at(*p), radius: 1.6, colour: behavior_colour(*b) });
+    }
+    let (last, b) = points[points.len() - 1];
+    scene.overlay.push(Primitive::Disc { center: at(last), radius: 4.0, colour: ROBOT });
+    scene.overlay.push(Primitive::Disc { center: at(last), radius: 2.2, colour: behavior_colour(b) });
 }
 
 fn header_labels(app: &App, scene: &mut Scene) {

@@ -165,6 +165,11 @@ impl WebHandle {
         self.app.stop_recording();
     }
 
+    /// The current model as a model file (the JSON `recna train` writes).
+    pub fn model_json(&self) -> String {
+        self.app.model().to_json()
+    }
+
     /// Runs the paper's protocol (20,000 steps, a switch every 5,000) with
     /// the current model in the current arena, from the start pose with the
     /// page's seed, at full speed and without drawing, and returns its
@@ -231,6 +236,15 @@ impl WebHandle {
         crate::app::recordings_csv(&self.app.recordings)
     }
 
+    /// Shows the state map (the reservoir's last 600 states on their first
+    /// two principal components) in place of three unit traces.
+    pub fn set_state_map(&mut self, on: bool) {
+        self.app.show_state_map = on;
+        if !on {
+            self.app.state_map.clear();
+        }
+    }
+
     pub fn set_rays(&mut self, on: bool) {
         self.app.show_rays = on;
     }
@@ -256,6 +270,7 @@ impl WebHandle {
         app.steps_per_frame = self.app.steps_per_frame;
         app.show_rays = self.app.show_rays;
         app.show_trail = self.app.show_trail;
+        app.show_state_map = self.app.show_state_map;
         app.paused = self.app.paused;
         app.set_protocol(self.app.protocol());
         app.set_driver(self.app.driver());

@@ -155,3 +155,44 @@ fn a_person_drives_and_the_recording_is_a_collect_csv() {
     assert_eq!(data.samples.len(), 130);
     assert!(data.samples.iter().enumerate().all(|(k, s)| s.step == k as u64));
 }
+
+/// The state map: off by default (the goldens' layout); on, it keeps the
+/// last 600 states, and the behaviour input puts EE and TS states in
+/// different regions of the first two principal components.
+#[test]
+fn the_state_map_separates_the_behaviours() {
+    let mut a = app();
+    assert!(!a.show_state_map);
+    for _ in 0..50 {
+        a.step();
+    }
+    assert!(a.state_map.is_empty(), "nothing kept while off");
+    a.show_state_map = true;
+    for _ in 0..300 {
+        a.step();
+    }
+    a.switch_behavior();
+    for _ in 0..300 {
+        a.step();
+    }
+    assert_eq!(a.state_map.len(), crate::state_map::WINDOW);
+    let points = a.state_map.points();
+    let centre = |b: Behavior| {
+        let mine: Vec<_> = points.iter().filter(|(_, x)| *x == b).map(|(p, _)| *p).collect();
+        let n = mine.len() as f64;
+        (mine.iter().map(|p| p[0]).sum::<f64>() / n, mine.iter().map(|p| p[1]).sum::<f64>() / n, mine.len())
+    };
+    let (ee, ts) = (centre(Behavior::Ee), centre(Behavior::Ts));
+    assert!(ee.2 > 200 && ts.2 > 200, "both behaviours in the window: {} EE, {} TS", ee.2, ts.2);
+    let spread = points.iter().map(|(p, _)| p[0].abs()).fold(0.0, f64::max);
+    assert!(
+        (ee.0 - ts.0).abs() > 0.5 * spread,
+        "PC1 separates EE ({:.2}) from TS ({:.2}), spread {spread:.2}",
+        ee.0,
+        ts.0
+    );
+    let s = build(&a, (960, 540));
+    let dots = s.overlay.iter().filter(|p| matches!(p, Primitive::Disc { radius, .. } if *radius == 1.6)).count();
+    assert_eq!(dots, crate::state_map::WINDOW, "one dot a state");
+    assert!(s.labels.iter().any(|l| l.text.starts_with("state map")));
+}
