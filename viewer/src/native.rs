@@ -16,7 +16,8 @@ use std::process::ExitCode;
 use std::sync::Arc;
 
 const KEYS: &str = "Keys: T switch EE/TS (15-step pause), Space pause, S step, + / - steps per frame, R reset, \
-P the paper's protocol (switch every 5,000 steps), D teacher drives / RECNA drives, Y rays, L trail, Esc quit";
+P the paper's protocol (switch every 5,000 steps), D teacher drives / RECNA drives, Y rays, L trail, \
+M state map, Esc quit";
 
 #[derive(Parser)]
 #[command(name = "recna-viewer", version, about = "RECNA visualiser: arena, robot, rays, trail and live reservoir plots", after_help = KEYS)]
@@ -270,6 +271,10 @@ mod window {
                     }),
                     "y" => app.show_rays = !app.show_rays,
                     "l" => app.show_trail = !app.show_trail,
+                    "m" => {
+                        app.show_state_map = !app.show_state_map;
+                        app.state_map.clear();
+                    }
                     _ => {}
                 },
                 _ => {}
