@@ -63,13 +63,10 @@ fn a_nilpotent_matrix_falls_back_to_the_dense_result() {
     assert!(rho < 1e-6, "nilpotent: {rho}");
 }
 
-/// The check at the sizes the README reports (slow in a debug build: run
-/// with `cargo test --release -p recna -- --ignored arnoldi_large`).
+/// 1,000 units, where the products run on two cores (2,000 units, whose
+/// dense reference takes a minute, is checked by `recna bench`).
 #[test]
-#[ignore]
-fn arnoldi_large_sizes_match_dense() {
-    for (n, seed) in [(1000, 1), (1000, 2), (2000, 1)] {
-        let gap = relative_gap(n, seed);
-        assert!(gap < 1e-12, "n = {n}, seed {seed}: gap {gap:e}");
-    }
+fn arnoldi_matches_dense_at_a_thousand_units() {
+    let gap = relative_gap(1000, 1);
+    assert!(gap < 1e-12, "n = 1000: gap {gap:e}");
 }

@@ -82,7 +82,7 @@ pub fn run(quick: bool) -> Result<()> {
         let (t, res) = best_of(reps, || Reservoir::generate(ReservoirParams::recna(n, 1)));
         let res = res?;
         let mut note = "once per model, not training".to_string();
-        if n <= 1000 && !quick {
+        if !quick {
             // The dense reference: the scaled f32 W's spectral radius.
             let w: Vec<f64> = res.w_rows().into_iter().flatten().map(f64::from).collect();
             let t0 = Instant::now();
