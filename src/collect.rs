@@ -127,6 +127,17 @@ fn phase_seed(seed: u64, phase: u64) -> u64 {
 
 /// Conditions a naive teacher of `drive` for `steps` steps, learning on.
 pub fn condition(arena: &Arc<Arena>, drive: Drive, cfg: &CollectConfig) -> Result<(Teacher, Curve), ArenaError> {
+    condition_with_progress(arena, drive, cfg, &mut |_| {})
+}
+
+/// [`condition`], calling `progress(steps done)` after every 1,000 steps
+/// (the curve's blocks) and at the end.
+pub fn condition_with_progress(
+    arena: &Arc<Arena>,
+    drive: Drive,
+    cfg: &CollectConfig,
+    progress: &mut dyn FnMut(usize),
+) -> Result<(Teacher, Curve), ArenaError> {
     let phase = match drive {
         Drive::Explore => 1,
         Drive::SeekTargets => 2,
@@ -142,7 +153,11 @@ pub fn condition(arena: &Arc<Arena>, drive: Drive, cfg: &CollectConfig) -> Resul
     for step in 0..cfg.conditioning_steps {
         let row = episode.step();
         curve.record(step, row.captured, row.collided);
+        if (step + 1) % curve.block_steps == 0 {
+            progress(step + 1);
+        }
     }
+    progress(cfg.conditioning_steps);
     match episode.into_drivers().0 {
         Driver::Teacher(t) => Ok((t.frozen(), curve)),
         _ => unreachable!("the episode was built with a teacher"),

@@ -35,7 +35,7 @@ const TOLERANCE: f64 = 1e-13;
 pub fn spectral_radius_dense(w: &[f64], n: usize) -> f64 {
     let m = DMatrix::from_row_slice(n, n, w);
     let schur = nalgebra::linalg::Schur::new(m);
-    schur.complex_eigenvalues().iter().map(|z| z.norm()).fold(0.0, f64::max)
+    schur.complex_eigenvalues().iter().map(|&z| modulus(z)).fold(0.0, f64::max)
 }
 
 /// Largest |eigenvalue| of a square row-major matrix `w` (n × n): implicitly
@@ -202,17 +202,20 @@ fn arnoldi_dominant(w: &[f64], n: usize) -> Option<f64> {
         let mut ritz: Vec<Complex<f64>> =
             nalgebra::linalg::Schur::new(hm.clone()).complex_eigenvalues().iter().copied().collect();
         // Largest modulus first; ties broken by the real, then imaginary part.
-        ritz.sort_by(|a, b| b.norm().total_cmp(&a.norm()).then(b.re.total_cmp(&a.re)).then(b.im.total_cmp(&a.im)));
+        ritz.sort_by(|&a, &b| {
+            modulus(b).total_cmp(&modulus(a)).then(b.re.total_cmp(&a.re)).then(b.im.total_cmp(&a.im))
+        });
         let top = ritz[0];
         let y = eigenvector(&hm, top)?;
         // Ritz estimate: |β| |e_mᵀ y| with ‖y‖ = 1.
-        let estimate = beta * y[BASIS - 1].norm();
-        if estimate <= TOLERANCE * top.norm() && true_residual_ok(&fac, &y, top) {
-            return Some(top.norm());
+        let estimate = beta * modulus(y[BASIS - 1]);
+        if estimate <= TOLERANCE * modulus(top) && true_residual_ok(&fac, &y, top) {
+            return Some(modulus(top));
         }
         // Keep the KEPT largest Ritz values; a conjugate pair is not split.
         let mut kept = KEPT;
-        if ritz[kept - 1].im != 0.0 && (ritz[kept].conj() - ritz[kept - 1]).norm() <= 1e-12 * ritz[kept].norm().max(1.0)
+        if ritz[kept - 1].im != 0.0
+            && modulus(ritz[kept].conj() - ritz[kept - 1]) <= 1e-12 * modulus(ritz[kept]).max(1.0)
         {
             kept += 1;
         }
@@ -290,7 +293,28 @@ fn true_residual_ok(fac: &Factorisation, y: &DVector<Complex<f64>>, lambda: Comp
         r2 += rr * rr + ri * ri;
         x2 += xr[k] * xr[k] + xi[k] * xi[k];
     }
-    r2.sqrt() <= 2.0 * TOLERANCE * lambda.norm() * x2.sqrt()
+    r2.sqrt() <= 2.0 * TOLERANCE * modulus(lambda) * x2.sqrt()
+}
+
+/// |z| as √(re² + im²): correctly rounded operations only, so the same bits
+/// on every target (`Complex::norm` calls the platform's `hypot`, which
+/// glibc and wasm's libm round differently). The moduli here are O(1).
+fn modulus(z: Complex<f64>) -> f64 {
+    (z.re * z.re + z.im * z.im).sqrt()
+}
+
+/// A B of small dense matrices, each entry summed over k in order (nalgebra's
+/// product calls a BLAS kernel that fuses multiply-adds where the CPU has
+/// them, and so differs between targets).
+fn matmul(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
+    assert_eq!(a.ncols(), b.nrows());
+    DMatrix::from_fn(a.nrows(), b.ncols(), |i, j| {
+        let mut s = 0.0;
+        for k in 0..a.ncols() {
+            s += a[(i, k)] * b[(k, j)];
+        }
+        s
+    })
 }
 
 /// Applies the unwanted Ritz values as exact shifts to the Hessenberg
@@ -303,10 +327,10 @@ fn apply_shifts(mut h: DMatrix<f64>, shifts: &[Complex<f64>]) -> (DMatrix<f64>, 
     while i < shifts.len() {
         let mu = shifts[i];
         let pair =
-            mu.im != 0.0 && i + 1 < shifts.len() && (shifts[i + 1].conj() - mu).norm() <= 1e-12 * mu.norm().max(1.0);
+            mu.im != 0.0 && i + 1 < shifts.len() && modulus(shifts[i + 1].conj() - mu) <= 1e-12 * modulus(mu).max(1.0);
         let shifted = if pair {
             // (H − μ)(H − μ̄) = H² − 2 Re μ H + |μ|² I, real.
-            let mut m2 = &h * &h - &h * (2.0 * mu.re);
+            let mut m2 = matmul(&h, &h) - &h * (2.0 * mu.re);
             for d in 0..m {
                 m2[(d, d)] += mu.norm_sqr();
             }
@@ -321,14 +345,14 @@ fn apply_shifts(mut h: DMatrix<f64>, shifts: &[Complex<f64>]) -> (DMatrix<f64>, 
             m1
         };
         let q = shifted.qr().q();
-        h = q.transpose() * &h * &q;
+        h = matmul(&matmul(&q.transpose(), &h), &q);
         // Restore the Hessenberg shape the exact arithmetic would give.
         for c in 0..m {
             for r in (c + 2)..m {
                 h[(r, c)] = 0.0;
             }
         }
-        q_acc *= q;
+        q_acc = matmul(&q_acc, &q);
     }
     (h, q_acc)
 }

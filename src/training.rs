@@ -3,8 +3,9 @@
 //! the states with a column of ones for the bias.
 //!
 //! M is never stored: blocks of states are multiplied in `f32` (blocks of
-//! 256 rows, so each product sums only 256 terms) and their Gram matrices
-//! MᵀM and MᵀY are accumulated in `f64`. The normal equations are solved by
+//! 256 rows, so each product sums only 256 terms, in a fixed order on every
+//! target: `gram`) and their Gram matrices MᵀM and MᵀY are accumulated in
+//! `f64`. The normal equations are solved by
 //! Cholesky with a ridge λ = ridge × mean(diag(MᵀM)) added to the diagonal,
 //! raised tenfold (and reported) should the factorisation fail. A ridge
 //! factor of 1e-8 is the paper's plain least squares (eq. 6) with a guard
@@ -30,6 +31,8 @@ use serde::{Deserialize, Serialize};
 const BLOCK_ROWS: usize = 256;
 
 use crate::recna::TURN_SCALE_DEG;
+
+mod gram;
 
 /// Training settings.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -212,45 +215,13 @@ impl Normal {
     }
 
     /// Adds `rows` rows of `block` (row-major, `n1` columns) with targets `y`.
-    /// Only the lower triangle of MᵀM is accumulated (see [`Normal::mirror`]):
-    /// panels of `PANEL` rows of BᵀB, each as wide as the diagonal.
-    fn add_block(&mut self, block: &[f32], y: &[f64], tmp: &mut Vec<f32>) {
-        const PANEL: usize = 128;
+    /// Only the lower triangle of MᵀM is accumulated (see [`Normal::mirror`]),
+    /// in a fixed order on every target (`gram`).
+    fn add_block(&mut self, block: &[f32], y: &[f64], packed: &mut Vec<f32>) {
         let n1 = self.n1;
         let rows = y.len();
         assert!(block.len() == rows * n1);
-        // Every entry read below is written by a panel (beta = 0).
-        tmp.resize(n1 * n1, 0.0);
-        for p0 in (0..n1).step_by(PANEL) {
-            let p1 = (p0 + PANEL).min(n1);
-            // SAFETY: the strides describe `block` (`rows` x `n1`, row-major)
-            // read as its transpose from column p0 on, `block` itself, and
-            // rows p0..p1 of `tmp` (`n1` x `n1`); all indices stay inside.
-            unsafe {
-                matrixmultiply::sgemm(
-                    p1 - p0,
-                    rows,
-                    p1,
-                    1.0,
-                    block.as_ptr().add(p0),
-                    1,
-                    n1 as isize,
-                    block.as_ptr(),
-                    n1 as isize,
-                    1,
-                    0.0,
-                    tmp.as_mut_ptr().add(p0 * n1),
-                    n1 as isize,
-                    1,
-                );
-            }
-        }
-        for i in 0..n1 {
-            let (g, t) = (&mut self.gram[i * n1..i * n1 + i + 1], &tmp[i * n1..i * n1 + i + 1]);
-            for (g, t) in g.iter_mut().zip(t) {
-                *g += f64::from(*t);
-            }
-        }
+        gram::add_lower_gram(block, rows, n1, &mut self.gram, packed);
         for (r, &yr) in y.iter().enumerate() {
             let row = &block[r * n1..(r + 1) * n1];
             for (m, &v) in self.my.iter_mut().zip(row) {

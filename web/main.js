@@ -1,5 +1,5 @@
 // The page owns the DOM and the controls; the wasm handle owns the run.
-import init, { start, random_arena_json } from "./pkg/recna_viewer.js";
+import init, { start, random_arena_json, train_defaults } from "./pkg/recna_viewer.js";
 
 const params = new URLSearchParams(location.search);
 const backend = params.get("backend") || "auto";
@@ -45,6 +45,7 @@ function refreshRecordings() {
   window.recnaRecordings = r;
   $("record").textContent = r.recording === null ? "● Record" : `■ Stop (${r.recording} steps)`;
   $("download").disabled = r.recordings.length === 0;
+  $("train").disabled = r.recordings.length === 0 || busy;
   const body = $("recordings").querySelector("tbody");
   body.replaceChildren(...r.recordings.map((x, i) => {
     const tr = document.createElement("tr");
@@ -62,6 +63,91 @@ function refreshRecordings() {
     tr.append(td);
     return tr;
   }));
+}
+
+// Training and conditioning run in a worker with the same wasm module; the
+// page keeps stepping and drawing. One job at a time.
+let worker = null;
+let busy = false;
+const DEMO_CSV = "recna-demonstrations.csv";
+
+function setBusy(on) {
+  busy = on;
+  $("condition").disabled = on;
+  refreshRecordings();
+}
+
+// Runs `job` in the worker, showing its progress in `bar` and its words in
+// `out`; `done(resultJson, seconds)` takes the result.
+function runJob(job, bar, out, done) {
+  const say = (text) => { out.textContent = text; };
+  worker ??= new Worker(new URL("./worker.js", import.meta.url), { type: "module" });
+  setBusy(true);
+  bar.value = 0;
+  bar.hidden = false;
+  const t0 = performance.now();
+  const finish = () => { bar.hidden = true; setBusy(false); };
+  worker.onmessage = (e) => {
+    const m = e.data;
+    if (m.phase) say(`${m.phase}…`);
+    else if (m.progress !== undefined) {
+      bar.value = m.progress;
+      say(`${job.kind === "train" ? "harvesting states" : "conditioning"} ${Math.round(100 * m.progress)} %`);
+    } else if (m.error) {
+      finish();
+      say(`${job.kind === "train" ? "training" : "conditioning"} failed`);
+      showError(m.error);
+    } else {
+      finish();
+      try {
+        done(m.result, (performance.now() - t0) / 1000);
+      } catch (err) {
+        showError(String(err.message || err));
+      }
+      refreshStats();
+    }
+  };
+  worker.onerror = (e) => {
+    finish();
+    say("the worker failed");
+    showError(`worker: ${e.message || "could not start"}`);
+  };
+  say("starting the worker…");
+  worker.postMessage(job);
+}
+
+function trainOnRecordings() {
+  const settings = {
+    units: Number($("train-units").value),
+    seed: Number($("train-seed").value),
+    ridge: Number($("train-ridge").value),
+    behavior_scale: Number($("train-behavior-scale").value),
+  };
+  const job = { kind: "train", csv: handle.recordings_csv(), name: DEMO_CSV, settings };
+  runJob(job, $("train-progress"), $("train-status"), (result, seconds) => {
+    const r = JSON.parse(result);
+    const file = JSON.parse(r.model);
+    handle.load(r.model, "");
+    const t = file.training;
+    window.recnaTrained = { units: settings.units, seconds, nmse: t.nmse, checksum: file.reservoir.checksum, warnings: r.warnings };
+    $("train-status").textContent = `trained ${settings.units} units in ${seconds.toFixed(1)} s · ${t.samples} samples · ` +
+      `NMSE ${t.nmse.toFixed(4)} · checksum ${file.reservoir.checksum} · it drives now` +
+      (r.warnings.length ? ` · warning: ${r.warnings.join("; ")}` : "");
+  });
+}
+
+// The teachers, conditioned anew from naive in the current arena (the page
+// starts with a pair conditioned in E1, as recna collect's).
+function conditionTeachers() {
+  const sum = (xs) => xs.reduce((a, b) => a + b, 0);
+  runJob({ kind: "condition", arena: arenaJson, seed }, $("condition-progress"), $("condition-status"), (result, seconds) => {
+    handle.set_teachers(result);
+    const c = JSON.parse(result).curves;
+    window.recnaConditioned = { seconds, curves: c, arena: window.recnaStats.arena };
+    $("condition-status").textContent = `conditioned both teachers in ${window.recnaStats.arena} in ${seconds.toFixed(1)} s ` +
+      `(${(c.ee.block_steps * c.ee.collisions.length).toLocaleString("en")} steps each): EE ${sum(c.ee.collisions)} collisions, ` +
+      `${sum(c.ee.captures)} target touches; TS ${sum(c.ts.captures)} captures, ${sum(c.ts.collisions)} collisions; they label and drive now`;
+  });
 }
 
 function download(name, text, type = "text/csv") {
@@ -170,7 +256,12 @@ function wire() {
       }
     }, 20);
   };
-  $("download").onclick = () => download("recna-demonstrations.csv", handle.recordings_csv());
+  $("download").onclick = () => download(DEMO_CSV, handle.recordings_csv());
+  $("train").onclick = trainOnRecordings;
+  $("condition").onclick = conditionTeachers;
+  const defaults = JSON.parse(train_defaults());
+  $("train-ridge").value = String(defaults.ridge);
+  $("train-behavior-scale").value = String(defaults.behavior_scale);
   const upload = async (file) => {
     try {
       handle.add_recording_csv(await file.text(), file.name);

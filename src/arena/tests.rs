@@ -226,17 +226,18 @@ fn grid_matches_brute_force_in_random_arenas() {
 
 /// Trajectory hashes of shipped models (and of a collection) recorded before
 /// the spatial index existed: the index must not change a single bit. (The
-/// 600-unit model's hash was recorded again when the model was retrained
-/// with the Arnoldi spectral radius, with the index unchanged.)
+/// hashes were recorded again when the models were retrained with the
+/// Arnoldi spectral radius and with the fixed-order Gram kernel, each time
+/// with the index unchanged.)
 #[test]
 fn shipped_trajectories_are_unchanged_by_the_index() {
     use crate::protocol::{evaluate, ProtocolConfig};
     let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let pinned = [
-        ("recna-100", "e1", "3fb521abc5a13b1e"),
-        ("recna-100", "e2", "9cd59a8becc82b25"),
-        ("recna-100", "e3", "be154bc19788fc0f"),
-        ("recna-600-e1e3", "e2", "08d7eb15ae4c046d"),
+        ("recna-100", "e1", "38431402aca019a1"),
+        ("recna-100", "e2", "ec26775cc311e530"),
+        ("recna-100", "e3", "498290ca055ef016"),
+        ("recna-600-e1e3", "e2", "fcb5713aa30b01b2"),
     ];
     for (m, a, hash) in pinned {
         let model = crate::model::Model::load(&root.join(format!("assets/models/{m}.json"))).unwrap();

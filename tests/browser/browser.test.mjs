@@ -64,6 +64,19 @@ async function colourShare(page, png, rgb, tol = 40) {
   }, { b64: png.toString("base64"), rgb, tol });
 }
 
+// A served site, a fresh browser and a page on `query` that has started (or
+// shown an error), with a scratch folder; all closed and removed after `t`.
+async function openPage(t, query) {
+  const server = await serve();
+  const { ctx, close } = await launch([]);
+  const tmp = mkdtempSync(join(tmpdir(), "recna-test-"));
+  t.after(async () => { await close(); server.stop(); rmSync(tmp, { recursive: true, force: true }); });
+  const page = await ctx.newPage();
+  await page.goto(`${server.url}${query}`);
+  await page.waitForFunction(() => window.recnaStats || window.recnaError, null, { timeout: 60000 });
+  return { page, tmp, ctx, server };
+}
+
 const stats = (page) => page.evaluate(() => window.recnaStats);
 const waitSteps = (page, n) => page.waitForFunction((n) => window.recnaStats && window.recnaStats.step >= n, n, { timeout: 60000 });
 
@@ -167,13 +180,7 @@ test("the site works from a sub-path (relative URLs only)", async (t) => {
 });
 
 test("a person drives with the arrow keys, records a demonstration, and recna train fits its CSV", async (t) => {
-  const server = await serve();
-  const { ctx, close } = await launch([]);
-  const tmp = mkdtempSync(join(tmpdir(), "recna-demo-"));
-  t.after(async () => { await close(); server.stop(); rmSync(tmp, { recursive: true, force: true }); });
-  const page = await ctx.newPage();
-  await page.goto(`${server.url}?backend=webgl`);
-  await page.waitForFunction(() => window.recnaStats || window.recnaError, null, { timeout: 60000 });
+  const { page, tmp } = await openPage(t, "?backend=webgl");
   await page.check("#person");
   assert.equal((await stats(page)).driver, "person");
   await page.click("#record");
@@ -221,13 +228,7 @@ test("a person drives with the arrow keys, records a demonstration, and recna tr
 });
 
 test("a generated arena in the page is recna arena's, byte for byte, and a link reproduces it", async (t) => {
-  const server = await serve();
-  const { ctx, close } = await launch([]);
-  const tmp = mkdtempSync(join(tmpdir(), "recna-arena-"));
-  t.after(async () => { await close(); server.stop(); rmSync(tmp, { recursive: true, force: true }); });
-  const page = await ctx.newPage();
-  await page.goto(`${server.url}?backend=webgl`);
-  await page.waitForFunction(() => window.recnaStats || window.recnaError, null, { timeout: 60000 });
+  const { page, tmp, ctx, server } = await openPage(t, "?backend=webgl");
   await page.fill("#arena-seed", "2000");
   await page.click("#random-arena");
   await page.waitForFunction(() => window.recnaStats.arena !== "E1", null, { timeout: 30000 });
@@ -262,4 +263,84 @@ test("a generated arena in the page is recna arena's, byte for byte, and a link 
   await page2.waitForFunction(() => !document.getElementById("error").hidden);
   assert.match(await page2.locator("#error").textContent(), /broken\.json.*heading_deg/);
   assert.equal((await stats(page2)).arena, next, "the arena is unchanged");
+});
+
+test("a model trained in the page (in a worker, the page running on) is recna train's, bit for bit, and drives", async (t) => {
+  const { page, tmp } = await openPage(t, "?backend=webgl");
+  assert.equal(await page.locator("#train").isDisabled(), true, "nothing to train on yet");
+  // The shipped E1 demonstrations (recna collect --seed 1: 45,000 samples).
+  await page.setInputFiles("#upload", join(root, "docs", "results", "data.csv"));
+  await page.waitForFunction(() => window.recnaRecordings.recordings.length === 1, null, { timeout: 60000 });
+  const [dl] = await Promise.all([page.waitForEvent("download"), page.click("#download")]);
+  const csv = join(tmp, "recna-demonstrations.csv");
+  await dl.saveAs(csv);
+  // Every frame's time, to see the page keep drawing while the worker trains.
+  await page.evaluate(() => { window.frameLog = []; const f = (t) => { window.frameLog.push(t); requestAnimationFrame(f); }; requestAnimationFrame(f); });
+  // 200 units (issue 12's check), 100 (the dense spectral path), 600 (the speed the README reports).
+  for (const [units, seed] of [[200, 3], [100, 2], [600, 1]]) {
+    await page.fill("#train-units", String(units));
+    await page.fill("#train-seed", String(seed));
+    await page.evaluate(() => { window.recnaTrained = null; });
+    const t0 = await page.evaluate(() => performance.now());
+    await page.click("#train");
+    await page.waitForFunction(() => window.recnaTrained || window.recnaError, null, { timeout: 120000, polling: 100 });
+    assert.equal(await page.evaluate(() => window.recnaError || null), null);
+    const trained = await page.evaluate(() => window.recnaTrained);
+    const status = await page.locator("#train-status").textContent();
+    assert.match(status, new RegExp(`trained ${units} units in [0-9.]+ s`));
+    // While the worker trained, the page kept stepping and drawing.
+    const f = await page.evaluate(([t0, t1]) => {
+      const l = window.frameLog.filter((t) => t >= t0 && t <= t1);
+      return { n: l.length, gap: Math.max(0, ...l.slice(1).map((t, i) => t - l[i])) };
+    }, [t0, t0 + 1000 * trained.seconds]);
+    console.log(`in-page training, ${units} units on 45,000 samples: ${trained.seconds.toFixed(2)} s, ` +
+      `${f.n} frames drawn meanwhile (longest gap ${(f.gap / 1000).toFixed(2)} s)`);
+    assert.ok(f.n >= 2, `the page drew ${f.n} frames while training`);
+    // The trained model drives: it is the page's model now, and the run moves.
+    await page.waitForFunction((u) => window.recnaStats.units === u, units, { timeout: 30000 });
+    const at = (await stats(page)).step;
+    await waitSteps(page, at + 50);
+    const [dm] = await Promise.all([page.waitForEvent("download"), page.click("#download-model")]);
+    const mine = join(tmp, `page-${units}.json`);
+    await dm.saveAs(mine);
+    const native = join(tmp, `native-${units}.json`);
+    execFileSync(join(root, "target", "release", "recna"), ["train", "--data", csv, "--reservoir", String(units), "--seed", String(seed),
+      "--out", native], { cwd: root });
+    const [p, n] = [mine, native].map((f) => JSON.parse(readFileSync(f, "utf8")));
+    assert.deepEqual(p.reservoir, n.reservoir, `${units} units: the reservoir (settings, scale, checksum)`);
+    assert.deepEqual(p.readout, n.readout, `${units} units: the readout, weight for weight`);
+    for (const k of ["samples", "nmse", "ridge_used", "data_hash"]) assert.equal(p.training[k], n.training[k], `${units} units: training.${k}`);
+    assert.deepEqual(p.training.data_files, ["recna-demonstrations.csv"]);
+  }
+});
+
+test("the teachers condition in the page's arena (in the worker) as recna collect does, then drive and record", async (t) => {
+  const { page, tmp } = await openPage(t, "?backend=webgl&arena=random&arena-seed=2003&seed=4");
+  await page.evaluate(() => { window.frameLog = []; const f = (t) => { window.frameLog.push(t); requestAnimationFrame(f); }; requestAnimationFrame(f); });
+  const t0 = await page.evaluate(() => performance.now());
+  await page.click("#condition");
+  await page.waitForFunction(() => window.recnaConditioned || window.recnaError, null, { timeout: 120000, polling: 100 });
+  assert.equal(await page.evaluate(() => window.recnaError || null), null);
+  const c = await page.evaluate(() => window.recnaConditioned);
+  const frames = await page.evaluate(([t0, t1]) => window.frameLog.filter((t) => t >= t0 && t <= t1).length, [t0, t0 + 1000 * c.seconds]);
+  console.log(`in-page conditioning of both teachers (2 x 30,000 steps): ${c.seconds.toFixed(2)} s, ${frames} frames drawn meanwhile`);
+  assert.ok(frames >= 2, `the page drew ${frames} frames while conditioning`);
+  assert.match(await page.locator("#condition-status").textContent(), /conditioned both teachers in .* in [0-9.]+ s/);
+  // recna collect conditions the same pair: the same curves, block for block.
+  const arena = join(tmp, "arena.json");
+  execFileSync(join(root, "target", "release", "recna"), ["arena", "--seed", "2003", "--out", arena], { cwd: root });
+  const curves = join(tmp, "curves.json");
+  execFileSync(join(root, "target", "release", "recna"), ["collect", "--arena", arena, "--seed", "4", "--steps", "1",
+    "--curves", curves, "--out", join(tmp, "d.csv")], { cwd: root });
+  assert.deepEqual(c.curves, JSON.parse(readFileSync(curves, "utf8")), "the page's learning curves = recna collect --curves");
+  // They drive, and a recording of them is labelled theirs.
+  await page.check("#teacher");
+  await page.click("#record");
+  const at = (await stats(page)).step;
+  await waitSteps(page, at + 300);
+  await page.click("#record");
+  const r = await page.evaluate(() => window.recnaRecordings);
+  assert.equal(r.recordings.length, 1);
+  assert.match(r.recordings[0].source, /teacher/);
+  assert.equal((await stats(page)).driver, "teacher");
 });

@@ -165,6 +165,23 @@ impl WebHandle {
         self.app.stop_recording();
     }
 
+    /// Replaces the teachers with a pair from [`condition_teachers`] (they
+    /// label, and drive when asked, from the restarted run on).
+    pub fn set_teachers(&mut self, pair_json: &str) -> Result<(), JsValue> {
+        use recna::teacher::{Drive, N_FEATURES};
+        let pair: ConditionedPair =
+            serde_json::from_str(pair_json).map_err(|e| js_err(format!("conditioned teachers: {e}")))?;
+        for (t, drive, name) in [(&pair.ee, Drive::Explore, "ee"), (&pair.ts, Drive::SeekTargets, "ts")] {
+            if t.drive != drive || t.aversive.len() != N_FEATURES || t.appetitive.len() != N_FEATURES {
+                return Err(js_err(format!(
+                    "conditioned teachers: `{name}` is not a {drive:?} teacher with {N_FEATURES} weights of each kind"
+                )));
+            }
+        }
+        self.teachers = TeacherPair { ee: pair.ee.frozen(), ts: pair.ts.frozen() };
+        self.load(String::new(), String::new())
+    }
+
     /// The current model as a model file (the JSON `recna train` writes).
     pub fn model_json(&self) -> String {
         self.app.model().to_json()
@@ -314,6 +331,130 @@ impl WebHandle {
 pub fn random_arena_json(seed: u64) -> Result<String, JsValue> {
     let g = recna::arena::generate::generate_json(seed, &Default::default()).map_err(js_err)?;
     Ok(g.json)
+}
+
+/// The conditioned pair as [`condition_teachers`] returns it and
+/// [`WebHandle::set_teachers`] takes it.
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ConditionedPair {
+    ee: recna::teacher::Teacher,
+    ts: recna::teacher::Teacher,
+    /// Collisions and captures (target touches, for EE) per 1,000
+    /// conditioning steps: `recna collect --curves`' file.
+    curves: Curves,
+}
+
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Curves {
+    ee: recna::collect::Curve,
+    ts: recna::collect::Curve,
+}
+
+/// Conditions both teachers from naive in the arena (JSON text) as `recna
+/// collect --arena A --seed SEED` does (the same learning curves, bit for
+/// bit), calling `progress(done, total)` every 1,000 of the two teachers'
+/// conditioning steps; returns the pair and its curves as JSON for
+/// [`WebHandle::set_teachers`]. Runs to the end, so the page calls it from a
+/// Web Worker.
+#[wasm_bindgen]
+pub fn condition_teachers(arena_json: &str, seed: u32, progress: js_sys::Function) -> Result<String, JsValue> {
+    use recna::collect::{condition_with_progress, CollectConfig};
+    use recna::teacher::Drive;
+    console_error_panic_hook::set_once();
+    let arena = Arc::new(Arena::from_json(arena_json, "arena").map_err(js_err)?);
+    let cfg = CollectConfig { seed: u64::from(seed), ..Default::default() };
+    let total = (2 * cfg.conditioning_steps) as f64;
+    let tell = |offset: usize| {
+        let progress = &progress;
+        move |done: usize| {
+            let _ = progress.call2(&JsValue::NULL, &JsValue::from((offset + done) as f64), &JsValue::from(total));
+        }
+    };
+    let (ee, ee_curve) = condition_with_progress(&arena, Drive::Explore, &cfg, &mut tell(0)).map_err(js_err)?;
+    let (ts, ts_curve) =
+        condition_with_progress(&arena, Drive::SeekTargets, &cfg, &mut tell(cfg.conditioning_steps)).map_err(js_err)?;
+    let pair = ConditionedPair { ee, ts, curves: Curves { ee: ee_curve, ts: ts_curve } };
+    serde_json::to_string(&pair).map_err(js_err)
+}
+
+/// Settings of a training in the page: `recna train`'s flags of the same
+/// names; every other setting is `recna train`'s default.
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TrainSettings {
+    units: usize,
+    seed: u64,
+    ridge: f64,
+    behavior_scale: f64,
+}
+
+/// `recna train`'s defaults of the settings the page offers, as JSON
+/// (`{"units", "seed", "ridge", "behavior_scale"}`).
+#[wasm_bindgen]
+pub fn train_defaults() -> String {
+    let (r, t) = (recna::reservoir::ReservoirParams::default(), recna::training::TrainParams::default());
+    serde_json::json!({ "units": r.size, "seed": r.seed, "ridge": t.ridge, "behavior_scale": r.behavior_scale })
+        .to_string()
+}
+
+/// What [`train_csv`] returns.
+#[derive(serde::Serialize)]
+struct Trained {
+    /// The model file's JSON text.
+    model: String,
+    /// The fit's doubts about the data (as `recna train` prints them).
+    warnings: Vec<String>,
+}
+
+thread_local! {
+    /// The caller's progress function while [`train_csv`] runs (on wasm
+    /// the harvest runs on this one thread).
+    static PROGRESS: std::cell::RefCell<Option<js_sys::Function>> = const { std::cell::RefCell::new(None) };
+}
+
+/// Trains a model on the text of a `recna collect` CSV (`name` is the
+/// file's, for messages and the model's `training.data_files`) as `recna
+/// train --data NAME --reservoir UNITS --seed SEED --ridge R
+/// --behavior-scale B` does: the same reservoir checksum and readout bits.
+/// `settings` is `{"units", "seed", "ridge", "behavior_scale"}` as JSON;
+/// `progress(done, total)` is called as the harvest goes on. Runs to the end,
+/// so the page calls it from a Web Worker (`worker.js`). Returns
+/// `{"model": "<model JSON>", "warnings": [...]}` as JSON.
+#[wasm_bindgen]
+pub fn train_csv(csv: &str, name: &str, settings: &str, progress: js_sys::Function) -> Result<String, JsValue> {
+    use recna::reservoir::{Reservoir, ReservoirParams};
+    use recna::training::{data_warnings, train_with_progress, TrainParams, TrainProgress};
+    console_error_panic_hook::set_once();
+    let s: TrainSettings = serde_json::from_str(settings).map_err(|e| js_err(format!("training settings: {e}")))?;
+    let params =
+        ReservoirParams { size: s.units, seed: s.seed, behavior_scale: s.behavior_scale, ..ReservoirParams::default() };
+    params.validate().map_err(js_err)?;
+    if s.units > 2000 {
+        return Err(js_err(format!("training settings: units = {}: the page trains at most 2,000 units", s.units)));
+    }
+    let train = TrainParams { ridge: s.ridge, ..TrainParams::default() };
+    let data = recna::dataset::Dataset::from_csv(csv, name).map_err(js_err)?;
+    let warnings = data_warnings(&data, &train, s.units).iter().map(|w| format!("{name}: {w}")).collect();
+    let reservoir = Reservoir::generate(params).map_err(js_err)?;
+    PROGRESS.with(|p| *p.borrow_mut() = Some(progress));
+    let t0 = js_sys::Date::now();
+    let result = train_with_progress(&reservoir, &data, &train, &|p| {
+        if let TrainProgress::Harvest { done, total } = p {
+            PROGRESS.with(|f| {
+                if let Some(f) = f.borrow().as_ref() {
+                    let _ = f.call2(&JsValue::NULL, &JsValue::from(done as f64), &JsValue::from(total as f64));
+                }
+            });
+        }
+    });
+    let seconds = (js_sys::Date::now() - t0) / 1000.0;
+    PROGRESS.with(|p| *p.borrow_mut() = None);
+    let (readout, report) = result.map_err(|e| js_err(format!("training on {name}: {e}")))?;
+    let source = recna::model::TrainingSource { data_files: vec![name.into()], demo_arenas: Vec::new() };
+    let model = Model::trained(reservoir, readout, &report, &train, source, seconds, data.hash_hex());
+    serde_json::to_string(&Trained { model: model.to_json(), warnings }).map_err(js_err)
 }
 
 /// What the page reads of a run (`WebHandle::stats`).
