@@ -29,7 +29,7 @@ if [ -x web/node_modules/.bin/wasm-opt ]; then
     "$dist/pkg/recna_viewer_bg.wasm" -o "$dist/pkg/recna_viewer_bg.opt.wasm"
   mv "$dist/pkg/recna_viewer_bg.opt.wasm" "$dist/pkg/recna_viewer_bg.wasm"
 fi
-cp web/index.html web/main.js web/worker.js web/style.css "$dist/"
+cp web/index.html web/main.js web/editor.js web/worker.js web/style.css "$dist/"
 cp assets/arenas/e1.json assets/arenas/e2.json assets/arenas/e3.json "$dist/arenas/"
 cp assets/models/recna-*.json "$dist/models/"
 raw=$(stat -c %s "$dist/pkg/recna_viewer_bg.wasm")

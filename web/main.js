@@ -1,5 +1,6 @@
 // The page owns the DOM and the controls; the wasm handle owns the run.
 import init, { start, random_arena_json, train_defaults } from "./pkg/recna_viewer.js";
+import { createEditor } from "./editor.js";
 
 const params = new URLSearchParams(location.search);
 const backend = params.get("backend") || "auto";
@@ -176,8 +177,9 @@ function loop(now) {
   requestAnimationFrame(loop);
 }
 
-// The current arena's JSON, for "Download arena".
+// The current arena's JSON, for "Download arena" and the editor.
 let arenaJson = "";
+let editor = null;
 
 // A shipped arena by name, or a generated one ("random": the seed input's).
 function arenaText(name) {
@@ -190,7 +192,10 @@ async function reload(what) {
     const model = what.model ? await fetchText(modelUrl(what.model)) : "";
     const arena = what.arena ? await arenaText(what.arena) : "";
     handle.load(model, arena);
-    if (arena) arenaJson = arena;
+    if (arena) {
+      arenaJson = arena;
+      editor.reload();
+    }
     refreshStats();
   } catch (e) {
     showError(String(e.message || e));
@@ -219,7 +224,10 @@ function wire() {
     const text = await f.text();
     try {
       if (which === "arena") handle.load("", text); else handle.load(text, "");
-      if (which === "arena") arenaJson = text;
+      if (which === "arena") {
+        arenaJson = text;
+        editor.reload();
+      }
       $("error").hidden = true;
       refreshStats();
     } catch (e) {
@@ -258,6 +266,19 @@ function wire() {
   };
   $("download").onclick = () => download(DEMO_CSV, handle.recordings_csv());
   $("train").onclick = trainOnRecordings;
+  editor = createEditor({
+    canvas: $("view"),
+    overlay: $("overlay"),
+    handle: () => handle,
+    getArena: () => arenaJson,
+    setArena: (text) => { arenaJson = text; refreshStats(); },
+    status: $("edit-status"),
+  });
+  $("edit").onchange = (e) => editor.setOn(e.target.checked);
+  $("add-box").onclick = () => editor.addBox();
+  $("add-triangle").onclick = () => editor.addTriangle();
+  $("add-target").onclick = () => editor.addTarget();
+  $("delete-shape").onclick = () => editor.remove();
   $("condition").onclick = conditionTeachers;
   const defaults = JSON.parse(train_defaults());
   $("train-ridge").value = String(defaults.ridge);
@@ -292,6 +313,11 @@ function wire() {
       e.preventDefault();
       held.add(k);
       steer();
+      return;
+    }
+    const typing = e.target.tagName === "SELECT" || (e.target.tagName === "INPUT" && e.target.type !== "checkbox");
+    if ((k === "delete" || k === "backspace") && !typing && editor.remove()) {
+      e.preventDefault();
       return;
     }
     if (e.target.tagName === "SELECT" || e.target.tagName === "INPUT") return;

@@ -344,3 +344,64 @@ test("the teachers condition in the page's arena (in the worker) as recna collec
   assert.match(r.recordings[0].source, /teacher/);
   assert.equal((await stats(page)).driver, "teacher");
 });
+
+test("the arena editor: an added box stops the rays, an invalid edit shows the loader's message, a drag moves a shape", async (t) => {
+  const { page, tmp } = await openPage(t, "?backend=webgl");
+  await page.click("#pause");
+  await page.check("#edit");
+  // Canvas pixels of an arena point, through the handle's layout, to page coordinates.
+  const at = async (x, y) => page.evaluate(([x, y]) => {
+    const { lo, hi, viewport: v } = JSON.parse(window.recna.arena_view());
+    const c = document.getElementById("overlay");
+    const r = c.getBoundingClientRect();
+    const px = v.x + ((x - lo[0]) / (hi[0] - lo[0])) * v.w;
+    const py = v.y + ((hi[1] - y) / (hi[1] - lo[1])) * v.h;
+    return [r.left + (px * r.width) / c.width, r.top + (py * r.height) / c.height];
+  }, [x, y]);
+  const rays = async () => JSON.parse(await page.evaluate(() => window.recna.rays()));
+  // E1's start pose is (22.5, 60) heading down (-y); nothing is between it and the bottom wall at y = 0.
+  const onBox = (rs, y) => rs.filter(([, , x1, y1, hit]) => hit === "Obstacle" && Math.abs(y1 - y) < 0.01 && x1 > 14 && x1 < 31);
+  assert.equal(onBox(await rays(), 48).length, 0, "no ray ends at y = 48 before the edit");
+  let [px, py] = await at(22.5, 40);
+  await page.mouse.click(px, py);
+  await page.click("#add-box");
+  await page.waitForFunction(() => window.recnaEditor && window.recnaEditor.valid && /valid/.test(window.recnaEditor.message));
+  const hitting = onBox(await rays(), 48);
+  assert.ok(hitting.length >= 3, `${hitting.length} rays end on the new box's top face (y = 48)`);
+  // A box over the start pose: the loader refuses it, says why, and the run keeps its arena.
+  [px, py] = await at(22.5, 60);
+  await page.mouse.click(px, py);
+  await page.click("#add-box");
+  await page.waitForFunction(() => window.recnaEditor && !window.recnaEditor.valid);
+  const message = await page.locator("#edit-status").textContent();
+  assert.match(message, /✗ .*start/, message);
+  assert.equal(onBox(await rays(), 48).length, hitting.length, "the run kept the last valid arena");
+  await page.keyboard.press("Delete");
+  await page.waitForFunction(() => window.recnaEditor.valid);
+  // Drag the first box 10 d.u. to the right (its centre from x = 22.5 to 32.5).
+  [px, py] = await at(22.5, 40);
+  const [qx, qy] = await at(32.5, 40);
+  await page.mouse.move(px, py);
+  await page.mouse.down();
+  await page.mouse.move(qx, qy, { steps: 5 });
+  await page.mouse.up();
+  await page.waitForFunction(() => window.recnaEditor.valid);
+  const [dl] = await Promise.all([page.waitForEvent("download"), page.click("#download-arena")]);
+  const file = join(tmp, "edited.json");
+  await dl.saveAs(file);
+  const spec = JSON.parse(readFileSync(file, "utf8"));
+  assert.equal(spec.name, "E1 (edited)");
+  const box = spec.obstacles[spec.obstacles.length - 1].box;
+  assert.ok(Math.abs(box.min[0] - 24.5) < 0.6 && Math.abs(box.max[0] - 40.5) < 0.6 && Math.abs(box.min[1] - 32) < 0.6,
+    `the dragged box lies at ${JSON.stringify(box)}`);
+  // The edited file is a valid arena for the CLI too, and comes back in byte for byte.
+  execFileSync(join(root, "target", "release", "recna"), ["eval", "--model", "assets/models/recna-100.json", "--arena", file,
+    "--seed", "1", "--steps", "200", "--out", join(tmp, "eval")], { cwd: root });
+  await page.uncheck("#edit");
+  await page.setInputFiles("#upload-arena", file);
+  await page.waitForFunction(() => window.recnaStats.arena === "E1 (edited)");
+  const [dl2] = await Promise.all([page.waitForEvent("download"), page.click("#download-arena")]);
+  const again = join(tmp, "again.json");
+  await dl2.saveAs(again);
+  assert.ok(readFileSync(again).equals(readFileSync(file)), "download, upload, download: the same bytes");
+});

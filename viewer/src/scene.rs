@@ -120,20 +120,34 @@ fn behavior_colour(b: Behavior) -> Rgba {
     }
 }
 
-/// Builds the frame for `app` at `size` pixels.
-pub fn build(app: &App, size: (u32, u32)) -> Scene {
+/// Height of the header band, pixels.
+const HEADER: f32 = 40.0;
+
+/// The plots' width at a frame `w` pixels wide.
+fn plots_width(w: f32) -> f32 {
+    (w * 0.38).max(160.0)
+}
+
+/// The arena region a frame of `size` pixels shows (arena units, min and
+/// max) and where it is drawn (pixels, aspect kept): what maps a pointer on
+/// the canvas to the arena.
+pub fn arena_layout(arena: &recna::Arena, size: (u32, u32)) -> (([f32; 2], [f32; 2]), PixelRect) {
     let (w, h) = (size.0 as f32, size.1 as f32);
-    let header = 40.0;
-    let plots_w = (w * 0.38).max(160.0);
-    let region = PixelRect { x: 8.0, y: header, w: w - plots_w - 24.0, h: h - header - 8.0 };
-    let a = &app.arena;
+    let region = PixelRect { x: 8.0, y: HEADER, w: w - plots_width(w) - 24.0, h: h - HEADER - 8.0 };
     let margin = 4.0;
-    let lo = [a.bounds_min.x as f32 - margin, a.bounds_min.y as f32 - margin];
-    let hi = [a.bounds_max.x as f32 + margin, a.bounds_max.y as f32 + margin];
+    let lo = [arena.bounds_min.x as f32 - margin, arena.bounds_min.y as f32 - margin];
+    let hi = [arena.bounds_max.x as f32 + margin, arena.bounds_max.y as f32 + margin];
     let aspect = (hi[0] - lo[0]) / (hi[1] - lo[1]);
     let (vw, vh) =
         if region.w / region.h > aspect { (region.h * aspect, region.h) } else { (region.w, region.w / aspect) };
-    let viewport = PixelRect { x: region.x + (region.w - vw) / 2.0, y: region.y + (region.h - vh) / 2.0, w: vw, h: vh };
+    ((lo, hi), PixelRect { x: region.x + (region.w - vw) / 2.0, y: region.y + (region.h - vh) / 2.0, w: vw, h: vh })
+}
+
+/// Builds the frame for `app` at `size` pixels.
+pub fn build(app: &App, size: (u32, u32)) -> Scene {
+    let (w, h) = (size.0 as f32, size.1 as f32);
+    let (header, plots_w) = (HEADER, plots_width(w));
+    let ((lo, hi), viewport) = arena_layout(&app.arena, size);
     let mut scene = Scene {
         size,
         arena: Vec::new(),

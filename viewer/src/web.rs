@@ -182,6 +182,22 @@ impl WebHandle {
         self.load(String::new(), String::new())
     }
 
+    /// Where the arena is drawn on the canvas, as JSON: `{"lo": [x, y],
+    /// "hi": [x, y]}` (arena units) shown in `{"x", "y", "w", "h"}` (canvas
+    /// pixels, y down), so the page maps its pointer to the arena.
+    pub fn arena_view(&self) -> String {
+        let ((lo, hi), v) = crate::scene::arena_layout(&self.app.arena, (self.config.width, self.config.height));
+        serde_json::json!({ "lo": lo, "hi": hi, "viewport": { "x": v.x, "y": v.y, "w": v.w, "h": v.h } }).to_string()
+    }
+
+    /// The rays from the current pose, as JSON: `[[x0, y0, x1, y1, hit],
+    /// ...]`, noiseless, `hit` being "Nothing", "Obstacle" or "Target".
+    pub fn rays(&self) -> String {
+        let rays: Vec<_> =
+            self.app.rays().iter().map(|(a, b, hit)| serde_json::json!([a.x, a.y, b.x, b.y, hit])).collect();
+        serde_json::Value::Array(rays).to_string()
+    }
+
     /// The current model as a model file (the JSON `recna train` writes).
     pub fn model_json(&self) -> String {
         self.app.model().to_json()
