@@ -240,6 +240,7 @@ function wire() {
   $("rays").onchange = (e) => handle.set_rays(e.target.checked);
   $("trail").onchange = (e) => handle.set_trail(e.target.checked);
   $("statemap").onchange = (e) => handle.set_state_map(e.target.checked);
+  $("heatmap").onchange = (e) => handle.set_heatmap(e.target.checked);
   $("protocol").onchange = (e) => { handle.set_protocol(e.target.checked); refreshStats(); };
   $("teacher").onchange = (e) => handle.set_teacher_drives(e.target.checked);
   $("person").onchange = (e) => { handle.set_person_drives(e.target.checked); refreshStats(); };

@@ -117,6 +117,16 @@ for (const [backend, flags, expect] of [["webgl", [], "gl"], ["webgpu", WEBGPU, 
     await waitSteps(page, at + 400);
     const shot2 = await canvas.screenshot({ path: join(out, `${backend}-ts.png`) });
     assert.ok(await colourShare(page, shot2, [230, 120, 0], 30) > 0.0005, "orange TS trail visible");
+    // The heatmap of all units draws (its saturated red and blue, which nothing else uses).
+    const [red, blue] = [[178, 24, 43], [33, 102, 172]];
+    const before = [await colourShare(page, shot2, red, 15), await colourShare(page, shot2, blue, 15)];
+    await page.check("#heatmap");
+    const ht = (await stats(page)).step;
+    await waitSteps(page, ht + 300);
+    const shot3 = await canvas.screenshot({ path: join(out, `${backend}-heatmap.png`) });
+    const after = [await colourShare(page, shot3, red, 15), await colourShare(page, shot3, blue, 15)];
+    assert.ok(after[0] > before[0] + 0.003 && after[1] > before[1] + 0.003, `heatmap colours: ${before} before, ${after} after`);
+    await page.uncheck("#heatmap");
     // Pause stops the step counter.
     await page.click("#pause");
     const p1 = (await stats(page)).step;

@@ -215,6 +215,64 @@ fn switch_shows_in_trail_colour_and_plots() {
     check_golden("e1-switch", &px);
 }
 
+/// The heatmap's image reaches the screen texel for texel (nearest
+/// sampling: each sampled pixel is one unit at one step), and the switch
+/// shows as a change of pattern across the units.
+#[test]
+fn heatmap_draws_every_sampled_unit_and_shows_the_switch() {
+    let mut a = app("e1");
+    a.show_heatmap = true;
+    for t in 0..1000 {
+        if t == 850 {
+            a.switch_behavior();
+        }
+        a.step();
+    }
+    let s = build(&a, SIZE);
+    assert_eq!(s.images.len(), 1);
+    let img = &s.images[0];
+    assert_eq!((img.width as usize, img.height as usize), (recna_viewer::heatmap::STEPS, 600));
+    let px = render(&s);
+    let texel = |tx: usize, ty: usize| {
+        let i = 4 * (ty * img.width as usize + tx);
+        [img.rgba[i], img.rgba[i + 1], img.rgba[i + 2], img.rgba[i + 3]]
+    };
+    let (w, h) = (img.max[0] - img.min[0], img.max[1] - img.min[1]);
+    let mut checked = 0;
+    for gy in 0..24 {
+        for gx in 0..24 {
+            let p = [img.min[0] + (gx as f32 + 0.5) * w / 24.0, img.min[1] + (gy as f32 + 0.5) * h / 24.0];
+            let got = pixel(&px, [p[0].floor(), p[1].floor()]);
+            // The texel under the pixel's centre, or a neighbour at a boundary.
+            let tx = ((p[0].floor() + 0.5 - img.min[0]) / w * img.width as f32) as usize;
+            let ty = ((p[1].floor() + 0.5 - img.min[1]) / h * img.height as f32) as usize;
+            let near = (tx.saturating_sub(1)..=(tx + 1).min(img.width as usize - 1))
+                .flat_map(|x| (ty.saturating_sub(1)..=(ty + 1).min(img.height as usize - 1)).map(move |y| (x, y)));
+            assert!(
+                near.clone().any(|(x, y)| close(got, scene::Rgba(texel(x, y)))),
+                "pixel {p:?} is {got:?}, no texel near ({tx}, {ty}) has that colour"
+            );
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 576);
+    // Before the switch (EE) and after it (TS) the units' pattern differs:
+    // the behaviour input drives half of them towards saturation.
+    let saturated = |cols: std::ops::Range<usize>| {
+        let ends = [recna_viewer::heatmap::colour(-1.0), recna_viewer::heatmap::colour(1.0)];
+        let n = cols.len() * img.height as usize;
+        let hits = cols
+            .flat_map(|tx| (0..img.height as usize).map(move |ty| (tx, ty)))
+            .filter(|&(x, y)| ends.iter().any(|e| texel(x, y).iter().zip(e).all(|(a, b)| a.abs_diff(*b) <= 25)))
+            .count();
+        hits as f64 / n as f64
+    };
+    // Columns 0-139 are steps 700-839 (EE); the last 100 are TS after the pause.
+    let (ee, ts) = (saturated(0..140), saturated(200..300));
+    assert!(ts > ee + 0.1, "saturated units: EE {ee:.3}, TS {ts:.3}");
+    check_golden("e1-heatmap", &px);
+}
+
 #[test]
 fn e2_after_500_steps() {
     let mut a = app("e2");

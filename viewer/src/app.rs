@@ -5,6 +5,7 @@
 //! states and turns, the speed. It has no simulation loop of its own and no
 //! GPU code.
 
+use crate::heatmap::Heatmap;
 use crate::state_map::StateMap;
 use recna::collect::{condition, CollectConfig};
 use recna::controller::{Behavior, TeacherPair};
@@ -135,6 +136,11 @@ pub struct App {
     pub show_state_map: bool,
     /// The reservoir's recent states and their two principal components.
     pub state_map: StateMap,
+    /// Keep and draw the heatmap of all units (off by default: a copy of the
+    /// state a step).
+    pub show_heatmap: bool,
+    /// All units' recent states.
+    pub heatmap: Heatmap,
 }
 
 /// The teacher pair conditioned from naive in `arena` with `seed` (the
@@ -191,6 +197,8 @@ impl App {
             recordings: Vec::new(),
             show_state_map: false,
             state_map: StateMap::default(),
+            show_heatmap: false,
+            heatmap: Heatmap::default(),
         })
     }
 
@@ -271,6 +279,7 @@ impl App {
         self.switch_marks.clear();
         self.history.clear();
         self.state_map.clear();
+        self.heatmap.clear();
     }
 
     /// The trajectory hash so far (16 hex digits): the figure `recna eval`
@@ -337,10 +346,15 @@ impl App {
     /// Keeps what the screen shows of one step.
     fn record(&mut self, row: &StepRow) {
         self.frame = row.frame;
-        if self.show_state_map {
+        if self.show_state_map || self.show_heatmap {
             let recna = self.episode.recna().expect("the viewer's episode always holds RECNA");
-            let n = recna.reservoir().size();
-            self.state_map.push(&recna.state()[..n], row.behavior);
+            let state = &recna.state()[..recna.reservoir().size()];
+            if self.show_state_map {
+                self.state_map.push(state, row.behavior);
+            }
+            if self.show_heatmap {
+                self.heatmap.push(state);
+            }
         }
         if self.trail.len() == TRAIL_LIMIT {
             self.trail.drain(..TRAIL_LIMIT / 2);

@@ -5,6 +5,8 @@
 //! window, a canvas or an offscreen texture (`offscreen`).
 
 pub mod app;
+pub mod heatmap;
+pub mod images;
 pub mod render;
 pub mod scene;
 pub mod state_map;

@@ -17,7 +17,7 @@ use std::sync::Arc;
 
 const KEYS: &str = "Keys: T switch EE/TS (15-step pause), Space pause, S step, + / - steps per frame, R reset, \
 P the paper's protocol (switch every 5,000 steps), D teacher drives / RECNA drives, Y rays, L trail, \
-M state map, Esc quit";
+M state map, H heatmap of all units, Esc quit";
 
 #[derive(Parser)]
 #[command(name = "recna-viewer", version, about = "RECNA visualiser: arena, robot, rays, trail and live reservoir plots", after_help = KEYS)]
@@ -46,6 +46,10 @@ struct RunArgs {
     /// components) in place of three unit traces.
     #[arg(long)]
     state_map: bool,
+    /// Show the heatmap of all units over the last 300 steps in place of
+    /// three unit traces.
+    #[arg(long)]
+    heatmap: bool,
 }
 
 #[derive(Subcommand)]
@@ -100,6 +104,7 @@ fn open(run: &RunArgs) -> Result<App> {
     let teacher_arena = Arc::new(Arena::load(&run.teacher_arena)?);
     let mut app = App::new(model, arena, &teacher_arena, run.seed)?;
     app.show_state_map = run.state_map;
+    app.show_heatmap = run.heatmap;
     Ok(app)
 }
 
@@ -274,6 +279,10 @@ mod window {
                     "m" => {
                         app.show_state_map = !app.show_state_map;
                         app.state_map.clear();
+                    }
+                    "h" => {
+                        app.show_heatmap = !app.show_heatmap;
+                        app.heatmap.clear();
                     }
                     _ => {}
                 },

@@ -2,6 +2,7 @@
 //! any `wgpu::TextureView` (a window's surface, a canvas, an offscreen
 //! texture). It never sees a surface.
 
+use crate::images::ImageLayer;
 use crate::scene::{Primitive, Rgba, Scene, BACKGROUND};
 use crate::text::TextLayer;
 use bytemuck::{Pod, Zeroable};
@@ -140,12 +141,56 @@ fn quad(
     tri(p[0], p[2], p[3], col);
 }
 
-/// Draws scenes with one pipeline and one text layer.
+/// A triangle-list pipeline with alpha blending into `format`, from the
+/// shader `module`'s `vs` and `fs` over one vertex buffer of `stride` bytes.
+pub(crate) fn pipeline(
+    device: &wgpu::Device,
+    module: &wgpu::ShaderModule,
+    layout: &wgpu::PipelineLayout,
+    stride: usize,
+    attributes: &[wgpu::VertexAttribute],
+    format: wgpu::TextureFormat,
+    label: &str,
+) -> wgpu::RenderPipeline {
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(label),
+        layout: Some(layout),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some("vs"),
+            compilation_options: Default::default(),
+            buffers: &[Some(wgpu::VertexBufferLayout {
+                array_stride: stride as u64,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes,
+            })],
+        },
+        primitive: wgpu::PrimitiveState::default(),
+        depth_stencil: None,
+        multisample: wgpu::MultisampleState::default(),
+        fragment: Some(wgpu::FragmentState {
+            module,
+            entry_point: Some("fs"),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::ColorTargetState {
+                format,
+                blend: Some(wgpu::BlendState::ALPHA_BLENDING),
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
+/// Draws scenes with one pipeline for shapes, an image layer and a text
+/// layer, in that order.
 pub struct Renderer {
     pipeline: wgpu::RenderPipeline,
     vertices: wgpu::Buffer,
     capacity: u64,
     srgb: bool,
+    images: ImageLayer,
     text: TextLayer,
 }
 
@@ -161,35 +206,8 @@ impl Renderer {
             immediate_size: 0,
         });
         let attributes = wgpu::vertex_attr_array![0 => Float32x2, 1 => Float32x4];
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("recna shapes"),
-            layout: Some(&layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<Vertex>() as u64,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &attributes,
-                })],
-            },
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: None,
-            multisample: wgpu::MultisampleState::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format,
-                    blend: Some(wgpu::BlendState::ALPHA_BLENDING),
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        let pipeline =
+            pipeline(device, &module, &layout, std::mem::size_of::<Vertex>(), &attributes, format, "recna shapes");
         let capacity = 1 << 20;
         let vertices = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("recna vertices"),
@@ -197,7 +215,14 @@ impl Renderer {
             usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        Renderer { pipeline, vertices, capacity, srgb: format.is_srgb(), text: TextLayer::new(device, queue, format) }
+        Renderer {
+            pipeline,
+            vertices,
+            capacity,
+            srgb: format.is_srgb(),
+            images: ImageLayer::new(device, format),
+            text: TextLayer::new(device, queue, format),
+        }
     }
 
     /// Draws `scene` into `view` (cleared first) and submits the work.
@@ -226,6 +251,7 @@ impl Renderer {
         if !bytes.is_empty() {
             queue.write_buffer(&self.vertices, 0, bytes);
         }
+        self.images.prepare(device, queue, scene);
         self.text.prepare(device, queue, scene)?;
         let bg = shader_colour(BACKGROUND, self.srgb);
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("recna frame") });
@@ -256,6 +282,7 @@ impl Renderer {
                 pass.set_vertex_buffer(0, self.vertices.slice(..bytes.len() as u64));
                 pass.draw(0..verts.len() as u32, 0..1);
             }
+            self.images.render(&mut pass);
             self.text.render(&mut pass)?;
         }
         queue.submit(Some(encoder.finish()));

@@ -66,6 +66,17 @@ pub enum Primitive {
     },
 }
 
+/// An RGBA image (sRGB, row-major, `width` × `height`) stretched over a
+/// pixel rectangle, drawn over the overlay primitives and under the labels.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Image {
+    pub min: [f32; 2],
+    pub max: [f32; 2],
+    pub width: u32,
+    pub height: u32,
+    pub rgba: Vec<u8>,
+}
+
 /// Text at a pixel position (top-left), in pixels.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Label {
@@ -97,6 +108,8 @@ pub struct Scene {
     pub arena_viewport: PixelRect,
     /// Pixels, drawn over the arena layer.
     pub overlay: Vec<Primitive>,
+    /// Images in pixels, drawn over the overlay.
+    pub images: Vec<Image>,
     pub labels: Vec<Label>,
 }
 
@@ -154,6 +167,7 @@ pub fn build(app: &App, size: (u32, u32)) -> Scene {
         arena_bounds: (lo, hi),
         arena_viewport: viewport,
         overlay: Vec::new(),
+        images: Vec::new(),
         labels: Vec::new(),
     };
     arena_layer(app, &mut scene);
@@ -270,12 +284,18 @@ fn plot_layer(app: &App, area: PixelRect, scene: &mut Scene) {
     let gap = 4.0;
     let ph = (area.h - gap * (rows - 1.0)) / rows;
     let probes = app.recna().probes();
-    // With the state map, it takes the place of the last three unit traces.
-    let traces = if app.show_state_map { 3 } else { 6 };
-    for k in 0..traces {
+    // The heatmap takes the place of the first three unit traces, the state
+    // map that of the last three.
+    let first = if app.show_heatmap { 3 } else { 0 };
+    let end = if app.show_state_map { 3 } else { 6 };
+    for k in first..end.max(first) {
         let rect = PixelRect { x: area.x, y: area.y + k as f32 * (ph + gap), w: area.w, h: ph };
         let values: Vec<f64> = history.iter().map(|s| f64::from(s.probes[k])).collect();
         plot(scene, rect, &history, &[(values, PROBE_COLOURS[k])], -1.0, 1.0, &format!("x[{}]", probes[k]));
+    }
+    if app.show_heatmap {
+        let rect = PixelRect { x: area.x, y: area.y, w: area.w, h: 3.0 * ph + 2.0 * gap };
+        heatmap_panel(scene, rect, &app.heatmap);
     }
     if app.show_state_map {
         let rect = PixelRect { x: area.x, y: area.y + 3.0 * (ph + gap), w: area.w, h: 3.0 * ph + 2.0 * gap };
@@ -299,6 +319,33 @@ fn plot_layer(app: &App, area: PixelRect, scene: &mut Scene) {
     let rect = PixelRect { x: area.x, y: area.y + 7.0 * (ph + gap), w: area.w, h: ph };
     let input: Vec<f64> = history.iter().map(|s| s.behavior.input()).collect();
     plot(scene, rect, &history, &[(input, TS_TRAIL)], -0.1, 1.1, "behaviour input (0 EE, 1 TS)");
+}
+
+/// The heatmap panel: all units (rows) over the last steps (columns), the
+/// image under a caption band.
+fn heatmap_panel(scene: &mut Scene, rect: PixelRect, heatmap: &crate::heatmap::Heatmap) {
+    scene.overlay.push(Primitive::Rect {
+        min: [rect.x, rect.y],
+        max: [rect.x + rect.w, rect.y + rect.h],
+        colour: PANEL,
+    });
+    let caption = 16.0;
+    if let Some((width, height, rgba)) = heatmap.image() {
+        scene.images.push(Image {
+            min: [rect.x, rect.y + caption],
+            max: [rect.x + rect.w, rect.y + rect.h],
+            width,
+            height,
+            rgba,
+        });
+    }
+    scene.labels.push(Label {
+        text: format!("all units (rows), {} steps: -1 blue, +1 red", crate::heatmap::STEPS),
+        x: rect.x + 3.0,
+        y: rect.y + 1.0,
+        size: 11.0,
+        colour: TEXT,
+    });
 }
 
 /// The state map: each kept state as a dot at its (PC1, PC2), dark while

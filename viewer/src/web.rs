@@ -278,6 +278,15 @@ impl WebHandle {
         }
     }
 
+    /// Shows the heatmap (all units over the last 300 steps) in place of
+    /// three unit traces.
+    pub fn set_heatmap(&mut self, on: bool) {
+        self.app.show_heatmap = on;
+        if !on {
+            self.app.heatmap.clear();
+        }
+    }
+
     pub fn set_rays(&mut self, on: bool) {
         self.app.show_rays = on;
     }
@@ -304,6 +313,7 @@ impl WebHandle {
         app.show_rays = self.app.show_rays;
         app.show_trail = self.app.show_trail;
         app.show_state_map = self.app.show_state_map;
+        app.show_heatmap = self.app.show_heatmap;
         app.paused = self.app.paused;
         app.set_protocol(self.app.protocol());
         app.set_driver(self.app.driver());
