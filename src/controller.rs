@@ -6,7 +6,12 @@ use crate::teacher::Teacher;
 use crate::world::StepOutcome;
 use serde::{Deserialize, Serialize};
 
-/// The two behaviours; the number is the value of RECNA's behaviour input.
+/// The behaviours: the paper's two, and a third one taught by demonstration
+/// alone (no teacher knows it; its name is the model file's). All three share
+/// RECNA's one behaviour input, whose value says which is selected: 0 for EE,
+/// 1 for TS (the paper's encoding) and −1 for the third, so the strong
+/// behaviour column drives the units it reaches towards saturation in
+/// opposite directions for TS and the third behaviour, and not at all for EE.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Behavior {
@@ -14,48 +19,61 @@ pub enum Behavior {
     Ee,
     /// Target Seeking (input 1).
     Ts,
+    /// A behaviour taught by demonstration only (input −1; index 2).
+    Taught,
 }
 
+/// How many behaviours one reservoir's single behaviour input can select.
+pub const MAX_BEHAVIORS: usize = 3;
+
 impl Behavior {
-    /// The value of RECNA's behaviour input unit: 0.0 for EE, 1.0 for TS.
+    /// The value of RECNA's behaviour input unit: 0.0 for EE, 1.0 for TS,
+    /// −1.0 for the taught behaviour.
     pub fn input(self) -> f64 {
         match self {
             Behavior::Ee => 0.0,
             Behavior::Ts => 1.0,
+            Behavior::Taught => -1.0,
         }
     }
 
-    /// 0 for EE, 1 for TS: the `behavior` column of a dataset sample, and
-    /// the offset of the behaviour's seed streams.
+    /// 0 for EE, 1 for TS, 2 for the taught behaviour: the `behavior` column
+    /// of a dataset sample, and the offset of the behaviour's seed streams.
     pub fn index(self) -> usize {
         match self {
             Behavior::Ee => 0,
             Behavior::Ts => 1,
+            Behavior::Taught => 2,
         }
     }
 
-    /// The behaviour of [`Behavior::index`] `i`; `None` unless `i` is 0 or 1.
+    /// The behaviour of [`Behavior::index`] `i`; `None` unless `i` is 0, 1
+    /// or 2.
     pub fn from_index(i: usize) -> Option<Behavior> {
         match i {
             0 => Some(Behavior::Ee),
             1 => Some(Behavior::Ts),
+            2 => Some(Behavior::Taught),
             _ => None,
         }
     }
 
-    /// The behaviour a switch selects: TS for EE and EE for TS.
+    /// The behaviour a switch selects: TS for EE, EE for the others.
     pub fn other(self) -> Behavior {
         match self {
             Behavior::Ee => Behavior::Ts,
-            Behavior::Ts => Behavior::Ee,
+            Behavior::Ts | Behavior::Taught => Behavior::Ee,
         }
     }
 
-    /// The paper's abbreviation, `"EE"` or `"TS"`, for reports and displays.
+    /// The paper's abbreviation, `"EE"` or `"TS"`, and `"3rd"` for the
+    /// taught behaviour (whose name is the model file's), for reports and
+    /// displays.
     pub fn label(self) -> &'static str {
         match self {
             Behavior::Ee => "EE",
             Behavior::Ts => "TS",
+            Behavior::Taught => "3rd",
         }
     }
 }
@@ -66,7 +84,8 @@ impl std::str::FromStr for Behavior {
         match s.to_ascii_lowercase().as_str() {
             "ee" | "0" => Ok(Behavior::Ee),
             "ts" | "1" => Ok(Behavior::Ts),
-            _ => Err(format!("unknown behavior `{s}` (expected ee or ts)")),
+            "taught" | "2" => Ok(Behavior::Taught),
+            _ => Err(format!("unknown behavior `{s}` (expected ee, ts or taught)")),
         }
     }
 }
@@ -98,6 +117,8 @@ impl Controller for TeacherPair {
     fn act(&mut self, frame: &SensorFrame, behavior: Behavior) -> f64 {
         match behavior {
             Behavior::Ee => self.ee.act(frame),
+            // No teacher knows a behaviour taught by demonstration: straight on.
+            Behavior::Taught => 0.0,
             Behavior::Ts => self.ts.act(frame),
         }
     }

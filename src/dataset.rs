@@ -15,7 +15,8 @@ use std::path::Path;
 pub struct Sample {
     /// The step's index in the recording (stage 2 continues stage 1's count).
     pub step: u64,
-    /// Behaviour input: 0 (EE) or 1 (TS).
+    /// The behaviour's index ([`crate::controller::Behavior::index`]): 0
+    /// (EE), 1 (TS) or 2 (a taught behaviour).
     pub behavior: u8,
     /// The 17 distance readings in [0, 1] (with sensor noise), sensor 0 the
     /// rightmost.
@@ -193,7 +194,8 @@ impl Dataset {
             let behavior = match fields[1].trim() {
                 "0" => 0,
                 "1" => 1,
-                other => return Err(bad(1, format!("`{other}` is not 0 (EE) or 1 (TS)"))),
+                "2" => 2,
+                other => return Err(bad(1, format!("`{other}` is not 0 (EE), 1 (TS) or 2 (a taught behaviour)"))),
             };
             let mut distance = [0.0; N_SENSORS];
             let mut colour = [0.0; N_SENSORS];

@@ -10,9 +10,28 @@ use std::path::Path;
 
 /// The `format` field of every model file.
 pub const FORMAT: &str = "recna-model";
-/// The version this build writes. Version 1 files (their checksum covers the
-/// matrices only; `training.arena`) still load, by version 1's rules.
+/// The version this build writes for the paper's two behaviours. Version 1
+/// files (their checksum covers the matrices only; `training.arena`) still
+/// load, by version 1's rules.
 pub const VERSION: u32 = 2;
+/// The version of a model with a third, taught behaviour: version 2 with a
+/// third name in `behaviors` (its behaviour input is −1: see
+/// [`crate::controller::Behavior`]). Two-behaviour models stay version 2, so
+/// older builds read them.
+pub const VERSION_TAUGHT: u32 = 3;
+
+/// Checks the name of a taught behaviour: 1 to 40 characters, letters,
+/// digits, spaces, `-` or `_`, and not a name the paper's behaviours have.
+pub fn check_behavior_name(name: &str) -> Result<(), String> {
+    let ok_char = |c: char| c.is_alphanumeric() || c == ' ' || c == '-' || c == '_';
+    if name.trim().is_empty() || name.chars().count() > 40 || !name.chars().all(ok_char) {
+        return Err(format!("`{name}` is not a behaviour name (1 to 40 letters, digits, spaces, `-` or `_`)"));
+    }
+    if ["ee", "ts", "taught", "3rd"].contains(&name.to_ascii_lowercase().as_str()) {
+        return Err(format!("`{name}` is taken (ee and ts are the paper's behaviours)"));
+    }
+    Ok(())
+}
 
 /// Where the model was trained and how well.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -92,9 +111,10 @@ pub struct OutputInfo {
 pub struct ModelFile {
     /// Always [`FORMAT`].
     pub format: String,
-    /// The file's version (1 or [`VERSION`]).
+    /// The file's version (1, [`VERSION`] or [`VERSION_TAUGHT`]).
     pub version: u32,
-    /// The behaviour inputs' meanings, `["ee", "ts"]`.
+    /// The behaviours the behaviour input selects, by index: `["ee", "ts"]`,
+    /// and in version 3 a third, taught one (input −1).
     pub behaviors: Vec<String>,
     /// The reservoir's input names, in order.
     pub inputs: Vec<String>,
@@ -206,6 +226,29 @@ impl Model {
         Model { file, reservoir, readout }
     }
 
+    /// Names a third, taught behaviour (index 2, input −1), making the file
+    /// version 3; `None` leaves the paper's two.
+    pub fn with_taught_behavior(mut self, name: Option<&str>) -> Result<Model, String> {
+        match name {
+            None => {
+                self.file.behaviors = vec!["ee".into(), "ts".into()];
+                self.file.version = VERSION;
+            }
+            Some(name) => {
+                check_behavior_name(name)?;
+                self.file.behaviors = vec!["ee".into(), "ts".into(), name.into()];
+                self.file.version = VERSION_TAUGHT;
+            }
+        }
+        Ok(self)
+    }
+
+    /// The name of the behaviour of `index` (0 `ee`, 1 `ts`, 2 the taught
+    /// one's), if the model has it.
+    pub fn behavior_name(&self, index: usize) -> Option<&str> {
+        self.file.behaviors.get(index).map(String::as_str)
+    }
+
     /// The file's JSON text.
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(&self.file).expect("a model serialises")
@@ -223,10 +266,10 @@ impl Model {
         if mf.format != FORMAT {
             return Err(field("format", format!("expected \"{FORMAT}\", found \"{}\"", mf.format)));
         }
-        if !(1..=VERSION).contains(&mf.version) {
+        if !(1..=VERSION_TAUGHT).contains(&mf.version) {
             return Err(field(
                 "version",
-                format!("this build reads versions 1 to {VERSION}, the file is version {}", mf.version),
+                format!("this build reads versions 1 to {VERSION_TAUGHT}, the file is version {}", mf.version),
             ));
         }
         // Each version has its own fields for the training data.
@@ -254,8 +297,17 @@ impl Model {
             }
             _ => {}
         }
-        if mf.behaviors != ["ee", "ts"] {
+        if mf.version < VERSION_TAUGHT && mf.behaviors != ["ee", "ts"] {
             return Err(field("behaviors", format!("expected [\"ee\", \"ts\"], found {:?}", mf.behaviors)));
+        }
+        if mf.version == VERSION_TAUGHT {
+            if mf.behaviors.len() != 3 || mf.behaviors[..2] != ["ee", "ts"] {
+                return Err(field(
+                    "behaviors",
+                    format!("version 3 expects [\"ee\", \"ts\", NAME], found {:?}", mf.behaviors),
+                ));
+            }
+            check_behavior_name(&mf.behaviors[2]).map_err(|why| field("behaviors[2]", why))?;
         }
         if mf.inputs != input_names() {
             return Err(field("inputs", format!("expected the {N_INPUTS} inputs d0..d16, c0..c16, behavior")));

@@ -173,7 +173,7 @@ impl From<&crate::dataset::Sample> for TrajectoryRow {
             x: s.x,
             y: s.y,
             heading_deg: s.heading_deg,
-            behavior: if s.behavior == 0 { Behavior::Ee } else { Behavior::Ts },
+            behavior: Behavior::from_index(usize::from(s.behavior)).unwrap_or(Behavior::Ts),
             turn_deg: s.turn_deg,
             held: false,
             captured: s.captured,
@@ -278,6 +278,8 @@ pub fn summarise(
             && match p.behavior {
                 Behavior::Ee => p.captures == 0,
                 Behavior::Ts => p.captures >= 1,
+                // The paper's protocol never selects it; it has no criterion.
+                Behavior::Taught => true,
             }
     });
     let mut h = TrajectoryHash::default();

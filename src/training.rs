@@ -196,7 +196,9 @@ pub struct FitReport {
 
 /// The reservoir input of a recorded sample.
 pub fn input_of(sample: &Sample) -> [f32; N_INPUTS] {
-    crate::inputs::input_vector(&sample.distance, &sample.colour, f64::from(sample.behavior))
+    let behavior = crate::controller::Behavior::from_index(usize::from(sample.behavior))
+        .expect("a loaded sample's behaviour is 0, 1 or 2");
+    crate::inputs::input_vector(&sample.distance, &sample.colour, behavior.input())
 }
 
 /// Accumulated normal equations.

@@ -30,10 +30,26 @@ const arenaUrl = (name) => `arenas/${name}.json`;
 // A link reproduces a run: ?arena=e2 (or ?arena=random&arena-seed=N), &model=..., &seed=3, &backend=webgl|webgpu.
 if (params.get("arena")) document.getElementById("arena").value = params.get("arena");
 
+// The behaviour selector's options: EE, TS and the taught one, if any.
+function refreshBehaviors() {
+  const names = JSON.parse(handle.behaviors());
+  const select = $("behavior");
+  if (select.options.length !== names.length || [...select.options].some((o, i) => o.textContent !== names[i])) {
+    select.replaceChildren(...names.map((n, i) => {
+      const o = document.createElement("option");
+      o.value = String(i);
+      o.textContent = n;
+      return o;
+    }));
+  }
+}
+
 function refreshStats() {
   if (!handle) return;
   const s = JSON.parse(handle.stats());
   window.recnaStats = s;
+  refreshBehaviors();
+  if (document.activeElement !== $("behavior")) $("behavior").value = String(s.behavior_index);
   $("switch").textContent = s.behavior === "EE" ? "Switch to TS" : "Switch to EE";
   $("pause").textContent = s.paused ? "Play" : "Pause";
   status.textContent = `step ${s.step} · behaviour ${s.behavior}${s.holding ? " (switch pause)" : ""} · captures ${s.captures} · ` +
@@ -50,7 +66,8 @@ function refreshRecordings() {
   const body = $("recordings").querySelector("tbody");
   body.replaceChildren(...r.recordings.map((x, i) => {
     const tr = document.createElement("tr");
-    for (const v of [i + 1, x.source, x.behavior, x.steps, x.captures, x.collisions]) {
+    const behavior = x.behavior === "taught" ? JSON.parse(handle.behaviors())[2] || "taught" : x.behavior;
+    for (const v of [i + 1, x.source, behavior, x.steps, x.captures, x.collisions]) {
       const td = document.createElement("td");
       td.textContent = String(v);
       tr.append(td);
@@ -118,11 +135,13 @@ function runJob(job, bar, out, done) {
 }
 
 function trainOnRecordings() {
+  const names = JSON.parse(handle.behaviors());
   const settings = {
     units: Number($("train-units").value),
     seed: Number($("train-seed").value),
     ridge: Number($("train-ridge").value),
     behavior_scale: Number($("train-behavior-scale").value),
+    taught_behavior: names.length > 2 ? names[2] : null,
   };
   const job = { kind: "train", csv: handle.recordings_csv(), name: DEMO_CSV, settings };
   runJob(job, $("train-progress"), $("train-status"), (result, seconds) => {
@@ -204,6 +223,27 @@ async function reload(what) {
 
 function wire() {
   $("switch").onclick = () => { handle.toggle_behavior(); refreshStats(); };
+  $("behavior").onchange = (e) => {
+    try {
+      handle.set_behavior(Number(e.target.value));
+    } catch (err) {
+      showError(String(err.message || err));
+    }
+    e.target.blur();
+    refreshStats();
+  };
+  $("add-behavior").onclick = () => {
+    const name = $("behavior-name").value.trim();
+    try {
+      handle.add_behavior(name);
+      $("error").hidden = true;
+      refreshBehaviors();
+      handle.set_behavior(2);
+      refreshStats();
+    } catch (err) {
+      showError(String(err.message || err));
+    }
+  };
   $("pause").onclick = () => { handle.set_paused(!window.recnaStats.paused); refreshStats(); };
   $("step").onclick = () => { handle.set_paused(true); handle.step_once(); handle.draw(); refreshStats(); };
   $("reset").onclick = () => { handle.reset(); refreshStats(); };

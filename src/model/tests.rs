@@ -48,7 +48,7 @@ fn each_version_has_its_own_training_fields() {
     let e = edited(|v| v["version"] = 1.into()).unwrap_err();
     assert!(e.to_string().contains("version 1"), "{e}");
     let e = edited(|v| v["version"] = 3.into()).unwrap_err();
-    assert!(e.to_string().contains("versions 1 to 2"), "{e}");
+    assert!(e.to_string().contains("version 3 expects"), "version 3 needs its third behaviour: {e}");
 }
 
 /// Version 1 files (the models shipped before version 2, kept as a fixture)
@@ -84,4 +84,38 @@ fn an_endless_model_file_is_refused_at_the_limit() {
     let e = Model::load(std::path::Path::new("/dev/zero")).unwrap_err();
     let m = e.to_string();
     assert!(m.contains("/dev/zero") && m.contains("64 MiB"), "{m}");
+}
+
+#[test]
+fn a_taught_behaviour_makes_version_3_and_round_trips() {
+    let m = model().with_taught_behavior(Some("follow the left wall")).unwrap();
+    assert_eq!((m.file.version, m.behavior_name(2)), (VERSION_TAUGHT, Some("follow the left wall")));
+    let back = Model::from_json(&m.to_json(), "m.json").unwrap();
+    assert_eq!(back.file, m.file);
+    // Without one the file stays version 2, as before.
+    let two = back.with_taught_behavior(None).unwrap();
+    assert_eq!((two.file.version, two.file.behaviors.len()), (VERSION, 2));
+    for bad in ["", "  ", "ts", "EE", "a/b", &"x".repeat(41)] {
+        assert!(model().with_taught_behavior(Some(bad)).is_err(), "`{bad}` was taken as a name");
+    }
+}
+
+#[test]
+fn behaviours_must_fit_the_version() {
+    let e = edited(|v| v["behaviors"] = serde_json::json!(["ee", "ts", "circle"])).unwrap_err();
+    assert!(e.to_string().contains("`behaviors`"), "a third name in a version 2 file: {e}");
+    let e = edited(|v| {
+        v["version"] = 3.into();
+        v["behaviors"] = serde_json::json!(["ee", "ts"]);
+    })
+    .unwrap_err();
+    assert!(e.to_string().contains("version 3 expects"), "{e}");
+    let e = edited(|v| {
+        v["version"] = 3.into();
+        v["behaviors"] = serde_json::json!(["ee", "ts", "no/slash"]);
+    })
+    .unwrap_err();
+    assert!(e.to_string().contains("behaviors[2]"), "{e}");
+    let e = edited(|v| v["version"] = 4.into()).unwrap_err();
+    assert!(e.to_string().contains("versions 1 to 3"), "{e}");
 }

@@ -186,3 +186,45 @@ fn progress_counts_every_sample_then_solves() {
     assert_eq!(done.iter().max(), Some(&1000), "{done:?}");
     assert!(done.len() >= 3, "{done:?}");
 }
+
+/// A third behaviour shares the one behaviour input (−1): trained on the
+/// same sensor readings with a different constant turn for each behaviour,
+/// the readout gives each behaviour its own turn.
+#[test]
+fn a_taught_third_behaviour_gets_its_own_turn() {
+    use crate::controller::Behavior;
+    let base = synthetic(1500, 9);
+    let turns = [(0u8, 0.0), (1, 6.0), (2, -9.0)];
+    let mut samples = Vec::new();
+    for (b, turn) in turns {
+        for s in &base.samples {
+            let mut s = s.clone();
+            s.behavior = b;
+            s.turn_deg = turn;
+            s.step = samples.len() as u64;
+            samples.push(s);
+        }
+    }
+    let data = Dataset { samples };
+    let r = Reservoir::generate(ReservoirParams::recna(120, 3)).unwrap();
+    let (readout, _) = train(&r, &data, &TrainParams::default()).unwrap();
+    let recna = crate::recna::Recna::new(r, &readout);
+    for (b, turn) in turns {
+        let behavior = Behavior::from_index(usize::from(b)).unwrap();
+        let mut run = recna.clone();
+        run.reset();
+        let mut mean = 0.0;
+        for s in &base.samples[..400] {
+            let frame = crate::robot::SensorFrame {
+                distance: s.distance,
+                hit: s.colour.map(|c| match c {
+                    -1.0 => crate::robot::Hit::Obstacle,
+                    1.0 => crate::robot::Hit::Target,
+                    _ => crate::robot::Hit::Nothing,
+                }),
+            };
+            mean += crate::controller::Controller::act(&mut run, &frame, behavior) / 400.0;
+        }
+        assert!((mean - turn).abs() < 2.0, "{behavior:?}: mean turn {mean:.2}, trained on {turn}");
+    }
+}

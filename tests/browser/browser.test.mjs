@@ -415,3 +415,68 @@ test("the arena editor: an added box stops the rays, an invalid edit shows the l
   await dl2.saveAs(again);
   assert.ok(readFileSync(again).equals(readFileSync(file)), "download, upload, download: the same bytes");
 });
+
+test("a third behaviour: named, demonstrated with the keyboard, trained in the page as recna train --taught-behavior does, and driven", async (t) => {
+  const { page, tmp } = await openPage(t, "?backend=webgl");
+  await page.setInputFiles("#upload", join(root, "docs", "results", "data.csv"));
+  await page.waitForFunction(() => window.recnaRecordings.recordings.length === 1, null, { timeout: 60000 });
+  await page.fill("#behavior-name", "no/slash");
+  await page.click("#add-behavior");
+  await page.waitForFunction(() => window.recnaError);
+  assert.match(await page.locator("#error").textContent(), /not a behaviour name/);
+  await page.evaluate(() => { window.recnaError = undefined; });
+  await page.fill("#behavior-name", "circle left");
+  await page.click("#add-behavior");
+  await page.waitForFunction(() => window.recnaStats.behavior_index === 2);
+  assert.equal((await stats(page)).behavior_name, "circle left");
+  assert.deepEqual(await page.evaluate(() => [...document.getElementById("behavior").options].map((o) => o.textContent)), ["EE", "TS", "circle left"]);
+  // Demonstrate it: hold ← (15° a step) for 1,500 steps.
+  await page.selectOption("#speed", "50");
+  await page.check("#person");
+  await page.click("#record");
+  const at = (await stats(page)).step;
+  await page.keyboard.down("ArrowLeft");
+  await waitSteps(page, at + 1500);
+  await page.keyboard.up("ArrowLeft");
+  await page.click("#record");
+  const r = await page.evaluate(() => window.recnaRecordings.recordings);
+  assert.deepEqual([r.length, r[1].source, r[1].behavior], [2, "person", "taught"]);
+  assert.equal(await page.locator("#recordings tbody tr:nth-child(2) td:nth-child(3)").textContent(), "circle left");
+  await page.uncheck("#person");
+  await page.fill("#train-units", "200");
+  await page.fill("#train-seed", "1");
+  await page.evaluate(() => { window.recnaTrained = null; });
+  await page.click("#train");
+  await page.waitForFunction(() => window.recnaTrained || window.recnaError, null, { timeout: 120000, polling: 100 });
+  assert.equal(await page.evaluate(() => window.recnaError || null), null);
+  const [dm] = await Promise.all([page.waitForEvent("download"), page.click("#download-model")]);
+  const mine = join(tmp, "page.json");
+  await dm.saveAs(mine);
+  const [dc] = await Promise.all([page.waitForEvent("download"), page.click("#download")]);
+  const csv = join(tmp, "recna-demonstrations.csv");
+  await dc.saveAs(csv);
+  const native = join(tmp, "native.json");
+  execFileSync(join(root, "target", "release", "recna"), ["train", "--data", csv, "--reservoir", "200", "--seed", "1",
+    "--taught-behavior", "circle left", "--out", native], { cwd: root });
+  const [p, n] = [mine, native].map((f) => JSON.parse(readFileSync(f, "utf8")));
+  assert.deepEqual([p.version, p.behaviors], [3, ["ee", "ts", "circle left"]]);
+  assert.deepEqual(p.reservoir, n.reservoir);
+  assert.deepEqual(p.readout, n.readout, "the readout, weight for weight");
+  assert.equal(p.training.nmse, n.training.nmse);
+  // The trained model drives the third behaviour in the page, and recna eval runs it: it turns left.
+  await page.selectOption("#behavior", "2");
+  await page.waitForFunction(() => window.recnaStats.behavior_name === "circle left" && window.recnaStats.driver === "recna");
+  const meanTurn = (behavior) => {
+    const ev = join(tmp, `eval-${behavior}`);
+    execFileSync(join(root, "target", "release", "recna"), ["eval", "--model", mine, "--arena", "assets/arenas/e1.json",
+      "--behavior", behavior, "--steps", "1000", "--out", ev], { cwd: root });
+    const rows = readFileSync(join(ev, "trajectory.csv"), "utf8").trim().split("\n");
+    const turn = rows[0].split(",").indexOf("turn");
+    const turns = rows.slice(100).map((l) => Number(l.split(",")[turn]));
+    return turns.reduce((a, b) => a + b, 0) / turns.length;
+  };
+  const [taught, ee] = [meanTurn("taught"), meanTurn("ee")];
+  console.log(`the page-trained model in E1 (recna eval --behavior): mean turn ${taught.toFixed(2)}° for "circle left" ` +
+    `(demonstrated at +15° a step), ${ee.toFixed(2)}° for EE, over 900 steps each`);
+  assert.ok(taught > 7 && taught - ee > 5, `mean turn: taught ${taught}, EE ${ee}`);
+});

@@ -257,3 +257,77 @@ fn data_that_cannot_train_a_model() {
         common::text(&o)
     );
 }
+
+/// A third behaviour (rows with `behavior` 2) needs a name; behaviour 3 does
+/// not exist; a named one trains a version 3 model that `recna eval
+/// --behavior taught` runs, and only such a model.
+#[test]
+fn a_taught_behaviour_is_named_or_refused() {
+    let d = scratch("taught");
+    let data = d.join("data.csv");
+    small_data(&data);
+    let three = d.join("three.csv");
+    let text = std::fs::read_to_string(&data).unwrap();
+    let mut out = text.clone();
+    for line in text.lines().skip(1).take(200) {
+        let mut f: Vec<&str> = line.split(',').collect();
+        f[1] = "2";
+        out.push_str(&f.join(","));
+        out.push('\n');
+    }
+    std::fs::write(&three, out).unwrap();
+    let model = d.join("m.json");
+    let train = |extra: &[&str]| {
+        let mut args =
+            vec!["train", "--data", three.to_str().unwrap(), "--reservoir", "20", "--out", model.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        recna(&args)
+    };
+    common::assert_clean_failure(&train(&[]), "unnamed behaviour 2", "--taught-behavior");
+    common::assert_clean_failure(&train(&["--taught-behavior", "ts"]), "a taken name", "taken");
+    let o = train(&["--taught-behavior", "circle left"]);
+    assert!(o.status.success(), "{}", common::text(&o));
+    let file: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+    assert_eq!(file["version"], 3);
+    assert_eq!(file["behaviors"], serde_json::json!(["ee", "ts", "circle left"]));
+    let e1 = "assets/arenas/e1.json";
+    let ev = d.join("eval");
+    let o = recna(&[
+        "eval",
+        "--model",
+        model.to_str().unwrap(),
+        "--arena",
+        e1,
+        "--behavior",
+        "taught",
+        "--steps",
+        "100",
+        "--out",
+        ev.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", common::text(&o));
+    let o = recna(&[
+        "eval",
+        "--model",
+        "assets/models/recna-100.json",
+        "--arena",
+        e1,
+        "--behavior",
+        "taught",
+        "--steps",
+        "100",
+        "--out",
+        ev.to_str().unwrap(),
+    ]);
+    common::assert_clean_failure(&o, "a two-behaviour model", "no taught behaviour");
+    let four = d.join("four.csv");
+    edit_rows(&data, &four, |f| {
+        f[1] = "3".into();
+        true
+    });
+    common::assert_clean_failure(
+        &train(&["--data", four.to_str().unwrap()]),
+        "behaviour 3",
+        "is not 0 (EE), 1 (TS) or 2",
+    );
+}

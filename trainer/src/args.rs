@@ -65,6 +65,11 @@ pub struct TrainArgs {
     /// The model file to write.
     #[arg(long)]
     pub out: PathBuf,
+    /// The name of a third behaviour, taught by demonstration alone: the
+    /// data's rows with `behavior` 2 (its behaviour input is -1). The model
+    /// file is then version 3.
+    #[arg(long, value_name = "NAME")]
+    pub taught_behavior: Option<String>,
     /// Reservoir and training settings.
     #[command(flatten)]
     pub params: ReservoirArgs,
@@ -93,6 +98,10 @@ pub struct EvalArgs {
     /// Steps of the protocol run.
     #[arg(long, default_value_t = ProtocolConfig::default().steps)]
     pub steps: usize,
+    /// Run one behaviour for all the steps (ee, ts, or taught: a version 3
+    /// model's third) instead of the paper's protocol.
+    #[arg(long)]
+    pub behavior: Option<recna::Behavior>,
     /// The folder for `summary.json` and `trajectory.csv`.
     #[arg(long)]
     pub out: PathBuf,

@@ -157,10 +157,24 @@ pub fn train(a: &TrainArgs) -> Result<()> {
     for w in data_warnings(&dataset, &train, a.reservoir) {
         eprintln!("warning: {}: {w}", names.join(", "));
     }
+    let taught = dataset.samples.iter().filter(|s| s.behavior == 2).count();
+    anyhow::ensure!(
+        taught == 0 || a.taught_behavior.is_some(),
+        "{}: {taught} rows have behavior 2 (a taught behaviour): name it with --taught-behavior NAME",
+        names.join(", ")
+    );
+    if taught == 0 {
+        if let Some(name) = &a.taught_behavior {
+            eprintln!("warning: {}: no rows have behavior 2, so `{name}` is never demonstrated", names.join(", "));
+        }
+    }
     let source = TrainingSource { data_files: names, demo_arenas: Vec::new() };
     let model = train_model(&dataset, source, params, &train, true).with_context(|| {
         format!("training on {}", a.data.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "))
     })?;
+    let model = model
+        .with_taught_behavior(a.taught_behavior.as_deref())
+        .map_err(|e| anyhow::anyhow!("--taught-behavior: {e}"))?;
     save_trained(&model, &a.out)
 }
 
@@ -278,6 +292,12 @@ pub fn eval(a: &EvalArgs) -> Result<()> {
     let driver = match &a.model {
         Some(path) => {
             let model = Model::load(path)?;
+            anyhow::ensure!(
+                a.behavior != Some(recna::Behavior::Taught) || model.behavior_name(2).is_some(),
+                "{}: --behavior taught: the model has no taught behaviour (its behaviors are {:?})",
+                path.display(),
+                model.file.behaviors
+            );
             let mut recna = Recna::new(model.reservoir.clone(), &model.readout);
             // One run alone: the update may have both cores (the same bits).
             recna.use_two_threads();
@@ -298,7 +318,11 @@ pub fn eval(a: &EvalArgs) -> Result<()> {
         }
     };
     let world = World::new(arena, Default::default(), a.seed)?;
-    let cfg = ProtocolConfig { steps: a.steps, ..Default::default() };
+    let cfg = match a.behavior {
+        // One phase of one behaviour.
+        Some(b) => ProtocolConfig { steps: a.steps, switch_every: a.steps, first: b, ..Default::default() },
+        None => ProtocolConfig { steps: a.steps, ..Default::default() },
+    };
     let run = evaluate_driver(world, driver, &cfg, a.seed);
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let summary = a.out.join("summary.json");

@@ -75,14 +75,16 @@ pub struct Recording {
 }
 
 impl Recording {
-    /// The behaviour of the recording, if it is one: `ee`, `ts` or `mixed`
-    /// (none yet: `empty`).
+    /// The behaviour of the recording, if it is one: `ee`, `ts`, `taught`
+    /// (the third) or `mixed` (none yet: `empty`).
     pub fn behavior(&self) -> &'static str {
-        match (self.samples.iter().any(|s| s.behavior == 0), self.samples.iter().any(|s| s.behavior == 1)) {
-            (true, true) => "mixed",
-            (true, false) => "ee",
-            (false, true) => "ts",
-            (false, false) => "empty",
+        let has = |b: u8| self.samples.iter().any(|s| s.behavior == b);
+        match [has(0), has(1), has(2)] {
+            [true, false, false] => "ee",
+            [false, true, false] => "ts",
+            [false, false, true] => "taught",
+            [false, false, false] => "empty",
+            _ => "mixed",
         }
     }
 }
@@ -141,6 +143,9 @@ pub struct App {
     pub show_heatmap: bool,
     /// All units' recent states.
     pub heatmap: Heatmap,
+    /// The name of a third behaviour, taught by demonstration (input −1):
+    /// the model's, or one the page adds to demonstrate it.
+    pub taught_name: Option<String>,
 }
 
 /// The teacher pair conditioned from naive in `arena` with `seed` (the
@@ -178,6 +183,7 @@ impl App {
         let frame = world.sense_exact();
         let episode = Episode::new(world, Driver::Recna(Box::new(recna)), schedule(false, Behavior::Ee))
             .with_labeller(Driver::Teachers(Box::new(teachers)));
+        let taught_name = model.behavior_name(2).map(String::from);
         Ok(App {
             arena,
             model,
@@ -199,7 +205,21 @@ impl App {
             state_map: StateMap::default(),
             show_heatmap: false,
             heatmap: Heatmap::default(),
+            taught_name,
         })
+    }
+
+    /// Whether a third, taught behaviour exists (the model's or added).
+    pub fn has_taught_behavior(&self) -> bool {
+        self.taught_name.is_some()
+    }
+
+    /// A behaviour's name for display: EE, TS or the taught one's.
+    pub fn behavior_name(&self, b: Behavior) -> String {
+        match (b, &self.taught_name) {
+            (Behavior::Taught, Some(name)) => name.clone(),
+            _ => b.label().to_string(),
+        }
     }
 
     /// The model RECNA runs.

@@ -20,6 +20,7 @@ pub const TARGET: Rgba = Rgba([235, 200, 0, 255]);
 pub const ROBOT: Rgba = Rgba([200, 30, 40, 255]);
 pub const EE_TRAIL: Rgba = Rgba([30, 30, 30, 255]);
 pub const TS_TRAIL: Rgba = Rgba([230, 120, 0, 255]);
+pub const TAUGHT_TRAIL: Rgba = Rgba([140, 60, 200, 255]);
 pub const RAY_NOTHING: Rgba = Rgba([170, 170, 170, 140]);
 pub const RAY_OBSTACLE: Rgba = Rgba([90, 120, 230, 160]);
 pub const RAY_TARGET: Rgba = Rgba([220, 170, 0, 220]);
@@ -130,6 +131,7 @@ fn behavior_colour(b: Behavior) -> Rgba {
     match b {
         Behavior::Ee => EE_TRAIL,
         Behavior::Ts => TS_TRAIL,
+        Behavior::Taught => TAUGHT_TRAIL,
     }
 }
 
@@ -318,7 +320,12 @@ fn plot_layer(app: &App, area: PixelRect, scene: &mut Scene) {
     plot(scene, rect, &history, &series, -max, max, title);
     let rect = PixelRect { x: area.x, y: area.y + 7.0 * (ph + gap), w: area.w, h: ph };
     let input: Vec<f64> = history.iter().map(|s| s.behavior.input()).collect();
-    plot(scene, rect, &history, &[(input, TS_TRAIL)], -0.1, 1.1, "behaviour input (0 EE, 1 TS)");
+    let (lo, title) = if app.has_taught_behavior() {
+        (-1.1, format!("behaviour input (0 EE, 1 TS, -1 {})", app.behavior_name(Behavior::Taught)))
+    } else {
+        (-0.1, "behaviour input (0 EE, 1 TS)".to_string())
+    };
+    plot(scene, rect, &history, &[(input, TS_TRAIL)], lo, 1.1, &title);
 }
 
 /// The heatmap panel: all units (rows) over the last steps (columns), the
@@ -387,7 +394,7 @@ fn header_labels(app: &App, scene: &mut Scene) {
     let line1 = format!(
         "step {}   behaviour {}{}   captures {}   collisions {}",
         app.steps(),
-        app.behavior().label(),
+        app.behavior_name(app.behavior()),
         if app.holding() { " (switch pause)" } else { "" },
         w.captures(),
         w.collisions(),

@@ -114,6 +114,41 @@ impl WebHandle {
         self.app.switch_behavior();
     }
 
+    /// Selects behaviour `index` (0 EE, 1 TS, 2 the taught one, which must
+    /// exist: the model's or one added by [`WebHandle::add_behavior`]).
+    pub fn set_behavior(&mut self, index: usize) -> Result<(), JsValue> {
+        use recna::controller::Behavior;
+        match Behavior::from_index(index) {
+            Some(Behavior::Taught) if !self.app.has_taught_behavior() => {
+                Err(js_err("there is no third behaviour: add one by name first"))
+            }
+            Some(b) => {
+                self.app.set_behavior(b);
+                Ok(())
+            }
+            None => Err(js_err(format!("behaviour {index}: there are at most three (0 EE, 1 TS, 2 taught)"))),
+        }
+    }
+
+    /// Names the third behaviour, taught by demonstration (input −1), so it
+    /// can be selected, demonstrated and trained; the model's own third
+    /// behaviour, if it has one, is renamed. The name is checked as the
+    /// model file checks it.
+    pub fn add_behavior(&mut self, name: &str) -> Result<(), JsValue> {
+        recna::model::check_behavior_name(name).map_err(js_err)?;
+        self.app.taught_name = Some(name.to_string());
+        Ok(())
+    }
+
+    /// The behaviours' names by index, as JSON: `["EE", "TS"]` or with the
+    /// taught one's third.
+    pub fn behaviors(&self) -> String {
+        use recna::controller::Behavior;
+        let mut names = vec![Behavior::Ee.label().to_string(), Behavior::Ts.label().to_string()];
+        names.extend(self.app.taught_name.clone());
+        serde_json::to_string(&names).unwrap_or_default()
+    }
+
     pub fn set_paused(&mut self, paused: bool) {
         self.app.paused = paused;
     }
@@ -319,6 +354,10 @@ impl WebHandle {
         app.set_driver(self.app.driver());
         app.person = self.app.person;
         app.person_turn_deg = self.app.person_turn_deg;
+        // A behaviour added by name stays, unless the new model names its own.
+        if app.taught_name.is_none() {
+            app.taught_name = self.app.taught_name.clone();
+        }
         // Recordings outlive a change of model or arena.
         self.app.stop_recording();
         app.recordings = std::mem::take(&mut self.app.recordings);
@@ -332,6 +371,8 @@ impl WebHandle {
         let stats = Stats {
             step: self.app.steps(),
             behavior: self.app.behavior().label(),
+            behavior_index: self.app.behavior().index(),
+            behavior_name: self.app.behavior_name(self.app.behavior()),
             captures: w.captures(),
             collisions: w.collisions(),
             paused: self.app.paused,
@@ -414,6 +455,9 @@ struct TrainSettings {
     seed: u64,
     ridge: f64,
     behavior_scale: f64,
+    /// `--taught-behavior`: the third behaviour's name, if the data has one.
+    #[serde(default)]
+    taught_behavior: Option<String>,
 }
 
 /// `recna train`'s defaults of the settings the page offers, as JSON
@@ -462,6 +506,9 @@ pub fn train_csv(csv: &str, name: &str, settings: &str, progress: js_sys::Functi
     }
     let train = TrainParams { ridge: s.ridge, ..TrainParams::default() };
     let data = recna::dataset::Dataset::from_csv(csv, name).map_err(js_err)?;
+    if s.taught_behavior.is_none() && data.samples.iter().any(|x| x.behavior == 2) {
+        return Err(js_err(format!("{name}: rows with behavior 2 need the taught behaviour's name")));
+    }
     let warnings = data_warnings(&data, &train, s.units).iter().map(|w| format!("{name}: {w}")).collect();
     let reservoir = Reservoir::generate(params).map_err(js_err)?;
     PROGRESS.with(|p| *p.borrow_mut() = Some(progress));
@@ -479,7 +526,9 @@ pub fn train_csv(csv: &str, name: &str, settings: &str, progress: js_sys::Functi
     PROGRESS.with(|p| *p.borrow_mut() = None);
     let (readout, report) = result.map_err(|e| js_err(format!("training on {name}: {e}")))?;
     let source = recna::model::TrainingSource { data_files: vec![name.into()], demo_arenas: Vec::new() };
-    let model = Model::trained(reservoir, readout, &report, &train, source, seconds, data.hash_hex());
+    let model = Model::trained(reservoir, readout, &report, &train, source, seconds, data.hash_hex())
+        .with_taught_behavior(s.taught_behavior.as_deref())
+        .map_err(|e| js_err(format!("training settings: taught_behavior: {e}")))?;
     serde_json::to_string(&Trained { model: model.to_json(), warnings }).map_err(js_err)
 }
 
@@ -488,6 +537,8 @@ pub fn train_csv(csv: &str, name: &str, settings: &str, progress: js_sys::Functi
 struct Stats<'a> {
     step: u64,
     behavior: &'static str,
+    behavior_index: usize,
+    behavior_name: String,
     captures: u64,
     collisions: u64,
     paused: bool,
