@@ -292,33 +292,24 @@ fn a_taught_behaviour_is_named_or_refused() {
     assert_eq!(file["behaviors"], serde_json::json!(["ee", "ts", "circle left"]));
     let e1 = "assets/arenas/e1.json";
     let ev = d.join("eval");
-    let o = recna(&[
-        "eval",
-        "--model",
-        model.to_str().unwrap(),
-        "--arena",
-        e1,
-        "--behavior",
-        "taught",
-        "--steps",
-        "100",
-        "--out",
-        ev.to_str().unwrap(),
-    ]);
+    let eval_taught = |model: &str| {
+        recna(&[
+            "eval",
+            "--model",
+            model,
+            "--arena",
+            e1,
+            "--behavior",
+            "taught",
+            "--steps",
+            "100",
+            "--out",
+            ev.to_str().unwrap(),
+        ])
+    };
+    let o = eval_taught(model.to_str().unwrap());
     assert!(o.status.success(), "{}", common::text(&o));
-    let o = recna(&[
-        "eval",
-        "--model",
-        "assets/models/recna-100.json",
-        "--arena",
-        e1,
-        "--behavior",
-        "taught",
-        "--steps",
-        "100",
-        "--out",
-        ev.to_str().unwrap(),
-    ]);
+    let o = eval_taught("assets/models/recna-100.json");
     common::assert_clean_failure(&o, "a two-behaviour model", "no taught behaviour");
     let four = d.join("four.csv");
     edit_rows(&data, &four, |f| {
