@@ -32,6 +32,8 @@ fi
 cp web/index.html web/main.js web/editor.js web/worker.js web/style.css "$dist/"
 cp assets/arenas/e1.json assets/arenas/e2.json assets/arenas/e3.json "$dist/arenas/"
 cp assets/models/recna-*.json "$dist/models/"
+mkdir -p "$dist/results"
+cp docs/results/table.json "$dist/results/"
 raw=$(stat -c %s "$dist/pkg/recna_viewer_bg.wasm")
 gz=$(gzip -9 -c "$dist/pkg/recna_viewer_bg.wasm" | wc -c)
 echo "built $root/$dist (wasm $raw bytes, $gz gzipped)"

@@ -148,6 +148,7 @@ function trainOnRecordings() {
     const r = JSON.parse(result);
     const file = JSON.parse(r.model);
     handle.load(r.model, "");
+    shippedModel = null;
     const t = file.training;
     window.recnaTrained = { units: settings.units, seconds, nmse: t.nmse, checksum: file.reservoir.checksum, warnings: r.warnings };
     $("train-status").textContent = `trained ${settings.units} units in ${seconds.toFixed(1)} s · ${t.samples} samples · ` +
@@ -168,6 +169,22 @@ function conditionTeachers() {
       `(${(c.ee.block_steps * c.ee.collisions.length).toLocaleString("en")} steps each): EE ${sum(c.ee.collisions)} collisions, ` +
       `${sum(c.ee.captures)} target touches; TS ${sum(c.ts.captures)} captures, ${sum(c.ts.collisions)} collisions; they label and drive now`;
   });
+}
+
+// The shipped results (docs/results/table.json, one recna reproduce run) for
+// the shipped model of this size in this arena, as words, or why there are none.
+async function shippedRow(arena) {
+  const size = Number(shippedModel);
+  if (!shippedModel || !Number.isInteger(size)) return " · shipped results: none for this model (Table III has the paper's pipeline at 100-600 units)";
+  try {
+    const table = JSON.parse(await fetchText("results/table.json"));
+    const row = table.rows.find((x) => x.setting === "recna" && x.size === size && x.arena === arena);
+    if (!row) return ` · shipped results: no Table III row for ${size} units in ${arena}`;
+    return ` · shipped results (recna reproduce: reservoir seeds 1-${row.runs}, noise seed 1): ${row.correct_percent.toFixed(0)} % correct, ` +
+      `${row.captures.toFixed(1)} captures, ${row.collisions.toFixed(1)} collisions a run`;
+  } catch (e) {
+    return ` · shipped results: ${String(e.message || e)}`;
+  }
 }
 
 function download(name, text, type = "text/csv") {
@@ -196,6 +213,10 @@ function loop(now) {
   requestAnimationFrame(loop);
 }
 
+// Which shipped model runs ("100".."600", "600-dagger", ...), or null for an
+// uploaded or trained one: the evaluation shows the shipped results beside it.
+let shippedModel = null;
+
 // The current arena's JSON, for "Download arena" and the editor.
 let arenaJson = "";
 let editor = null;
@@ -211,6 +232,7 @@ async function reload(what) {
     const model = what.model ? await fetchText(modelUrl(what.model)) : "";
     const arena = what.arena ? await arenaText(what.arena) : "";
     handle.load(model, arena);
+    if (what.model) shippedModel = params.get("model") ? null : what.model;
     if (arena) {
       arenaJson = arena;
       editor.reload();
@@ -257,13 +279,11 @@ function wire() {
   $("download-arena").onclick = () => download(`${window.recnaStats.arena}.json`, arenaJson, "application/json");
   $("download-model").onclick = () => download(`recna-${window.recnaStats.units}.json`, handle.model_json(), "application/json");
   // A file replaces the arena or the model; the loader's message names the file and field.
-  const loadFile = async (input, which) => {
-    const f = input.files[0];
-    input.value = "";
-    if (!f) return;
+  const loadJson = async (f, which) => {
     const text = await f.text();
     try {
       if (which === "arena") handle.load("", text); else handle.load(text, "");
+      if (which === "model") shippedModel = null;
       if (which === "arena") {
         arenaJson = text;
         editor.reload();
@@ -273,6 +293,11 @@ function wire() {
     } catch (e) {
       showError(`${f.name}: ${String(e.message || e)}`);
     }
+  };
+  const loadFile = (input, which) => {
+    const f = input.files[0];
+    input.value = "";
+    if (f) loadJson(f, which);
   };
   $("upload-arena").onchange = (e) => loadFile(e.target, "arena");
   $("upload-model").onchange = (e) => loadFile(e.target, "model");
@@ -300,6 +325,7 @@ function wire() {
         $("evaluation").textContent = `${r.arena}, ${window.recnaStats.units} units, seed ${r.seed}: ` +
           `${r.correct ? "correct ✓" : "not correct ✗"} · ${r.captures} captures, ${r.collisions} collisions · phases ${phases} · ` +
           `trajectory ${r.trajectory_hash} (recna eval gives the same) · ${((performance.now() - t0) / 1000).toFixed(1)} s`;
+        shippedRow(r.arena).then((row) => { $("evaluation").textContent += row; });
       } catch (e) {
         showError(String(e.message || e));
       }
@@ -335,10 +361,23 @@ function wire() {
   };
   $("upload").onchange = (e) => { if (e.target.files[0]) upload(e.target.files[0]); e.target.value = ""; };
   window.addEventListener("dragover", (e) => e.preventDefault());
-  window.addEventListener("drop", (e) => {
+  // A dropped file goes where its kind belongs: a CSV is a recording, a
+  // model file (format "recna-model") the model, any other JSON the arena.
+  window.addEventListener("drop", async (e) => {
     e.preventDefault();
     const f = e.dataTransfer && e.dataTransfer.files[0];
-    if (f) upload(f);
+    if (!f) return;
+    if (!/\.json$/i.test(f.name)) {
+      upload(f);
+      return;
+    }
+    let kind = "arena";
+    try {
+      kind = JSON.parse(await f.text()).format === "recna-model" ? "model" : "arena";
+    } catch {
+      // Not JSON at all: the arena loader says so, naming the file.
+    }
+    loadJson(f, kind);
   });
   const turnKeys = { arrowleft: 15, arrowright: -15 };
   const held = new Set();
@@ -381,6 +420,7 @@ async function main() {
     ]);
     arenaJson = arena;
     handle = await start($("view"), backend, model, arena, teacherArena, seed);
+    shippedModel = params.get("model") ? null : $("model").value;
     window.recna = handle;
     wire();
     refreshStats();

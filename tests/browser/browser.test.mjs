@@ -77,6 +77,20 @@ async function openPage(t, query) {
   return { page, tmp, ctx, server };
 }
 
+// The E1 demonstrations of `recna collect --seed 1` (45,000 samples, the
+// data of the shipped models), collected once into the system's temp folder.
+let e1Data = null;
+function e1Demonstrations() {
+  if (!e1Data) {
+    const dir = mkdtempSync(join(tmpdir(), "recna-e1-data-"));
+    e1Data = join(dir, "e1-seed1.csv");
+    execFileSync(join(root, "target", "release", "recna"), ["collect", "--arena", "assets/arenas/e1.json", "--seed", "1",
+      "--out", e1Data], { cwd: root });
+    process.on("exit", () => rmSync(dir, { recursive: true, force: true }));
+  }
+  return e1Data;
+}
+
 const stats = (page) => page.evaluate(() => window.recnaStats);
 const waitSteps = (page, n) => page.waitForFunction((n) => window.recnaStats && window.recnaStats.step >= n, n, { timeout: 60000 });
 
@@ -155,6 +169,12 @@ for (const [backend, flags, expect] of [["webgl", [], "gl"], ["webgpu", WEBGPU, 
     assert.equal(ev.steps, 20000);
     assert.equal(ev.trajectory_hash, nativeHash(20000), "the page's evaluation = recna eval");
     assert.match(await page.locator("#evaluation").textContent(), /E1, 600 units, seed 1: (correct|not correct)/);
+    // Beside it, the shipped Table III row (docs/results/table.json) of this model and arena.
+    const row = JSON.parse(readFileSync(join(root, "docs", "results", "table.json"), "utf8")).rows
+      .find((x) => x.setting === "recna" && x.size === 600 && x.arena === "E1");
+    await page.waitForFunction(() => /shipped results/.test(document.getElementById("evaluation").textContent));
+    assert.match(await page.locator("#evaluation").textContent(),
+      new RegExp(`shipped results \\(recna reproduce: reservoir seeds 1-5, noise seed 1\\): ${row.correct_percent.toFixed(0)} % correct, ${row.captures.toFixed(1)} captures`));
     await page.click("#pause");
     await page.waitForTimeout(1000);
     const fps = await page.evaluate(() => Number(document.getElementById("status").textContent.match(/(\d+) fps/)[1]));
@@ -264,6 +284,10 @@ test("a generated arena in the page is recna arena's, byte for byte, and a link 
   assert.ok(readFileSync(model).equals(readFileSync(join(root, "assets", "models", "recna-600.json"))), "the model file, byte for byte");
   await page2.setInputFiles("#upload-model", join(root, "assets", "models", "recna-100.json"));
   await page2.waitForFunction(() => window.recnaStats.units === 100, null, { timeout: 30000 });
+  const [dm2] = await Promise.all([page2.waitForEvent("download"), page2.click("#download-model")]);
+  const again = join(tmp, "again.json");
+  await dm2.saveAs(again);
+  assert.ok(readFileSync(again).equals(readFileSync(join(root, "assets", "models", "recna-100.json"))), "an uploaded model downloads byte for byte");
   // A broken arena file is refused with the loader's words; the run goes on.
   const broken = join(tmp, "broken.json");
   const spec = JSON.parse(readFileSync(cli, "utf8"));
@@ -273,13 +297,23 @@ test("a generated arena in the page is recna arena's, byte for byte, and a link 
   await page2.waitForFunction(() => !document.getElementById("error").hidden);
   assert.match(await page2.locator("#error").textContent(), /broken\.json.*heading_deg/);
   assert.equal((await stats(page2)).arena, next, "the arena is unchanged");
+  // Dropped on the page, a model file becomes the model and an arena file the arena.
+  const drop = (name, text) => page2.evaluate(([name, text]) => {
+    const dt = new DataTransfer();
+    dt.items.add(new File([text], name, { type: "application/json" }));
+    window.dispatchEvent(new DragEvent("drop", { dataTransfer: dt, bubbles: true, cancelable: true }));
+  }, [name, text]);
+  await drop("recna-200.json", readFileSync(join(root, "assets", "models", "recna-200.json"), "utf8"));
+  await page2.waitForFunction(() => window.recnaStats.units === 200, null, { timeout: 30000 });
+  await drop("e3.json", readFileSync(join(root, "assets", "arenas", "e3.json"), "utf8"));
+  await page2.waitForFunction(() => window.recnaStats.arena === "E3-pillars", null, { timeout: 30000 });
 });
 
 test("a model trained in the page (in a worker, the page running on) is recna train's, bit for bit, and drives", async (t) => {
   const { page, tmp } = await openPage(t, "?backend=webgl");
   assert.equal(await page.locator("#train").isDisabled(), true, "nothing to train on yet");
-  // The shipped E1 demonstrations (recna collect --seed 1: 45,000 samples).
-  await page.setInputFiles("#upload", join(root, "docs", "results", "data.csv"));
+  // The shipped models' E1 demonstrations (recna collect --seed 1: 45,000 samples).
+  await page.setInputFiles("#upload", e1Demonstrations());
   await page.waitForFunction(() => window.recnaRecordings.recordings.length === 1, null, { timeout: 60000 });
   const [dl] = await Promise.all([page.waitForEvent("download"), page.click("#download")]);
   const csv = join(tmp, "recna-demonstrations.csv");
@@ -418,7 +452,7 @@ test("the arena editor: an added box stops the rays, an invalid edit shows the l
 
 test("a third behaviour: named, demonstrated with the keyboard, trained in the page as recna train --taught-behavior does, and driven", async (t) => {
   const { page, tmp } = await openPage(t, "?backend=webgl");
-  await page.setInputFiles("#upload", join(root, "docs", "results", "data.csv"));
+  await page.setInputFiles("#upload", e1Demonstrations());
   await page.waitForFunction(() => window.recnaRecordings.recordings.length === 1, null, { timeout: 60000 });
   await page.fill("#behavior-name", "no/slash");
   await page.click("#add-behavior");
