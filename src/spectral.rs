@@ -306,15 +306,23 @@ fn modulus(z: Complex<f64>) -> f64 {
 /// A B of small dense matrices, each entry summed over k in order (nalgebra's
 /// product calls a BLAS kernel that fuses multiply-adds where the CPU has
 /// them, and so differs between targets).
+///
+/// Column by column (nalgebra stores columns): c_j += a_k b_kj for k in
+/// order, so each entry still sums its k terms first to last from 0.
 fn matmul(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
     assert_eq!(a.ncols(), b.nrows());
-    DMatrix::from_fn(a.nrows(), b.ncols(), |i, j| {
-        let mut s = 0.0;
+    let (m, n) = (a.nrows(), b.ncols());
+    let mut c = DMatrix::<f64>::zeros(m, n);
+    for j in 0..n {
+        let cj = &mut c.as_mut_slice()[j * m..(j + 1) * m];
         for k in 0..a.ncols() {
-            s += a[(i, k)] * b[(k, j)];
+            let bkj = b[(k, j)];
+            for (ci, &aik) in cj.iter_mut().zip(&a.as_slice()[k * m..(k + 1) * m]) {
+                *ci += aik * bkj;
+            }
         }
-        s
-    })
+    }
+    c
 }
 
 /// Applies the unwanted Ritz values as exact shifts to the Hessenberg

@@ -279,6 +279,43 @@ fn matvec_simd128(w: &[f32], stride: usize, n: usize, x: &[f32], out: &mut [f32]
     }
 }
 
+/// Two matrix-vector products in wasm's 128-bit SIMD sharing each load of
+/// W (the harvest of two stages side by side), one row at a time (eight
+/// accumulators); each product sums and reduces exactly as
+/// [`matvec_simd128`] does.
+#[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+fn matvec_pair_simd128(w: &[f32], stride: usize, n: usize, x: [&[f32]; 2], out: [&mut [f32]; 2]) {
+    use std::arch::wasm32::*;
+    assert!(w.len() >= n * stride && stride.is_multiple_of(LANES));
+    assert!(x.iter().all(|x| x.len() >= stride) && out.iter().all(|o| o.len() >= n));
+    let reduce = |a: &[v128; 4]| -> f32 {
+        let a4 = f32x4_add(f32x4_add(a[0], a[2]), f32x4_add(a[1], a[3]));
+        (f32x4_extract_lane::<0>(a4) + f32x4_extract_lane::<2>(a4))
+            + (f32x4_extract_lane::<1>(a4) + f32x4_extract_lane::<3>(a4))
+    };
+    let [out0, out1] = out;
+    for i in 0..n {
+        let mut acc = [[f32x4_splat(0.0); 4]; 2];
+        for c in (0..stride).step_by(LANES) {
+            // SAFETY: c + 16 <= stride, so the 16 floats at c are inside both
+            // states and inside row i < n of `w` (asserted above); wasm loads
+            // need no alignment.
+            unsafe {
+                let wp = w.as_ptr().add(i * stride + c);
+                for q in 0..4 {
+                    let m = v128_load(wp.add(4 * q) as *const v128);
+                    for (a, xs) in acc.iter_mut().zip(x) {
+                        let xv = v128_load(xs.as_ptr().add(c + 4 * q) as *const v128);
+                        a[q] = f32x4_add(a[q], f32x4_mul(m, xv));
+                    }
+                }
+            }
+        }
+        out0[i] = reduce(&acc[0]);
+        out1[i] = reduce(&acc[1]);
+    }
+}
+
 /// Two matrix-vector products sharing each load of W, on the widest SIMD
 /// the CPU has; each product has [`matvec`]'s bits.
 pub(super) fn matvec_pair(w: &[f32], stride: usize, n: usize, x: [&[f32]; 2], out: [&mut [f32]; 2]) {
@@ -293,9 +330,14 @@ pub(super) fn matvec_pair(w: &[f32], stride: usize, n: usize, x: [&[f32]; 2], ou
             return unsafe { matvec_pair_avx2(w, stride, n, x, out) };
         }
     }
-    let [out0, out1] = out;
-    matvec(w, stride, n, x[0], out0);
-    matvec(w, stride, n, x[1], out1);
+    #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+    return matvec_pair_simd128(w, stride, n, x, out);
+    #[allow(unreachable_code)]
+    {
+        let [out0, out1] = out;
+        matvec(w, stride, n, x[0], out0);
+        matvec(w, stride, n, x[1], out1);
+    }
 }
 
 /// The matrix-vector product, on the widest SIMD the CPU has; the lane

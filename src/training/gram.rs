@@ -194,11 +194,11 @@ fn gram_avx2(packed: &[f32], rows: usize, n1: usize, gram: &mut [f64]) {
     }
 }
 
-/// The wasm kernel: four `f32x4` a panel, 2 rows of G.
+/// The wasm kernel: four `f32x4` a panel, 4 rows of G.
 #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
 fn gram_simd128(packed: &[f32], rows: usize, n1: usize, gram: &mut [f64]) {
     use std::arch::wasm32::*;
-    const MR: usize = 2;
+    const MR: usize = 4;
     for (i0, q0) in tiles::<MR, 1>(n1) {
         let a_at = (i0 / PANEL) * rows * PANEL + i0 % PANEL;
         let b_at = q0 * rows * PANEL;
