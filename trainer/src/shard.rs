@@ -10,6 +10,23 @@ use recna::io::write_atomic;
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
+/// The flags of a sweep that can be split: `--shard K/N` runs a share of
+/// the jobs and writes their records; `--merge FILES` builds the results from
+/// all N shard files (given the flags the shards ran with).
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct ShardArgs {
+    /// Run only shard K of N of the jobs (job i, in a fixed order, is shard
+    /// i mod N + 1's) and write their records to OUT/shard-K-of-N.json, for a
+    /// Slurm job array or GNU parallel; then `--merge` builds the results.
+    #[arg(long, value_name = "K/N", value_parser = parse_shard, conflicts_with = "merge")]
+    pub shard: Option<Shard>,
+    /// Build the results from the shard files of a sharded run (all N of
+    /// them; give the flags the shards ran with): the same bytes as one
+    /// unsharded run.
+    #[arg(long, value_name = "FILES", num_args = 1.., value_delimiter = ',')]
+    pub merge: Vec<PathBuf>,
+}
+
 /// Shard K of N (1-based).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Shard {

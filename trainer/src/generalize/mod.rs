@@ -168,17 +168,9 @@ pub struct GeneralizeArgs {
     /// Standard deviation of the executed-turn noise of the `dart` method, degrees.
     #[arg(long, default_value_t = 5.0)]
     pub turn_noise: f64,
-    /// Run only shard K of N of the suite's jobs (job i, in a fixed order,
-    /// is shard i mod N + 1's) and write their records to
-    /// OUT/shard-K-of-N.json, for a Slurm job array or GNU parallel; then
-    /// `--merge` builds the tables.
-    #[arg(long, value_name = "K/N", value_parser = shard::parse_shard, conflicts_with = "merge")]
-    pub shard: Option<Shard>,
-    /// Build the tables and figure from the shard files of a sharded run
-    /// (all N of them; give the flags the shards ran with): the same bytes
-    /// as one unsharded run.
-    #[arg(long, value_name = "FILES", num_args = 1.., value_delimiter = ',')]
-    pub merge: Vec<PathBuf>,
+    /// `--shard K/N` and `--merge FILES`.
+    #[command(flatten)]
+    pub sharding: shard::ShardArgs,
     /// Reservoir and training settings.
     #[command(flatten)]
     pub reservoir: ReservoirArgs,
@@ -348,14 +340,14 @@ pub fn run(a: &GeneralizeArgs) -> Result<()> {
         }
     }
     let fingerprint = {
-        let settings = GeneralizeArgs { out: PathBuf::new(), shard: None, merge: Vec::new(), ..a.clone() };
+        let settings = GeneralizeArgs { out: PathBuf::new(), sharding: Default::default(), ..a.clone() };
         let all: Vec<&Arena> = std::iter::once(train_arena.as_ref()).chain(arenas.iter().map(|x| x.as_ref())).collect();
         shard::fingerprint(&format!("{settings:?}"), &format!("{all:?}"))
     };
-    let per_job: Vec<Vec<Evaluated>> = if a.merge.is_empty() {
-        let mine = a.shard.unwrap_or(Shard::ALL);
+    let per_job: Vec<Vec<Evaluated>> = if a.sharding.merge.is_empty() {
+        let mine = a.sharding.shard.unwrap_or(Shard::ALL);
         let results = run_jobs(a, &jobs, mine, &train_arena, &arenas)?;
-        if let Some(k) = a.shard {
+        if let Some(k) = a.sharding.shard {
             let path = shard::write(&a.out, k, &fingerprint, jobs.len(), results)?;
             println!(
                 "wrote {} ({} of the suite's {} jobs)",
@@ -367,7 +359,7 @@ pub fn run(a: &GeneralizeArgs) -> Result<()> {
         }
         results.into_iter().map(|(_, r)| r).collect()
     } else {
-        shard::merge(&a.merge, &fingerprint, jobs.len())?
+        shard::merge(&a.sharding.merge, &fingerprint, jobs.len())?
     };
     let records: Vec<Evaluated> = per_job.into_iter().flatten().collect();
     report(a, &jobs, &records, &arenas, &train_arena.name)

@@ -67,15 +67,9 @@ pub struct ReproduceArgs {
     /// squares; one state through both stages).
     #[arg(long)]
     pub no_paper_rows: bool,
-    /// Run only shard K of N of the table's jobs (job i is shard
-    /// i mod N + 1's) and write their records and models to
-    /// OUT/shard-K-of-N.json; then `--merge` builds the tables and figures.
-    #[arg(long, value_name = "K/N", value_parser = shard::parse_shard, conflicts_with = "merge")]
-    pub shard: Option<Shard>,
-    /// Build the tables, figures and models from the shard files of a
-    /// sharded run (all N; give the flags the shards ran with).
-    #[arg(long, value_name = "FILES", num_args = 1.., value_delimiter = ',')]
-    pub merge: Vec<PathBuf>,
+    /// `--shard K/N` and `--merge FILES`.
+    #[command(flatten)]
+    pub sharding: shard::ShardArgs,
     /// RECNA's reservoir and training settings.
     #[command(flatten)]
     pub reservoir: ReservoirArgs,
@@ -136,20 +130,20 @@ pub fn run(a: &ReproduceArgs) -> Result<()> {
         reservoir: &a.reservoir,
     };
     let fingerprint = {
-        let settings = ReproduceArgs { out: PathBuf::new(), shard: None, merge: Vec::new(), ..a.clone() };
+        let settings = ReproduceArgs { out: PathBuf::new(), sharding: Default::default(), ..a.clone() };
         let arenas: Vec<_> = std::iter::once(&train_arena).chain(&general).collect();
         shard::fingerprint(&format!("{settings:?}"), &format!("{arenas:?}"))
     };
-    let outputs = if a.merge.is_empty() {
-        let results = run::run_jobs(&plan, &inputs, a.shard.unwrap_or(Shard::ALL))?;
-        if let Some(k) = a.shard {
+    let outputs = if a.sharding.merge.is_empty() {
+        let results = run::run_jobs(&plan, &inputs, a.sharding.shard.unwrap_or(Shard::ALL))?;
+        if let Some(k) = a.sharding.shard {
             let path = shard::write(out, k, &fingerprint, plan.jobs.len(), results)?;
             println!("wrote {}", path.display());
             return Ok(());
         }
         results.into_iter().map(|(_, r)| r).collect()
     } else {
-        shard::merge(&a.merge, &fingerprint, plan.jobs.len())?
+        shard::merge(&a.sharding.merge, &fingerprint, plan.jobs.len())?
     };
     let outcome = run::outcome(outputs, out)?;
     let cx = report::Subject {
