@@ -44,7 +44,8 @@ fn run(model: &Path, arena: &Path) -> Result<(), Box<dyn std::error::Error>> {
     let driver = recna::recna::Recna::new(model.reservoir.clone(), &model.readout);
     // Moving steps only (the switch pauses are left out), each labelled with
     // the selected behaviour's teacher's turn.
-    let rows = recna::imitation::labelled_rollout(world, driver, pair, &ProtocolConfig::default(), 0);
+    let single = recna::imitation::RolloutStarts::SINGLE;
+    let rows = recna::imitation::labelled_rollout(world, driver, pair, &ProtocolConfig::default(), 0, single)?;
     // The longest run of rows at one position (to 1e-6 d.u.).
     let (mut best, mut start) = ((0, 0), 0);
     for i in 1..=rows.len() {

@@ -26,6 +26,9 @@ pub mod streams {
     /// The executed-turn noise of noise-injected demonstrations (DART); the
     /// behaviour's index is added (`collect`).
     pub const TURN_NOISE: u64 = 0x7475_726e_0000;
+    /// The start poses of a DAgger rollout that restarts from random poses
+    /// (`imitation`).
+    pub const ROLLOUT_STARTS: u64 = 0x726f_6c6c_6f75_7400;
 }
 
 /// The project's one random generator.

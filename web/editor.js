@@ -64,6 +64,14 @@ function hits(shape, p) {
   return false;
 }
 
+// Where a pointer event on `element` (drawn over `canvas`, scaled by CSS)
+// falls in the arena, arena units, given the handle's `arena_view()`.
+export function pointerToArena(e, element, canvas, { lo, hi, viewport: v }) {
+  const r = element.getBoundingClientRect();
+  const [px, py] = [((e.clientX - r.left) * canvas.width) / r.width, ((e.clientY - r.top) * canvas.height) / r.height];
+  return [lo[0] + ((px - v.x) / v.w) * (hi[0] - lo[0]), hi[1] - ((py - v.y) / v.h) * (hi[1] - lo[1])];
+}
+
 export function createEditor({ canvas, overlay, handle, getArena, setArena, status }) {
   let spec = null;
   let selected = null; // {kind: "start" | "targets" | "obstacles", index}
@@ -73,12 +81,7 @@ export function createEditor({ canvas, overlay, handle, getArena, setArena, stat
   let pending = false;
 
   const view = () => JSON.parse(handle().arena_view());
-  const toArena = (e) => {
-    const r = overlay.getBoundingClientRect();
-    const [px, py] = [((e.clientX - r.left) * canvas.width) / r.width, ((e.clientY - r.top) * canvas.height) / r.height];
-    const { lo, hi, viewport: v } = view();
-    return [lo[0] + ((px - v.x) / v.w) * (hi[0] - lo[0]), hi[1] - ((py - v.y) / v.h) * (hi[1] - lo[1])];
-  };
+  const toArena = (e) => pointerToArena(e, overlay, canvas, view());
   const toPixels = (p, vw) => {
     const { lo, hi, viewport: v } = vw;
     return [v.x + ((p[0] - lo[0]) / (hi[0] - lo[0])) * v.w, v.y + ((hi[1] - p[1]) / (hi[1] - lo[1])) * v.h];

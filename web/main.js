@@ -1,6 +1,6 @@
 // The page owns the DOM and the controls; the wasm handle owns the run.
 import init, { start, random_arena_json, train_defaults } from "./pkg/recna_viewer.js";
-import { createEditor } from "./editor.js";
+import { createEditor, pointerToArena } from "./editor.js";
 
 const params = new URLSearchParams(location.search);
 const backend = params.get("backend") || "auto";
@@ -25,10 +25,25 @@ async function fetchText(url) {
   return r.text();
 }
 
-const modelUrl = (units) => params.get("model") || `models/recna-${units}.json`;
+// A link reproduces a run: ?arena=e2 (or ?arena=random&arena-seed=N),
+// &model=600-dagger (a shipped model's menu value, or the URL of a model
+// file), &seed=3 (the noise seed), &backend=webgl|webgpu. The address bar
+// follows the menus, so copying it gives the link.
+const isShipped = (v) => [...document.getElementById("model").options].some((o) => o.value === v);
+let customModel = params.get("model") && !isShipped(params.get("model")) ? params.get("model") : null;
+if (params.get("model") && !customModel) document.getElementById("model").value = params.get("model");
+const modelUrl = (choice) => customModel || `models/recna-${choice}.json`;
 const arenaUrl = (name) => `arenas/${name}.json`;
-// A link reproduces a run: ?arena=e2 (or ?arena=random&arena-seed=N), &model=..., &seed=3, &backend=webgl|webgpu.
 if (params.get("arena")) document.getElementById("arena").value = params.get("arena");
+
+function updateUrl() {
+  const q = new URLSearchParams(location.search);
+  q.set("arena", $("arena").value);
+  if ($("arena").value === "random") q.set("arena-seed", $("arena-seed").value);
+  else q.delete("arena-seed");
+  if (!customModel) q.set("model", $("model").value);
+  history.replaceState(null, "", `${location.pathname}?${q}`);
+}
 
 // The behaviour selector's options: EE, TS and the taught one, if any.
 function refreshBehaviors() {
@@ -232,11 +247,12 @@ async function reload(what) {
     const model = what.model ? await fetchText(modelUrl(what.model)) : "";
     const arena = what.arena ? await arenaText(what.arena) : "";
     handle.load(model, arena);
-    if (what.model) shippedModel = params.get("model") ? null : what.model;
+    if (what.model) shippedModel = customModel ? null : what.model;
     if (arena) {
       arenaJson = arena;
       editor.reload();
     }
+    updateUrl();
     refreshStats();
   } catch (e) {
     showError(String(e.message || e));
@@ -301,14 +317,21 @@ function wire() {
   };
   $("upload-arena").onchange = (e) => loadFile(e.target, "arena");
   $("upload-model").onchange = (e) => loadFile(e.target, "model");
-  $("model").onchange = (e) => reload({ model: e.target.value });
+  $("model").onchange = (e) => {
+    customModel = null; // the menu's model from now on, not the link's file
+    reload({ model: e.target.value });
+  };
   $("rays").onchange = (e) => handle.set_rays(e.target.checked);
   $("trail").onchange = (e) => handle.set_trail(e.target.checked);
   $("statemap").onchange = (e) => handle.set_state_map(e.target.checked);
   $("heatmap").onchange = (e) => handle.set_heatmap(e.target.checked);
   $("protocol").onchange = (e) => { handle.set_protocol(e.target.checked); refreshStats(); };
   $("teacher").onchange = (e) => handle.set_teacher_drives(e.target.checked);
-  $("person").onchange = (e) => { handle.set_person_drives(e.target.checked); refreshStats(); };
+  $("person").onchange = (e) => {
+    handle.set_person_drives(e.target.checked);
+    $("view").classList.toggle("driving", e.target.checked); // a finger steers, not scrolls
+    refreshStats();
+  };
   $("record").onclick = () => {
     if (window.recnaRecordings.recording === null) handle.start_recording(); else handle.stop_recording();
     refreshRecordings();
@@ -379,6 +402,24 @@ function wire() {
     }
     loadJson(f, kind);
   });
+  // While you drive, the mouse (or a finger) held down on the arena steers:
+  // the robot turns toward the pointer, up to 15° a step.
+  const view = $("view");
+  const aim = (e) => {
+    const [x, y] = pointerToArena(e, view, view, JSON.parse(handle.arena_view()));
+    handle.set_person_aim(x, y);
+  };
+  view.addEventListener("pointerdown", (e) => {
+    if (!$("person").checked) return;
+    view.setPointerCapture(e.pointerId);
+    aim(e);
+  });
+  view.addEventListener("pointermove", (e) => {
+    if ($("person").checked && view.hasPointerCapture(e.pointerId)) aim(e);
+  });
+  const lift = () => handle.clear_person_aim();
+  view.addEventListener("pointerup", lift);
+  view.addEventListener("pointercancel", lift);
   const turnKeys = { arrowleft: 15, arrowright: -15 };
   const held = new Set();
   const steer = () => handle.set_person_turn(held.has("arrowleft") ? 15 : held.has("arrowright") ? -15 : 0);
@@ -420,7 +461,8 @@ async function main() {
     ]);
     arenaJson = arena;
     handle = await start($("view"), backend, model, arena, teacherArena, seed);
-    shippedModel = params.get("model") ? null : $("model").value;
+    shippedModel = customModel ? null : $("model").value;
+    updateUrl();
     window.recna = handle;
     wire();
     refreshStats();

@@ -255,6 +255,40 @@ test("a person drives with the arrow keys, records a demonstration, and recna tr
   for (let i = 0; i < 2; i++) await page.click("#recordings tbody button");
   assert.equal(await page.locator("#recordings tbody tr").count(), 0, "removed");
   assert.equal(await page.locator("#download").isDisabled(), true);
+  // The mouse steers too: held down on the arena, the robot turns toward the
+  // pointer, 15° a step at most. Paused and stepped with S, so it is exact.
+  await page.click("#pause");
+  const pose = () => page.evaluate(() => {
+    const mid = JSON.parse(window.recna.rays())[8]; // the straight-ahead ray
+    return { x: mid[0], y: mid[1], h: Math.atan2(mid[3] - mid[1], mid[2] - mid[0]) };
+  });
+  const p0 = await pose();
+  const aim = [p0.x + 50 * Math.cos(p0.h - 2.5), p0.y + 50 * Math.sin(p0.h - 2.5)]; // 143° to the right
+  const px = await page.evaluate(([x, y]) => {
+    const { lo, hi, viewport: v } = JSON.parse(window.recna.arena_view());
+    const c = document.getElementById("view");
+    const r = c.getBoundingClientRect();
+    const [cx, cy] = [v.x + ((x - lo[0]) / (hi[0] - lo[0])) * v.w, v.y + ((hi[1] - y) / (hi[1] - lo[1])) * v.h];
+    return [r.left + (cx * r.width) / c.width, r.top + (cy * r.height) / c.height];
+  }, aim);
+  await page.mouse.move(px[0], px[1]);
+  await page.mouse.down();
+  const step0 = (await stats(page)).step;
+  const headings = [];
+  for (let i = 0; i < 12; i++) {
+    await page.keyboard.press("s");
+    headings.push((await pose()).h);
+  }
+  await page.mouse.up();
+  assert.equal((await stats(page)).step, step0 + 12, "twelve single steps");
+  const wrap = (a) => Math.atan2(Math.sin(a), Math.cos(a));
+  const deg = (a) => (wrap(a) * 180) / Math.PI;
+  const mouseTurns = headings.map((h, i) => deg(h - (i ? headings[i - 1] : p0.h)));
+  assert.ok(mouseTurns.slice(0, 9).every((d) => Math.abs(d + 15) < 1e-6), `full right turns toward the pointer: ${mouseTurns}`);
+  const last = headings[11];
+  const p1 = await pose();
+  const off = deg(Math.atan2(aim[1] - p1.y, aim[0] - p1.x) - last);
+  assert.ok(Math.abs(off) < 15, `heading ${off}° off the pointer after 12 steps`);
 });
 
 test("a generated arena in the page is recna arena's, byte for byte, and a link reproduces it", async (t) => {
@@ -273,6 +307,16 @@ test("a generated arena in the page is recna arena's, byte for byte, and a link 
   await page.click("#random-arena");
   await page.waitForFunction((n) => window.recnaStats.arena !== n, name, { timeout: 30000 });
   const next = (await stats(page)).arena;
+  // The address bar follows the menus: it is the link to this run.
+  await page.selectOption("#model", "200");
+  await page.waitForFunction(() => window.recnaStats.units === 200, null, { timeout: 30000 });
+  const link = new URL(page.url());
+  assert.deepEqual([link.searchParams.get("arena"), link.searchParams.get("arena-seed"), link.searchParams.get("model")], ["random", "2001", "200"]);
+  const page3 = await ctx.newPage();
+  await page3.goto(link.href);
+  await page3.waitForFunction(() => window.recnaStats || window.recnaError, null, { timeout: 60000 });
+  assert.deepEqual([(await stats(page3)).arena, (await stats(page3)).units], [next, 200], "the copied link opens the same arena and model");
+  await page3.close();
   const page2 = await ctx.newPage();
   await page2.goto(`${server.url}?backend=webgl&arena=random&arena-seed=2001`);
   await page2.waitForFunction(() => window.recnaStats || window.recnaError, null, { timeout: 60000 });

@@ -113,6 +113,8 @@ fn malformed_data_and_flags() {
     let e1 = "assets/arenas/e1.json";
     fails_with(&["collect", "--arena", e1, "--turn-noise", "NaN", "--out", "d.csv"], "--turn-noise");
     fails_with(&["generalize", "--turn-noise=-1", "--out", "g"], "--turn-noise");
+    fails_with(&["fit", "--arena", e1, "--dagger-starts", "0", "--out", "m.json"], "--dagger-starts: 1 to 1,000");
+    fails_with(&["generalize", "--dagger-rounds", "21", "--out", "g"], "--dagger-rounds: at most 20");
 }
 
 /// Collects a small data file into `path`.

@@ -19,6 +19,40 @@ pub const DEFAULT_EVAL_SEED: u64 = 1;
 /// 37 % for DART and 32 % for more varied demonstrations (README, "Methods").
 pub const DEFAULT_DAGGER_ROUNDS: usize = 3;
 
+/// The DAgger rounds of the default pipeline (`recna fit`, the `dagger`
+/// method of `recna generalize`).
+#[derive(clap::Args, Clone, Copy, Debug)]
+pub struct DaggerArgs {
+    /// Rounds of DAgger after the one-shot fit (0: the paper's one-shot fit):
+    /// the model drives the protocol in the arena, the teachers label every
+    /// frame, the labels join the data, the readout is fitted again. The
+    /// default, 3, was chosen on the validation arenas (README, "Methods").
+    #[arg(long = "dagger-rounds", default_value_t = DEFAULT_DAGGER_ROUNDS)]
+    pub rounds: usize,
+    /// Start poses of each round's protocol rollout: 1 starts at the arena's
+    /// start pose only; N > 1 moves the robot to a random free pose (any
+    /// heading) after each 1/N of the protocol, so RECNA also drives, and the
+    /// teachers label, the states that follow a start facing a wall.
+    #[arg(long = "dagger-starts", default_value_t = 1)]
+    pub starts: usize,
+}
+
+impl DaggerArgs {
+    /// No DAgger: the paper's one-shot fit.
+    pub const NONE: DaggerArgs = DaggerArgs { rounds: 0, starts: 1 };
+
+    /// Refuses counts no run needs (they would only cost time).
+    pub fn validate(&self) -> Result<()> {
+        anyhow::ensure!(self.rounds <= 20, "--dagger-rounds: at most 20, not {}", self.rounds);
+        anyhow::ensure!(
+            (1..=1_000).contains(&self.starts),
+            "--dagger-starts: 1 to 1,000 start poses a round, not {}",
+            self.starts
+        );
+        Ok(())
+    }
+}
+
 /// `recna collect`.
 #[derive(clap::Args, Clone, Debug)]
 pub struct CollectArgs {
@@ -346,12 +380,9 @@ pub struct FitArgs {
     /// Seed of the teachers' conditioning and the recording's sensor noise.
     #[arg(long, default_value_t = CollectConfig::default().seed)]
     pub data_seed: u64,
-    /// Rounds of DAgger after the one-shot fit (0: the paper's one-shot fit):
-    /// the model drives the protocol in the arena, the teachers label every
-    /// frame, the labels join the data, the readout is fitted again. The
-    /// default, 3, was chosen on the validation arenas (README, "Methods").
-    #[arg(long, default_value_t = DEFAULT_DAGGER_ROUNDS)]
-    pub dagger_rounds: usize,
+    /// `--dagger-rounds` and `--dagger-starts`.
+    #[command(flatten)]
+    pub dagger: DaggerArgs,
     /// The model file to write.
     #[arg(long)]
     pub out: PathBuf,

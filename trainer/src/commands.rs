@@ -1,6 +1,6 @@
 //! The single-step commands: collect, train, eval, arena, export-reservoir.
 
-use crate::args::{ArenaArgs, CollectArgs, EvalArgs, ExportArgs, FitArgs, ReservoirArgs, TrainArgs};
+use crate::args::{ArenaArgs, CollectArgs, DaggerArgs, EvalArgs, ExportArgs, FitArgs, ReservoirArgs, TrainArgs};
 use crate::memory::{count, Need, DATA_CSV_ROW_BYTES, TRAJECTORY_CSV_ROW_BYTES};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -9,7 +9,7 @@ use recna::collect::{collect as run_collect, condition, CollectConfig, Collectio
 use recna::controller::TeacherPair;
 use recna::dataset::{Dataset, Sample};
 use recna::episode::Driver;
-use recna::imitation::labelled_rollout;
+use recna::imitation::{labelled_rollout, RolloutStarts};
 use recna::io::write_atomic;
 use recna::model::{Model, TrainingSource};
 use recna::protocol::{evaluate_driver, trajectory_csv, ProtocolConfig, TrajectoryRow};
@@ -190,28 +190,32 @@ pub struct Demonstrations<'a> {
     pub source: TrainingSource,
 }
 
-/// Trains on the demonstrations, then runs `rounds` rounds of DAgger in `arena`: the
-/// model drives the paper's protocol with `teachers` labelling (noise seed
-/// 1000 × reservoir seed + round), the labelled moving steps join the data
-/// (at CSV precision, as the demonstrations) and the readout is fitted
+/// Trains on the demonstrations, then runs `dagger.rounds` rounds of DAgger in `arena`: the
+/// model drives the paper's protocol with `teachers` labelling (the noise
+/// seed, and with `dagger.starts` > 1 the start poses' seed, is 1000 times
+/// the reservoir seed plus the round), the labelled moving steps join the
+/// data (at CSV precision, as the demonstrations) and the readout is fitted
 /// again. Returns the last model and the data it was fitted on.
 pub fn train_dagger(
     demos: &Demonstrations,
     params: ReservoirParams,
     train: &TrainParams,
-    rounds: usize,
+    dagger: DaggerArgs,
     show_progress: bool,
 ) -> Result<(Model, Dataset)> {
+    dagger.validate()?;
     let (teachers, arena, source) = (demos.teachers, demos.arena, &demos.source);
     let mut data = demos.data.clone();
     let mut model = train_model(&data, source.clone(), params, train, show_progress)?;
-    for round in 1..=rounds {
-        let world =
-            World::new(arena.clone(), Default::default(), params.seed.wrapping_mul(1000).wrapping_add(round as u64))?;
+    for round in 1..=dagger.rounds {
+        let seed = params.seed.wrapping_mul(1000).wrapping_add(round as u64);
+        let world = World::new(arena.clone(), Default::default(), seed)?;
         let recna = Recna::new(model.reservoir.clone(), &model.readout);
         let first = data.samples.last().map_or(0, |s| s.step + 1);
-        let new =
-            Dataset { samples: labelled_rollout(world, recna, teachers.clone(), &ProtocolConfig::default(), first) };
+        let starts = RolloutStarts { poses: dagger.starts, seed };
+        let samples = labelled_rollout(world, recna, teachers.clone(), &ProtocolConfig::default(), first, starts)
+            .with_context(|| format!("DAgger round {round}: the start poses in {}", arena.name))?;
+        let new = Dataset { samples };
         data.samples.extend(Dataset::from_csv(&new.to_csv(), "a labelled rollout")?.samples);
         model = train_model(&data, source.clone(), params, train, show_progress)
             .with_context(|| format!("refitting after DAgger round {round}"))?;
@@ -261,6 +265,7 @@ fn save_trained(model: &Model, out: &Path) -> Result<()> {
 /// teachers from naive in the arena, record the two stages there, train.
 pub fn fit(a: &FitArgs) -> Result<()> {
     let params = checked_params(&a.params, a.reservoir, a.seed)?;
+    a.dagger.validate()?;
     let arena = load_arena(&a.arena)?;
     let cfg = CollectConfig { seed: a.data_seed, ..Default::default() };
     println!(
@@ -279,7 +284,7 @@ pub fn fit(a: &FitArgs) -> Result<()> {
     let source = TrainingSource { data_files: Vec::new(), demo_arenas: vec![a.arena.display().to_string()] };
     let teachers = TeacherPair { ee: c.ee_teacher.clone(), ts: c.ts_teacher.clone() };
     let demos = Demonstrations { data: &data, teachers: &teachers, arena: &arena, source };
-    let (model, _) = train_dagger(&demos, params, &train, a.dagger_rounds, true)
+    let (model, _) = train_dagger(&demos, params, &train, a.dagger, true)
         .with_context(|| format!("training on the demonstrations in {}", a.arena.display()))?;
     save_trained(&model, &a.out)
 }

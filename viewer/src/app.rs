@@ -129,6 +129,10 @@ pub struct App {
     pub person: bool,
     /// The person's turn, degrees (left positive; clamped to ±15° by the robot).
     pub person_turn_deg: f64,
+    /// Where the person points (arena units; the page's mouse or finger held
+    /// down): while set, each step turns toward it, as far as the robot can
+    /// turn, in place of `person_turn_deg`.
+    pub person_aim: Option<Vec2>,
     /// The demonstration being recorded, if any.
     pub recording: Option<Recording>,
     /// The finished recordings.
@@ -199,6 +203,7 @@ impl App {
             history: VecDeque::with_capacity(PLOT_WINDOW),
             person: false,
             person_turn_deg: 0.0,
+            person_aim: None,
             recording: None,
             recordings: Vec::new(),
             show_state_map: false,
@@ -320,10 +325,25 @@ impl App {
         }
     }
 
+    /// The turn toward `aim`, degrees (left positive), within the robot's
+    /// ±15°: where the pointer is, the robot heads.
+    pub fn turn_toward(&self, aim: Vec2) -> f64 {
+        let pose = self.world().pose();
+        let v = aim.minus(pose.position);
+        let bearing = recna::world::wrap_angle(v.y.atan2(v.x) - pose.heading_rad).to_degrees();
+        let max = self.world().config().max_turn_deg;
+        bearing.clamp(-max, max)
+    }
+
     /// One simulation step.
     pub fn step(&mut self) {
         let before = self.behavior();
-        let row = if self.person { self.episode.step_with_turn(self.person_turn_deg) } else { self.episode.step() };
+        let row = if self.person {
+            let turn = self.person_aim.map_or(self.person_turn_deg, |aim| self.turn_toward(aim));
+            self.episode.step_with_turn(turn)
+        } else {
+            self.episode.step()
+        };
         if row.behavior != before {
             self.switch_marks.push(row.pose.position);
         }

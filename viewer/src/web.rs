@@ -6,6 +6,7 @@ use crate::app::{conditioned_teachers, App, DriverKind};
 use crate::render::Renderer;
 use crate::scene::build;
 use recna::controller::TeacherPair;
+use recna::geometry::Vec2;
 use recna::model::Model;
 use recna::Arena;
 use std::sync::Arc;
@@ -182,6 +183,19 @@ impl WebHandle {
     pub fn set_person_drives(&mut self, on: bool) {
         self.app.person = on;
         self.app.person_turn_deg = 0.0;
+        self.app.person_aim = None;
+    }
+
+    /// The person points at (`x`, `y`), arena units (the mouse or a finger
+    /// held down on the canvas): each step turns toward it, up to 15°.
+    pub fn set_person_aim(&mut self, x: f64, y: f64) {
+        self.app.person_aim = (x.is_finite() && y.is_finite()).then(|| Vec2::new(x, y));
+    }
+
+    /// The pointer is lifted: the keyboard's turn (none while no key is held)
+    /// steers again.
+    pub fn clear_person_aim(&mut self) {
+        self.app.person_aim = None;
     }
 
     /// The person's turn, degrees, left positive (clamped to ±15° by the robot).

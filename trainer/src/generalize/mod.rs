@@ -7,6 +7,7 @@
 //! Runs go in parallel; every run's seeds depend only on its place in the
 //! suite, so the tables do not depend on the thread count.
 
+use crate::args::DaggerArgs;
 use crate::args::ReservoirArgs;
 use crate::commands::{load_arena, train_dagger, Demonstrations};
 use crate::shard::{self, Shard};
@@ -162,9 +163,9 @@ pub struct GeneralizeArgs {
     /// The default, `dagger`, is the default pipeline (`recna fit`'s).
     #[arg(long, value_enum, value_delimiter = ',', default_value = "dagger")]
     pub methods: Vec<Method>,
-    /// Rounds of DAgger of the `dagger` method (see `recna fit --dagger-rounds`).
-    #[arg(long, default_value_t = crate::args::DEFAULT_DAGGER_ROUNDS)]
-    pub dagger_rounds: usize,
+    /// DAgger of the `dagger` method (see `recna fit --dagger-rounds`).
+    #[command(flatten)]
+    pub dagger: crate::args::DaggerArgs,
     /// Standard deviation of the executed-turn noise of the `dart` method, degrees.
     #[arg(long, default_value_t = 5.0)]
     pub turn_noise: f64,
@@ -265,17 +266,18 @@ fn build(
     let source = TrainingSource { data_files: Vec::new(), demo_arenas: vec![a.train_arena.display().to_string()] };
     let demos = Demonstrations { data: &rec.data, teachers: &rec.teachers, arena: train_arena, source };
     let params = a.reservoir.params(size, seed);
-    let recna = |params: ReservoirParams, train: &TrainParams, rounds: usize| -> Result<Trained> {
-        Ok(Trained::Recna(Box::new(train_dagger(&demos, params, train, rounds, false)?.0)))
+    let recna = |params: ReservoirParams, train: &TrainParams, dagger: DaggerArgs| -> Result<Trained> {
+        Ok(Trained::Recna(Box::new(train_dagger(&demos, params, train, dagger, false)?.0)))
     };
+    let none = DaggerArgs::NONE;
     match method {
-        Method::OneShot | Method::Dart | Method::Varied | Method::Randomized => recna(params, &train, 0),
-        Method::Dagger => recna(params, &train, a.dagger_rounds),
+        Method::OneShot | Method::Dart | Method::Varied | Method::Randomized => recna(params, &train, none),
+        Method::Dagger => recna(params, &train, a.dagger),
         Method::PaperLiteral => {
             let paper = ReservoirParams::paper(size, seed);
-            recna(paper, &TrainParams { ridge: 1e-8, reset_each_stage: false, ..train }, 0)
+            recna(paper, &TrainParams { ridge: 1e-8, reset_each_stage: false, ..train }, none)
         }
-        Method::NoRecurrence => recna(ReservoirParams { spectral_radius: 0.0, ..params }, &train, 0),
+        Method::NoRecurrence => recna(ReservoirParams { spectral_radius: 0.0, ..params }, &train, none),
         Method::LinearInputs => Ok(Trained::Linear(LinearPolicy::fit(&rec.data, train.ridge)?)),
         Method::Mlp1 | Method::Mlp2 => {
             let layers = if method == Method::Mlp1 { 1 } else { 2 };
@@ -297,7 +299,7 @@ pub fn run(a: &GeneralizeArgs) -> Result<()> {
     ensure!(a.arenas <= 1000, "--arenas: at most 1,000");
     ensure!(!a.sizes.is_empty(), "--sizes: at least one size");
     ensure!(!a.methods.is_empty(), "--methods: at least one method");
-    ensure!(a.dagger_rounds <= 20, "--dagger-rounds: at most 20");
+    a.dagger.validate()?;
     ensure!(
         a.turn_noise.is_finite() && (0.0..=90.0).contains(&a.turn_noise),
         "--turn-noise must be a standard deviation in [0, 90] degrees, not {}",

@@ -156,6 +156,39 @@ fn a_person_drives_and_the_recording_is_a_collect_csv() {
     assert!(data.samples.iter().enumerate().all(|(k, s)| s.step == k as u64));
 }
 
+/// Steering with the pointer: held at a point, the robot turns toward it at
+/// most 15° a step, so it ends heading for the point (and the recording
+/// holds those turns); lifted, the keyboard's turn steers again.
+#[test]
+fn a_person_steers_toward_the_pointer() {
+    let mut a = app();
+    a.person = true;
+    a.start_recording();
+    let pose = a.world().pose();
+    // A point behind the robot's left shoulder: a full-rate left turn first.
+    let behind_left = pose.position.plus(recna::geometry::Vec2::from_angle(pose.heading_rad + 2.5).scale(40.0));
+    a.person_aim = Some(behind_left);
+    assert_eq!(a.turn_toward(behind_left), 15.0);
+    a.step();
+    for _ in 0..20 {
+        a.step();
+    }
+    let rec_turns: Vec<f64> = a.recording.as_ref().unwrap().samples.iter().map(|s| s.turn_deg).collect();
+    assert_eq!(rec_turns[0], 15.0);
+    assert!(rec_turns.iter().all(|t| (-15.0..=15.0).contains(t)));
+    // Ten 15° turns cover the 143° to the point; then it heads for it.
+    let pose = a.world().pose();
+    let v = behind_left.minus(pose.position);
+    let off = recna::world::wrap_angle(v.y.atan2(v.x) - pose.heading_rad).to_degrees();
+    assert!(off.abs() < 15.0, "heading {off}° off the pointer after 21 steps");
+    assert!(rec_turns[15..].iter().all(|t| t.abs() < 15.0), "small corrections once aimed: {rec_turns:?}");
+    // Lifted: the keyboard's turn (here none) again.
+    a.person_aim = None;
+    a.person_turn_deg = -15.0;
+    a.step();
+    assert_eq!(a.recording.as_ref().unwrap().samples.last().unwrap().turn_deg, -15.0);
+}
+
 /// The state map: off by default (the goldens' layout); on, it keeps the
 /// last 600 states, and the behaviour input puts EE and TS states in
 /// different regions of the first two principal components.
