@@ -21,7 +21,7 @@ pub const DEFAULT_DAGGER_ROUNDS: usize = 3;
 
 /// The DAgger rounds of the default pipeline (`recna fit`, the `dagger`
 /// method of `recna generalize`).
-#[derive(clap::Args, Clone, Copy, Debug)]
+#[derive(clap::Args, Clone, Debug)]
 pub struct DaggerArgs {
     /// Rounds of DAgger after the one-shot fit (0: the paper's one-shot fit):
     /// the model drives the protocol in the arena, the teachers label every
@@ -35,11 +35,18 @@ pub struct DaggerArgs {
     /// teachers label, the states that follow a start facing a wall.
     #[arg(long = "dagger-starts", default_value_t = 1)]
     pub starts: usize,
+    /// Beyond the paper: the rounds' rollouts run in these generated arenas
+    /// (`recna arena --seed N`, training seeds 1000-1999; comma separated;
+    /// round r in the ((r - 1) mod count)-th) instead of the demonstrations'
+    /// arena, so RECNA meets, and the teachers label, the walls and corners
+    /// of arenas it was not shown.
+    #[arg(long = "dagger-arenas", value_delimiter = ',')]
+    pub arenas: Vec<u64>,
 }
 
 impl DaggerArgs {
     /// No DAgger: the paper's one-shot fit.
-    pub const NONE: DaggerArgs = DaggerArgs { rounds: 0, starts: 1 };
+    pub const NONE: DaggerArgs = DaggerArgs { rounds: 0, starts: 1, arenas: Vec::new() };
 
     /// Refuses counts no run needs (they would only cost time).
     pub fn validate(&self) -> Result<()> {
@@ -49,6 +56,12 @@ impl DaggerArgs {
             "--dagger-starts: 1 to 1,000 start poses a round, not {}",
             self.starts
         );
+        if let Some(bad) = self.arenas.iter().find(|s| !(1000..2000).contains(*s)) {
+            anyhow::bail!(
+                "--dagger-arenas: {bad} is not a training arena's seed (1000-1999; 2000-2099 are the validation \
+                 arenas and 3000-3099 the test arenas, which no training may see)"
+            );
+        }
         Ok(())
     }
 }

@@ -4,7 +4,8 @@ use crate::args::{ArenaArgs, CollectArgs, DaggerArgs, EvalArgs, ExportArgs, FitA
 use crate::memory::{count, Need, DATA_CSV_ROW_BYTES, TRAJECTORY_CSV_ROW_BYTES};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use recna::arena::{generate::generate_json, Arena, ObstacleSpec};
+use recna::arena::generate::{generate, generate_json, GeneratorConfig};
+use recna::arena::{Arena, ObstacleSpec};
 use recna::collect::{collect as run_collect, condition, CollectConfig, Collection};
 use recna::controller::TeacherPair;
 use recna::dataset::{Dataset, Sample};
@@ -200,15 +201,24 @@ pub fn train_dagger(
     demos: &Demonstrations,
     params: ReservoirParams,
     train: &TrainParams,
-    dagger: DaggerArgs,
+    dagger: &DaggerArgs,
     show_progress: bool,
 ) -> Result<(Model, Dataset)> {
     dagger.validate()?;
-    let (teachers, arena, source) = (demos.teachers, demos.arena, &demos.source);
+    let (teachers, source) = (demos.teachers, &demos.source);
+    let generated = dagger
+        .arenas
+        .iter()
+        .map(|&g| {
+            let arena = generate(g, &GeneratorConfig::default()).with_context(|| format!("--dagger-arenas {g}"))?;
+            Ok(Arc::new(arena))
+        })
+        .collect::<Result<Vec<_>>>()?;
     let mut data = demos.data.clone();
     let mut model = train_model(&data, source.clone(), params, train, show_progress)?;
     for round in 1..=dagger.rounds {
         let seed = params.seed.wrapping_mul(1000).wrapping_add(round as u64);
+        let arena = if generated.is_empty() { demos.arena } else { &generated[(round - 1) % generated.len()] };
         let world = World::new(arena.clone(), Default::default(), seed)?;
         let recna = Recna::new(model.reservoir.clone(), &model.readout);
         let first = data.samples.last().map_or(0, |s| s.step + 1);
@@ -220,7 +230,12 @@ pub fn train_dagger(
         model = train_model(&data, source.clone(), params, train, show_progress)
             .with_context(|| format!("refitting after DAgger round {round}"))?;
         if show_progress {
-            println!("DAgger round {round}: {} samples, NMSE {:.4}", data.samples.len(), model.file.training.nmse);
+            println!(
+                "DAgger round {round} (in {}): {} samples, NMSE {:.4}",
+                arena.name,
+                data.samples.len(),
+                model.file.training.nmse
+            );
         }
     }
     Ok((model, data))
@@ -284,7 +299,7 @@ pub fn fit(a: &FitArgs) -> Result<()> {
     let source = TrainingSource { data_files: Vec::new(), demo_arenas: vec![a.arena.display().to_string()] };
     let teachers = TeacherPair { ee: c.ee_teacher.clone(), ts: c.ts_teacher.clone() };
     let demos = Demonstrations { data: &data, teachers: &teachers, arena: &arena, source };
-    let (model, _) = train_dagger(&demos, params, &train, a.dagger, true)
+    let (model, _) = train_dagger(&demos, params, &train, &a.dagger, true)
         .with_context(|| format!("training on the demonstrations in {}", a.arena.display()))?;
     save_trained(&model, &a.out)
 }

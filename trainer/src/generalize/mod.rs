@@ -266,13 +266,13 @@ fn build(
     let source = TrainingSource { data_files: Vec::new(), demo_arenas: vec![a.train_arena.display().to_string()] };
     let demos = Demonstrations { data: &rec.data, teachers: &rec.teachers, arena: train_arena, source };
     let params = a.reservoir.params(size, seed);
-    let recna = |params: ReservoirParams, train: &TrainParams, dagger: DaggerArgs| -> Result<Trained> {
+    let recna = |params: ReservoirParams, train: &TrainParams, dagger: &DaggerArgs| -> Result<Trained> {
         Ok(Trained::Recna(Box::new(train_dagger(&demos, params, train, dagger, false)?.0)))
     };
-    let none = DaggerArgs::NONE;
+    let none = &DaggerArgs::NONE;
     match method {
         Method::OneShot | Method::Dart | Method::Varied | Method::Randomized => recna(params, &train, none),
-        Method::Dagger => recna(params, &train, a.dagger),
+        Method::Dagger => recna(params, &train, &a.dagger),
         Method::PaperLiteral => {
             let paper = ReservoirParams::paper(size, seed);
             recna(paper, &TrainParams { ridge: 1e-8, reset_each_stage: false, ..train }, none)

@@ -138,13 +138,22 @@ fn markdown(rows: &[Row], a: &GeneralizeArgs, train: &str) -> String {
     for m in &a.methods {
         let what = match m {
             Method::OneShot => "the paper's one-shot fit of RECNA on the recorded stages".to_string(),
-            Method::Dagger => match a.dagger.starts {
-                1 => format!("one-shot, then {} rounds of DAgger in {train}", a.dagger.rounds),
-                n => format!(
-                    "one-shot, then {} rounds of DAgger in {train} from {n} start poses a round",
-                    a.dagger.rounds
-                ),
-            },
+            Method::Dagger => {
+                let d = &a.dagger;
+                let arenas = match d.arenas.as_slice() {
+                    [] => train.to_string(),
+                    seeds => format!(
+                        "the generated training arenas {} (beyond the paper)",
+                        seeds.iter().map(|s| s.to_string()).collect::<Vec<_>>().join(", ")
+                    ),
+                };
+                match d.starts {
+                    1 => format!("one-shot, then {} rounds of DAgger in {arenas}", d.rounds),
+                    n => {
+                        format!("one-shot, then {} rounds of DAgger in {arenas} from {n} start poses a round", d.rounds)
+                    }
+                }
+            }
             Method::Dart => format!("RECNA on noise-injected stages (DART, executed turn + N(0, {}°²))", a.turn_noise),
             Method::Varied => "RECNA on stages twice as long, each from 5 start poses".into(),
             Method::Randomized => format!(
