@@ -230,7 +230,7 @@ fn extra_demonstration_arenas_are_appended() {
 
 /// The shipped models do what `docs/results` says of their seed-1 runs: the
 /// 600-unit model is correct in E1, the extension's model in E1 and in E2,
-/// the default pipeline's (DAgger) model in E1 and E3.
+/// the default pipeline's (DAgger) model in E1, E2 and E3.
 #[test]
 fn shipped_models_behave_as_documented() {
     let d = scratch("shipped");
@@ -239,6 +239,7 @@ fn shipped_models_behave_as_documented() {
         ("recna-600-e1e3", "e1"),
         ("recna-600-e1e3", "e2"),
         ("recna-600-dagger", "e1"),
+        ("recna-600-dagger", "e2"),
         ("recna-600-dagger", "e3"),
     ];
     for (model, arena) in runs {

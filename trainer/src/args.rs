@@ -14,10 +14,19 @@ use std::path::PathBuf;
 pub const DEFAULT_EVAL_SEED: u64 = 1;
 
 /// DAgger rounds of the default pipeline (`recna fit`, the `dagger` method of
-/// `recna generalize`): chosen on the validation arenas, where 3 rounds gave
-/// 41 % [37, 45] correct runs against 34 % [31, 38] for the one-shot fit,
-/// 37 % for DART and 32 % for more varied demonstrations (README, "Methods").
-pub const DEFAULT_DAGGER_ROUNDS: usize = 3;
+/// `recna generalize`), chosen on the validation arenas (2000-2019, 600 runs
+/// a row; README, "Methods"): first 3 rounds from the arena's start, 41 %
+/// [37, 45] correct against 34 % [31, 38] for the one-shot fit; then, with
+/// [`DEFAULT_DAGGER_STARTS`] start poses a round, 5 rounds 53 % [49, 57]
+/// against 48 % for 3 rounds and 53 % for 8 (a tie goes to fewer rounds).
+pub const DEFAULT_DAGGER_ROUNDS: usize = 5;
+
+/// Start poses of each DAgger round's rollout in the default pipeline:
+/// chosen on the validation arenas (2000-2019, 600 runs a row), where with 3
+/// rounds 10 start poses a round gave 48 % [44, 52] correct runs and 18 %
+/// stuck against 42 % [38, 46] and 32 % stuck from the arena's start alone
+/// (README, "Methods").
+pub const DEFAULT_DAGGER_STARTS: usize = 10;
 
 /// The DAgger rounds of the default pipeline (`recna fit`, the `dagger`
 /// method of `recna generalize`).
@@ -26,21 +35,22 @@ pub struct DaggerArgs {
     /// Rounds of DAgger after the one-shot fit (0: the paper's one-shot fit):
     /// the model drives the protocol in the arena, the teachers label every
     /// frame, the labels join the data, the readout is fitted again. The
-    /// default, 3, was chosen on the validation arenas (README, "Methods").
-    #[arg(long = "dagger-rounds", default_value_t = DEFAULT_DAGGER_ROUNDS)]
+    /// default, 5, was chosen on the validation arenas (README, "Methods").
+    #[arg(long = "dagger-rounds", id = "dagger_rounds", value_name = "ROUNDS", default_value_t = DEFAULT_DAGGER_ROUNDS)]
     pub rounds: usize,
     /// Start poses of each round's protocol rollout: 1 starts at the arena's
     /// start pose only; N > 1 moves the robot to a random free pose (any
     /// heading) after each 1/N of the protocol, so RECNA also drives, and the
-    /// teachers label, the states that follow a start facing a wall.
-    #[arg(long = "dagger-starts", default_value_t = 1)]
+    /// teachers label, the states that follow a start facing a wall. The
+    /// default, 10, was chosen on the validation arenas (README, "Methods").
+    #[arg(long = "dagger-starts", id = "dagger_starts", value_name = "N", default_value_t = DEFAULT_DAGGER_STARTS)]
     pub starts: usize,
     /// Beyond the paper: the rounds' rollouts run in these generated arenas
     /// (`recna arena --seed N`, training seeds 1000-1999; comma separated;
     /// round r in the ((r - 1) mod count)-th) instead of the demonstrations'
     /// arena, so RECNA meets, and the teachers label, the walls and corners
     /// of arenas it was not shown.
-    #[arg(long = "dagger-arenas", value_delimiter = ',')]
+    #[arg(long = "dagger-arenas", id = "dagger_arenas", value_name = "SEEDS", value_delimiter = ',')]
     pub arenas: Vec<u64>,
 }
 

@@ -30,7 +30,7 @@ enum Command {
     Collect(args::CollectArgs),
     /// Train a reservoir's readout on collected data and write the model.
     Train(args::TrainArgs),
-    /// The whole default pipeline in one command: condition the teachers in an arena, record their demonstrations there, train, run 3 rounds of DAgger there (`--dagger-rounds 0`: the paper's one-shot fit), write the model.
+    /// The whole default pipeline in one command: condition the teachers in an arena, record their demonstrations there, train, run DAgger rounds there (5 rounds from 10 start poses each; `--dagger-rounds 0`: the paper's one-shot fit), write the model.
     Fit(args::FitArgs),
     /// Run the paper's protocol (EE, TS, EE, TS; 15-step pause at each switch).
     Eval(args::EvalArgs),
@@ -72,5 +72,29 @@ fn main() -> ExitCode {
             eprintln!("error: {e:#}");
             ExitCode::FAILURE
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Cli, Command};
+    use clap::{CommandFactory, Parser};
+
+    /// Every argument of every command has an id of its own, flattened
+    /// structs included (clap's own check of this runs in debug builds
+    /// only): two `arenas` fields once shared one id, and `--dagger-arenas
+    /// 1000` was parsed as `--arenas`.
+    #[test]
+    fn argument_ids_are_unique_in_every_command() {
+        for sub in Cli::command().get_subcommands() {
+            let mut ids: Vec<&str> = sub.get_arguments().map(|a| a.get_id().as_str()).collect();
+            ids.sort_unstable();
+            let n = ids.len();
+            ids.dedup();
+            assert_eq!(ids.len(), n, "`recna {}` has an argument id twice", sub.get_name());
+        }
+        let cli = Cli::try_parse_from(["recna", "generalize", "--dagger-arenas", "1000,1001", "--out", "g"]).unwrap();
+        let Command::Generalize(a) = cli.command else { panic!("not generalize") };
+        assert_eq!((a.dagger.arenas, a.arenas), (vec![1000, 1001], 20));
     }
 }
