@@ -236,7 +236,14 @@ impl crate::controller::Controller for NoisyTeacher {
 pub fn random_free_pose(arena: &Arena, robot: &RobotConfig, rng: &mut Rng) -> Result<Pose, ArenaError> {
     let margin = robot.radius_du + 5.0;
     let fail = |why: &str| ArenaError::NoFreePose { source_name: arena.source_name.clone(), why: why.into() };
-    let reach = arena.reachable_cells(margin, margin / 2.0);
+    let mut reach = arena.reachable_cells(margin, margin / 2.0);
+    if reach.cells.is_empty() {
+        // The start itself is less than `margin` from a wall (a generated
+        // arena may start the robot in a corridor): the places `margin`
+        // clear that the body can get to through narrower passages.
+        reach = arena.reachable_cells(robot.radius_du + 1.0, margin / 2.0);
+        reach.cells.retain(|&c| arena.obstacle_distance(c) >= margin);
+    }
     if reach.cells.is_empty() {
         return Err(fail(&format!("no place {margin} d.u. clear of the obstacles is reachable from the start")));
     }

@@ -368,6 +368,17 @@ fn random_poses_are_reachable_or_refused() {
         let h = reach.cell_du / 2.0;
         assert!(reach.cells.iter().any(|c| (p.x - c.x).abs() <= h && (p.y - c.y).abs() <= h), "{p:?}");
     }
+    // Generated arena 1003 starts the robot less than 8 d.u. from a wall:
+    // the poses are the places 8 d.u. clear that the body can get to.
+    let g = crate::arena::generate::generate(1003, &Default::default()).unwrap();
+    assert!(g.reachable_cells(robot.radius_du + 5.0, 4.0).cells.is_empty(), "the start is 8 d.u. clear");
+    let body = g.reachable_cells(robot.radius_du + 1.0, (robot.radius_du + 5.0) / 2.0);
+    for _ in 0..200 {
+        let p = random_free_pose(&g, &robot, &mut rng).unwrap().position;
+        assert!(!g.inside_obstacle(p) && g.obstacle_distance(p) >= robot.radius_du + 5.0, "{p:?}");
+        let h = body.cell_du / 2.0;
+        assert!(body.cells.iter().any(|c| (p.x - c.x).abs() <= h && (p.y - c.y).abs() <= h), "{p:?}");
+    }
 }
 
 #[test]

@@ -403,7 +403,7 @@ pub struct FitArgs {
     /// Seed of the teachers' conditioning and the recording's sensor noise.
     #[arg(long, default_value_t = CollectConfig::default().seed)]
     pub data_seed: u64,
-    /// `--dagger-rounds` and `--dagger-starts`.
+    /// `--dagger-rounds`, `--dagger-starts` and `--dagger-arenas`.
     #[command(flatten)]
     pub dagger: DaggerArgs,
     /// The model file to write.
