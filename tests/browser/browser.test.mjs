@@ -303,6 +303,18 @@ test("a generated arena in the page is recna arena's, byte for byte, and a link 
   const cli = join(tmp, "cli.json");
   execFileSync(join(root, "target", "release", "recna"), ["arena", "--seed", "2000", "--out", cli], { cwd: root });
   assert.ok(readFileSync(mine).equals(readFileSync(cli)), "the page's arena file = recna arena --seed 2000");
+  // Uploaded again, the arena downloads as the same bytes.
+  await page.selectOption("#arena", "e2");
+  await page.waitForFunction(() => window.recnaStats.arena === "E2", null, { timeout: 30000 });
+  await page.setInputFiles("#upload-arena", mine);
+  await page.waitForFunction((n) => window.recnaStats.arena === n, name, { timeout: 30000 });
+  const [again0] = await Promise.all([page.waitForEvent("download"), page.click("#download-arena")]);
+  const reup = join(tmp, "reupload.json");
+  await again0.saveAs(reup);
+  assert.ok(readFileSync(reup).equals(readFileSync(mine)), "an uploaded arena downloads byte for byte");
+  await page.fill("#arena-seed", "2000");
+  await page.selectOption("#arena", "random");
+  await page.waitForFunction((n) => window.recnaStats.arena === n, name, { timeout: 30000 });
   // The next one, and a link that opens it.
   await page.click("#random-arena");
   await page.waitForFunction((n) => window.recnaStats.arena !== n, name, { timeout: 30000 });
