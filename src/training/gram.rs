@@ -46,6 +46,26 @@ fn tiles<const MR: usize, const NQ: usize>(n1: usize) -> impl Iterator<Item = (u
     })
 }
 
+/// Where a tile's factors start in the packed block (`len` floats, `rows`
+/// rows): its `MR` row factors (lanes `i0 % PANEL..` of panel `i0 / PANEL`)
+/// and its `NQ` column panels (`q0..q0 + NQ`). Asserts that every read of the
+/// tile lies inside the block: row r < rows of the row panel at lanes
+/// i0 % PANEL + m < PANEL (`MR` divides `PANEL`), and of panels up to
+/// n1.div_ceil(PANEL) (the spare panel), which the kernels' loads rely on.
+#[inline(always)]
+fn tile_starts<const MR: usize, const NQ: usize>(
+    i0: usize,
+    q0: usize,
+    rows: usize,
+    len: usize,
+) -> (usize, [usize; NQ]) {
+    let a_at = (i0 / PANEL) * rows * PANEL + i0 % PANEL;
+    let b_at: [usize; NQ] = std::array::from_fn(|k| (q0 + k) * rows * PANEL);
+    assert!(a_at + (rows - 1) * PANEL + MR <= len);
+    assert!(b_at[NQ - 1] + rows * PANEL <= len);
+    (a_at, b_at)
+}
+
 /// A tile's sums, `MR` rows of G by `NQ` panels of columns, added to `gram`
 /// where the entry lies on or below the diagonal (so inside the matrix).
 #[inline(always)]
@@ -103,8 +123,8 @@ fn gram_portable(packed: &[f32], rows: usize, n1: usize, gram: &mut [f64]) {
     const MR: usize = 4;
     for (i0, q0) in tiles::<MR, 1>(n1) {
         let mut acc = [[[0.0f32; PANEL]; 1]; MR];
-        let a_src = &packed[(i0 / PANEL) * rows * PANEL + i0 % PANEL..];
-        let b_src = &packed[q0 * rows * PANEL..];
+        let (a_at, [b_at]) = tile_starts::<MR, 1>(i0, q0, rows, packed.len());
+        let (a_src, b_src) = (&packed[a_at..], &packed[b_at..]);
         for r in 0..rows {
             let a = &a_src[r * PANEL..][..MR];
             let b = &b_src[r * PANEL..][..PANEL];
@@ -131,16 +151,10 @@ fn gram_avx512(packed: &[f32], rows: usize, n1: usize, gram: &mut [f64]) {
     const MR: usize = AVX512_ROWS;
     const NQ: usize = 2;
     for (i0, q0) in tiles::<MR, NQ>(n1) {
-        let a_at = (i0 / PANEL) * rows * PANEL + i0 % PANEL;
-        let b_at = [q0, q0 + 1].map(|q| q * rows * PANEL);
-        // Every read below lies inside `packed`: row r < rows of panel
-        // i0 / PANEL at lanes i0 % PANEL + m < PANEL (MR divides PANEL), and of
-        // panels q0 and q0 + 1 <= n1.div_ceil(PANEL) (the spare panel).
-        assert!(a_at + (rows - 1) * PANEL + MR <= packed.len());
-        assert!(b_at[1] + rows * PANEL <= packed.len());
+        let (a_at, b_at) = tile_starts::<MR, NQ>(i0, q0, rows, packed.len());
         let mut acc = [[_mm512_setzero_ps(); NQ]; MR];
         for r in 0..rows {
-            // SAFETY: in bounds, asserted above; unaligned loads.
+            // SAFETY: in bounds, asserted by `tile_starts`; unaligned loads.
             let b = b_at.map(|at| unsafe { _mm512_loadu_ps(packed.as_ptr().add(at + r * PANEL)) });
             let a = &packed[a_at + r * PANEL..a_at + r * PANEL + MR];
             for (acc_m, &a_m) in acc.iter_mut().zip(a) {
@@ -167,13 +181,10 @@ fn gram_avx2(packed: &[f32], rows: usize, n1: usize, gram: &mut [f64]) {
     use std::arch::x86_64::*;
     const MR: usize = 4;
     for (i0, q0) in tiles::<MR, 1>(n1) {
-        let a_at = (i0 / PANEL) * rows * PANEL + i0 % PANEL;
-        let b_at = q0 * rows * PANEL;
-        assert!(a_at + (rows - 1) * PANEL + MR <= packed.len());
-        assert!(b_at + rows * PANEL <= packed.len());
+        let (a_at, [b_at]) = tile_starts::<MR, 1>(i0, q0, rows, packed.len());
         let mut acc = [[_mm256_setzero_ps(); 2]; MR];
         for r in 0..rows {
-            // SAFETY: in bounds, asserted above; unaligned loads.
+            // SAFETY: in bounds, asserted by `tile_starts`; unaligned loads.
             let b = [0, 8].map(|h| unsafe { _mm256_loadu_ps(packed.as_ptr().add(b_at + r * PANEL + h)) });
             let a = &packed[a_at + r * PANEL..a_at + r * PANEL + MR];
             for (acc_m, &a_m) in acc.iter_mut().zip(a) {
@@ -200,13 +211,10 @@ fn gram_simd128(packed: &[f32], rows: usize, n1: usize, gram: &mut [f64]) {
     use std::arch::wasm32::*;
     const MR: usize = 4;
     for (i0, q0) in tiles::<MR, 1>(n1) {
-        let a_at = (i0 / PANEL) * rows * PANEL + i0 % PANEL;
-        let b_at = q0 * rows * PANEL;
-        assert!(a_at + (rows - 1) * PANEL + MR <= packed.len());
-        assert!(b_at + rows * PANEL <= packed.len());
+        let (a_at, [b_at]) = tile_starts::<MR, 1>(i0, q0, rows, packed.len());
         let mut acc = [[f32x4_splat(0.0); 4]; MR];
         for r in 0..rows {
-            // SAFETY: in bounds, asserted above; wasm loads need no alignment.
+            // SAFETY: in bounds, asserted by `tile_starts`; wasm loads need no alignment.
             let b =
                 [0, 4, 8, 12].map(|q| unsafe { v128_load(packed.as_ptr().add(b_at + r * PANEL + q) as *const v128) });
             let a = &packed[a_at + r * PANEL..a_at + r * PANEL + MR];
