@@ -110,32 +110,88 @@ impl Sample {
     }
 }
 
+/// Writes `v` as `format!("{v:.6}")` does, the same text (exactly rounded,
+/// ties to even, the sign of a negative value kept even when it rounds to
+/// zero) without the general formatting machinery: |v| × 10⁶ is rounded in
+/// integer arithmetic on v's binary significand. Values of 2⁶³ and beyond,
+/// and non-finite ones, go to `format!`.
+pub fn write_fixed6(out: &mut String, v: f64) {
+    const SCALE: u128 = 1_000_000;
+    if !v.is_finite() || v.abs() >= 9.2e18 {
+        let _ = write!(out, "{v:.6}");
+        return;
+    }
+    let bits = v.to_bits();
+    let biased = ((bits >> 52) & 0x7ff) as i32;
+    let fraction = u128::from(bits & ((1 << 52) - 1));
+    // |v| = significand × 2^exponent, exactly.
+    let (significand, exponent) = if biased == 0 { (fraction, -1074) } else { (fraction | (1 << 52), biased - 1075) };
+    let scaled = significand * SCALE;
+    let rounded = if exponent >= 0 {
+        scaled << exponent
+    } else {
+        let shift = exponent.unsigned_abs();
+        if shift >= 127 {
+            // Below 2^53 × 10^6 × 2^-127: far under half a millionth.
+            0
+        } else {
+            let (quotient, rest) = (scaled >> shift, scaled & ((1u128 << shift) - 1));
+            let half = 1u128 << (shift - 1);
+            quotient + u128::from(rest > half || (rest == half && quotient & 1 == 1))
+        }
+    };
+    if v.is_sign_negative() {
+        out.push('-');
+    }
+    let _ = write!(out, "{}.{:06}", rounded / SCALE, rounded % SCALE);
+}
+
+/// Writes a colour code as `format!("{c}")` does (`-1`, `0`, `1`; anything
+/// else through `format!`).
+fn write_code(out: &mut String, c: f64) {
+    match c {
+        1.0 => out.push('1'),
+        -1.0 => out.push_str("-1"),
+        0.0 if c.is_sign_positive() => out.push('0'),
+        _ => {
+            let _ = write!(out, "{c}");
+        }
+    }
+}
+
 impl Dataset {
     /// The CSV text (6 decimals for readings, enough for noise of std 0.1).
     pub fn to_csv(&self) -> String {
         let mut out = String::with_capacity(self.samples.len() * 300);
-        out.push_str(&header());
-        out.push('\n');
-        for s in &self.samples {
-            let _ = write!(out, "{},{}", s.step, s.behavior);
-            for d in &s.distance {
-                let _ = write!(out, ",{d:.6}");
-            }
-            for c in &s.colour {
-                let _ = write!(out, ",{c}");
-            }
-            let _ = writeln!(
-                out,
-                ",{:.6},{:.6},{:.6},{:.6},{},{}",
-                s.turn_deg,
-                s.x,
-                s.y,
-                s.heading_deg,
-                u8::from(s.captured),
-                u8::from(s.collided)
-            );
-        }
+        self.csv_pieces(|piece| out.push_str(piece));
         out
+    }
+
+    /// Hands [`Dataset::to_csv`]'s text to `sink` in pieces (the header,
+    /// then row by row), without holding all of it.
+    fn csv_pieces(&self, mut sink: impl FnMut(&str)) {
+        let mut row = header();
+        row.push('\n');
+        sink(&row);
+        for s in &self.samples {
+            row.clear();
+            let _ = write!(row, "{},{}", s.step, s.behavior);
+            for &d in &s.distance {
+                row.push(',');
+                write_fixed6(&mut row, d);
+            }
+            for &c in &s.colour {
+                row.push(',');
+                write_code(&mut row, c);
+            }
+            for v in [s.turn_deg, s.x, s.y, s.heading_deg] {
+                row.push(',');
+                write_fixed6(&mut row, v);
+            }
+            row.push_str(if s.captured { ",1" } else { ",0" });
+            row.push_str(if s.collided { ",1\n" } else { ",0\n" });
+            sink(&row);
+        }
     }
 
     /// Reads a dataset written by [`Dataset::to_csv`], of at most
@@ -234,7 +290,103 @@ impl Dataset {
     /// FNV-1a of the CSV text: identifies the data a model was trained on.
     pub fn hash_hex(&self) -> String {
         let mut h = Fnv1a::default();
-        h.write(self.to_csv().as_bytes());
+        self.csv_pieces(|piece| h.write(piece.as_bytes()));
         h.hex()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Rng;
+
+    fn fixed6(v: f64) -> String {
+        let mut s = String::new();
+        write_fixed6(&mut s, v);
+        s
+    }
+
+    /// The fast formatter writes what `format!("{v:.6}")` writes: for random
+    /// bit patterns of every exponent, exact ties (odd multiples of 2^-k
+    /// whose 7th decimal is a 5 and nothing after it), the doubles either
+    /// side of a tie, signed zeros, subnormals and huge values.
+    #[test]
+    fn fixed6_is_format_bit_for_bit() {
+        let mut rng = Rng::seed_from_u64(6);
+        let mut values =
+            vec![0.0, -0.0, 1.0, -1.0, 0.5e-6, -0.5e-6, 1e-7, -1e-7, 9.2e18, -9.3e18, 1e300, 5e-324, -5e-324];
+        values.extend([0.0078125, 122.0703125, -122.0703125, 0.0234375, 2.5e-6, 3.5e-6, 0.9999995, 999999.9999995]);
+        for _ in 0..200_000 {
+            values.push(f64::from_bits(rng.next_u64()));
+            // Readings, poses and headings of the magnitudes recorded.
+            values.push((rng.uniform() - 0.5) * [1.0, 30.0, 2000.0, 720.0, 1e-5, 1e9][(rng.next_u64() % 6) as usize]);
+        }
+        // Exact ties: m × 2^-k with m × 10^6 × 2^-k ending in .5.
+        for k in 1..=60 {
+            for _ in 0..500 {
+                let m = (rng.next_u64() >> 20) | 1;
+                let v = m as f64 / 2f64.powi(k);
+                values.extend([v, -v, f64::from_bits(v.to_bits() + 1), f64::from_bits(v.to_bits() - 1)]);
+            }
+            let tie = 15625.0 * ((rng.next_u64() % 1000) as f64 * 2.0 + 1.0) / 128.0;
+            values.extend([tie, f64::from_bits(tie.to_bits() + 1), f64::from_bits(tie.to_bits() - 1)]);
+        }
+        for v in values.into_iter().filter(|v| v.is_finite()) {
+            assert_eq!(fixed6(v), format!("{v:.6}"), "{v:e} ({:#x})", v.to_bits());
+        }
+        for v in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            assert_eq!(fixed6(v), format!("{v:.6}"));
+        }
+        for c in [-1.0, 0.0, -0.0, 1.0, 0.5] {
+            let mut s = String::new();
+            write_code(&mut s, c);
+            assert_eq!(s, format!("{c}"));
+        }
+    }
+
+    /// The CSV is the one `format!` writes field by field (as it was
+    /// written before the fast formatter), so data hashes are unchanged.
+    #[test]
+    fn csv_rows_are_the_format_rows() {
+        let mut rng = Rng::seed_from_u64(7);
+        let samples: Vec<Sample> = (0..500)
+            .map(|t| Sample {
+                step: t,
+                behavior: (t % 3) as u8,
+                distance: std::array::from_fn(|_| rng.uniform()),
+                colour: std::array::from_fn(|_| [-1.0, 0.0, 1.0][(rng.next_u64() % 3) as usize]),
+                turn_deg: 30.0 * rng.uniform() - 15.0,
+                x: 800.0 * rng.uniform(),
+                y: -800.0 * rng.uniform(),
+                heading_deg: 360.0 * rng.uniform() - 180.0,
+                captured: t % 7 == 0,
+                collided: t % 5 == 0,
+            })
+            .collect();
+        let data = Dataset { samples };
+        let mut want = header() + "\n";
+        for s in &data.samples {
+            let _ = write!(want, "{},{}", s.step, s.behavior);
+            for d in &s.distance {
+                let _ = write!(want, ",{d:.6}");
+            }
+            for c in &s.colour {
+                let _ = write!(want, ",{c}");
+            }
+            let _ = writeln!(
+                want,
+                ",{:.6},{:.6},{:.6},{:.6},{},{}",
+                s.turn_deg,
+                s.x,
+                s.y,
+                s.heading_deg,
+                u8::from(s.captured),
+                u8::from(s.collided)
+            );
+        }
+        assert_eq!(data.to_csv(), want);
+        let mut h = Fnv1a::default();
+        h.write(want.as_bytes());
+        assert_eq!(data.hash_hex(), h.hex(), "the hash is of the whole text");
     }
 }

@@ -110,16 +110,35 @@ function setBusy(on) {
   refreshRecordings();
 }
 
-// Runs `job` in the worker, showing its progress in `bar` and its words in
-// `out`; `done(resultJson, seconds)` takes the result.
-function runJob(job, bar, out, done) {
+const newWorker = () => new Worker(new URL("./worker.js", import.meta.url), { type: "module" });
+
+// A job's view: its words in `out`, its progress in `bar` (shown until
+// `finish`), and `deliver(done, result)`, which hands the result and the
+// seconds since the start to `done`.
+function jobView(bar, out) {
   const say = (text) => { out.textContent = text; };
-  worker ??= new Worker(new URL("./worker.js", import.meta.url), { type: "module" });
   setBusy(true);
   bar.value = 0;
   bar.hidden = false;
   const t0 = performance.now();
   const finish = () => { bar.hidden = true; setBusy(false); };
+  const deliver = (done, result) => {
+    finish();
+    try {
+      done(result, (performance.now() - t0) / 1000);
+    } catch (err) {
+      showError(String(err.message || err));
+    }
+    refreshStats();
+  };
+  return { say, finish, deliver };
+}
+
+// Runs `job` in the worker, showing its progress in `bar` and its words in
+// `out`; `done(resultJson, seconds)` takes the result.
+function runJob(job, bar, out, done) {
+  worker ??= newWorker();
+  const { say, finish, deliver } = jobView(bar, out);
   worker.onmessage = (e) => {
     const m = e.data;
     if (m.phase) say(`${m.phase}…`);
@@ -130,15 +149,7 @@ function runJob(job, bar, out, done) {
       finish();
       say(`${job.kind === "train" ? "training" : "conditioning"} failed`);
       showError(m.error);
-    } else {
-      finish();
-      try {
-        done(m.result, (performance.now() - t0) / 1000);
-      } catch (err) {
-        showError(String(err.message || err));
-      }
-      refreshStats();
-    }
+    } else deliver(done, m.result);
   };
   worker.onerror = (e) => {
     finish();
@@ -147,6 +158,70 @@ function runJob(job, bar, out, done) {
   };
   say("starting the worker…");
   worker.postMessage(job);
+}
+
+// A training splits its harvest over two workers where the machine has two
+// cores or more: each harvests every other run of the state (a recorded
+// stage), the second posts its share of the normal equations to the first,
+// which finishes the fit, with the bits of one worker's (and `recna train`'s).
+// `?train-workers=1` keeps it to one worker.
+let shareWorker = null;
+let trainings = 0;
+const TRAIN_WORKERS = params.get("train-workers") === "1" || (navigator.hardwareConcurrency || 1) < 2 ? 1 : 2;
+
+function runTraining(job, bar, out, done) {
+  if (TRAIN_WORKERS < 2) {
+    runJob(job, bar, out, done);
+    return;
+  }
+  worker ??= newWorker();
+  shareWorker ??= newWorker();
+  const { say, finish, deliver } = jobView(bar, out);
+  // Samples harvested and to harvest, per worker.
+  const counts = [[0, 0], [0, 0]];
+  // Messages of an earlier training (a worker still busy after the other
+  // failed) are not this one's.
+  const id = ++trainings;
+  let waiting = false, share = null, failed = false;
+  const fail = (text) => {
+    if (failed) return;
+    failed = true;
+    finish();
+    say("training failed");
+    showError(text);
+  };
+  const end = () => {
+    if (waiting && share && !failed) {
+      say("solving the readout…");
+      worker.postMessage({ kind: "train-end", id, shares: [share] }, [share.buffer]);
+    }
+  };
+  const progress = (k, m) => {
+    counts[k] = [m.done, m.total];
+    const total = counts[0][1] + counts[1][1];
+    bar.value = total ? (counts[0][0] + counts[1][0]) / total : 0;
+    say(`harvesting states on ${TRAIN_WORKERS} workers ${Math.round(100 * bar.value)} %`);
+  };
+  worker.onmessage = (e) => {
+    const m = e.data;
+    if (failed || m.id !== id) return;
+    if (m.phase) say(`${m.phase}…`);
+    else if (m.progress !== undefined) progress(0, m);
+    else if (m.error) fail(m.error);
+    else if (m.waiting) { waiting = true; end(); }
+    else deliver(done, m.result);
+  };
+  shareWorker.onmessage = (e) => {
+    const m = e.data;
+    if (failed || m.id !== id) return;
+    if (m.progress !== undefined) progress(1, m);
+    else if (m.error) fail(m.error);
+    else if (m.share) { share = m.share; end(); }
+  };
+  worker.onerror = shareWorker.onerror = (e) => fail(`worker: ${e.message || "could not start"}`);
+  say("starting the workers…");
+  worker.postMessage({ ...job, id, parts: TRAIN_WORKERS });
+  shareWorker.postMessage({ ...job, id, kind: "train-share", part: 1, parts: TRAIN_WORKERS });
 }
 
 function trainOnRecordings() {
@@ -159,14 +234,14 @@ function trainOnRecordings() {
     taught_behavior: names.length > 2 ? names[2] : null,
   };
   const job = { kind: "train", csv: handle.recordings_csv(), name: DEMO_CSV, settings };
-  runJob(job, $("train-progress"), $("train-status"), (result, seconds) => {
+  runTraining(job, $("train-progress"), $("train-status"), (result, seconds) => {
     const r = JSON.parse(result);
     const file = JSON.parse(r.model);
     handle.load(r.model, "");
     shippedModel = null;
     const t = file.training;
-    window.recnaTrained = { units: settings.units, seconds, nmse: t.nmse, checksum: file.reservoir.checksum, warnings: r.warnings };
-    $("train-status").textContent = `trained ${settings.units} units in ${seconds.toFixed(1)} s · ${t.samples} samples · ` +
+    window.recnaTrained = { units: settings.units, seconds, workers: TRAIN_WORKERS, nmse: t.nmse, checksum: file.reservoir.checksum, warnings: r.warnings };
+    $("train-status").textContent = `trained ${settings.units} units in ${seconds.toFixed(1)} s on ${TRAIN_WORKERS} worker${TRAIN_WORKERS > 1 ? "s" : ""} · ${t.samples} samples · ` +
       `NMSE ${t.nmse.toFixed(4)} · checksum ${file.reservoir.checksum} · it drives now` +
       (r.warnings.length ? ` · warning: ${r.warnings.join("; ")}` : "");
   });

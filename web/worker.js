@@ -1,14 +1,24 @@
 // The lab's long jobs off the page's thread, with the page's own wasm module
-// (nothing of it draws here). The page posts {kind: "train", csv, name,
-// settings} or {kind: "condition", arena, seed}; this posts {phase},
-// {progress} (a share of the job, at most every 50 ms) and then {result} (the
-// job's JSON) with {seconds}, or {error}.
-import init, { train_csv, condition_teachers } from "./pkg/recna_viewer.js";
+// (nothing of it draws here). The page posts one of
+//   {kind: "train", csv, name, settings}: a whole training;
+//   {kind: "train", csv, name, settings, parts}: share 0 of a training over
+//     `parts` workers, then waits for {kind: "train-end", shares} (the other
+//     workers' shares, Float64Arrays) and finishes it;
+//   {kind: "train-share", csv, name, settings, part, parts}: share `part`,
+//     posted back as {share} (a Float64Array);
+//   {kind: "condition", arena, seed}.
+// This posts {phase}, {progress, done, total} (at most every 50 ms) and then
+// {result} (the job's JSON) with {seconds}, {share}, {waiting}, or {error},
+// each with the job's {id}.
+import init, { train_csv, train_begin, train_share, train_end, condition_teachers } from "./pkg/recna_viewer.js";
 
 const ready = init();
+// When the training waiting for its shares began.
+let begun = null;
 
 self.onmessage = async (e) => {
   const job = e.data;
+  const post = (m, transfer) => self.postMessage({ ...m, id: job.id }, transfer || []);
   try {
     await ready;
     const t0 = performance.now();
@@ -17,21 +27,46 @@ self.onmessage = async (e) => {
       const now = performance.now();
       if (now - last >= 50 || done >= total) {
         last = now;
-        self.postMessage({ progress: done / total });
+        post({ progress: done / total, done, total });
       }
     };
+    const phase = () => post({ phase: `drawing the ${job.settings.units}-unit reservoir` });
+    if (job.kind === "train" && job.parts > 1) {
+      phase();
+      train_begin(job.csv, job.name, JSON.stringify(job.settings), job.parts, progress);
+      begun = t0;
+      post({ waiting: true });
+      return;
+    }
     let result;
     if (job.kind === "train") {
-      self.postMessage({ phase: `drawing the ${job.settings.units}-unit reservoir` });
+      phase();
       result = train_csv(job.csv, job.name, JSON.stringify(job.settings), progress);
+    } else if (job.kind === "train-share") {
+      phase();
+      const share = train_share(job.csv, job.name, JSON.stringify(job.settings), job.part, job.parts, progress);
+      post({ share }, [share.buffer]);
+      return;
+    } else if (job.kind === "train-end") {
+      const lengths = Uint32Array.from(job.shares, (s) => s.length);
+      const all = new Float64Array(lengths.reduce((a, b) => a + b, 0));
+      let at = 0;
+      for (const s of job.shares) {
+        all.set(s, at);
+        at += s.length;
+      }
+      result = train_end(all, lengths);
+      post({ result, seconds: (performance.now() - begun) / 1000 });
+      begun = null;
+      return;
     } else if (job.kind === "condition") {
-      self.postMessage({ phase: "conditioning the teachers" });
+      post({ phase: "conditioning the teachers" });
       result = condition_teachers(job.arena, job.seed, progress);
     } else {
       throw new Error(`unknown job ${job.kind}`);
     }
-    self.postMessage({ result, seconds: (performance.now() - t0) / 1000 });
+    post({ result, seconds: (performance.now() - t0) / 1000 });
   } catch (err) {
-    self.postMessage({ error: String((err && err.message) || err) });
+    post({ error: String((err && err.message) || err) });
   }
 };

@@ -228,3 +228,72 @@ fn a_taught_third_behaviour_gets_its_own_turn() {
         assert!((mean - turn).abs() < 2.0, "{behavior:?}: mean turn {mean:.2}, trained on {turn}");
     }
 }
+
+/// Five runs of the state (EE, TS, EE, TS, EE) of different lengths.
+fn five_runs() -> Dataset {
+    let mut samples = Vec::new();
+    for (k, n) in [400, 300, 520, 260, 333].into_iter().enumerate() {
+        let part = synthetic(2 * n, 10 + k as u64);
+        samples.extend(part.samples.into_iter().filter(|s| s.behavior == (k % 2) as u8));
+    }
+    Dataset { samples }
+}
+
+/// Shares of a fit, harvested apart and finished together (in any order,
+/// through their numbers or not), are `train`'s fit bit for bit.
+#[test]
+fn partial_fits_finish_with_the_bits_of_train() {
+    let never = |_: TrainProgress| {};
+    // 300 units: each pair of runs is split over two threads.
+    for (units, data) in [(40, five_runs()), (300, five_runs()), (40, synthetic(900, 3))] {
+        let r = Reservoir::generate(ReservoirParams::recna(units, 2)).unwrap();
+        for p in [params(0.02, 0, true), params(1e-8, 7, true), params(0.02, 3, false)] {
+            let want = train(&r, &data, &p).unwrap();
+            for parts in [1, 2, 3] {
+                let mut shares: Vec<PartialFit> =
+                    (0..parts).map(|k| partial_fit(&r, &data, &p, k, parts, &never).unwrap()).collect();
+                shares.reverse();
+                let through_numbers: Vec<PartialFit> =
+                    shares.iter().map(|s| PartialFit::from_f64s(&s.to_f64s()).unwrap()).collect();
+                assert_eq!(through_numbers, shares, "numbers round-trip");
+                assert_eq!(finish_fit(shares, &p).unwrap(), want, "{units} units, {parts} parts, {p:?}");
+                assert_eq!(finish_fit(through_numbers, &p).unwrap(), want);
+            }
+        }
+    }
+}
+
+/// A run missing or given twice, shares of other fits and malformed
+/// numbers are refused by name, never solved.
+#[test]
+fn wrong_partial_fits_are_refused() {
+    let never = |_: TrainProgress| {};
+    let (data, p) = (five_runs(), params(0.02, 0, true));
+    let r = Reservoir::generate(ReservoirParams::recna(30, 1)).unwrap();
+    let share = |k, parts| partial_fit(&r, &data, &p, k, parts, &never).unwrap();
+    let message = |parts: Vec<PartialFit>| finish_fit(parts, &p).unwrap_err().to_string();
+    assert_eq!(message(vec![share(0, 2)]), "run 1 of 5 is in 0 of the partial fits, not exactly one");
+    assert_eq!(
+        message(vec![share(0, 2), share(1, 2), share(1, 2)]),
+        "run 1 of 5 is in 2 of the partial fits, not exactly one"
+    );
+    assert!(message(Vec::new()).contains("no partial fits"));
+    let other = Reservoir::generate(ReservoirParams::recna(31, 1)).unwrap();
+    let foreign = partial_fit(&other, &data, &p, 1, 2, &never).unwrap();
+    assert!(message(vec![share(0, 2), foreign]).contains("different fits (30 and 31 units"));
+    let numbers = share(1, 2).to_f64s();
+    for (bad, why) in [
+        (numbers[..numbers.len() - 1].to_vec(), "numbers"),
+        (vec![31.0, 5.0], "fewer than 3"),
+        ([&[31.5][..], &numbers[1..]].concat(), "n1 is 31.5"),
+        ([&[31.0, 5.0, f64::NAN][..], &numbers[3..]].concat(), "its runs is NaN"),
+        ([&[31.0, 1.0, 2.0][..], &numbers[3..]].concat(), "2 of 1 runs"),
+    ] {
+        let err = PartialFit::from_f64s(&bad).unwrap_err().to_string();
+        assert!(err.starts_with("a partial fit's numbers are malformed") && err.contains(why), "{err}");
+    }
+    let mut out_of_range = numbers.clone();
+    out_of_range[3] = 9.0;
+    let share_9 = PartialFit::from_f64s(&out_of_range).unwrap();
+    assert!(message(vec![share(0, 2), share_9]).contains("run 9 of 5"));
+}

@@ -387,13 +387,17 @@ test("a model trained in the page (in a worker, the page running on) is recna tr
     assert.equal(await page.evaluate(() => window.recnaError || null), null);
     const trained = await page.evaluate(() => window.recnaTrained);
     const status = await page.locator("#train-status").textContent();
-    assert.match(status, new RegExp(`trained ${units} units in [0-9.]+ s`));
-    // While the worker trained, the page kept stepping and drawing.
+    assert.match(status, new RegExp(`trained ${units} units in [0-9.]+ s on ${trained.workers} workers? `));
+    // The harvest is split over two workers where the browser has two cores
+    // (the readout, compared with recna train's below, is the same bits).
+    const cores = await page.evaluate(() => navigator.hardwareConcurrency || 1);
+    assert.equal(trained.workers, cores >= 2 ? 2 : 1, `${cores} cores`);
+    // While the workers trained, the page kept stepping and drawing.
     const f = await page.evaluate(([t0, t1]) => {
       const l = window.frameLog.filter((t) => t >= t0 && t <= t1);
       return { n: l.length, gap: Math.max(0, ...l.slice(1).map((t, i) => t - l[i])) };
     }, [t0, t0 + 1000 * trained.seconds]);
-    console.log(`in-page training, ${units} units on 45,000 samples: ${trained.seconds.toFixed(2)} s, ` +
+    console.log(`in-page training, ${units} units on 45,000 samples, ${trained.workers} workers: ${trained.seconds.toFixed(2)} s, ` +
       `${f.n} frames drawn meanwhile (longest gap ${(f.gap / 1000).toFixed(2)} s)`);
     assert.ok(f.n >= 2, `the page drew ${f.n} frames while training`);
     // The trained model drives: it is the page's model now, and the run moves.

@@ -118,7 +118,14 @@ pub fn train_model(
 ) -> Result<Model> {
     let drawing =
         show_progress.then(|| spinner(format!("drawing the {0}x{0} reservoir and its spectral radius", params.size)));
-    let reservoir = Reservoir::generate(params)?;
+    // The data's hash (for the model file) on a second core while the
+    // reservoir is drawn (one core below 1,000 units).
+    let (reservoir, data_hash) = std::thread::scope(|s| {
+        let hash = s.spawn(|| data.hash_hex());
+        let reservoir = Reservoir::generate(params);
+        (reservoir, hash.join().expect("hashing the data does not panic"))
+    });
+    let reservoir = reservoir?;
     if let Some(d) = drawing {
         d.finish_and_clear();
     }
@@ -143,7 +150,7 @@ pub fn train_model(
         s.finish_and_clear();
     }
     let (readout, report) = result?;
-    Ok(Model::trained(reservoir, readout, &report, train, source, seconds, data.hash_hex()))
+    Ok(Model::trained(reservoir, readout, &report, train, source, seconds, data_hash))
 }
 
 /// `recna train`.
