@@ -17,23 +17,34 @@ fi
 if [ ! -x web/node_modules/.bin/wasm-opt ]; then
   (cd web && npm install --silent --no-audit --no-fund)
 fi
-cargo build --profile web --target wasm32-unknown-unknown -p recna-viewer --lib
-# Where cargo put it: CARGO_TARGET_DIR, build.target-dir or target/.
+# Where cargo puts it: CARGO_TARGET_DIR, build.target-dir or target/.
 target_dir=$(cargo metadata --format-version 1 --no-deps | sed -n 's/.*"target_directory":"\([^"]*\)".*/\1/p')
 dist=web/dist
 rm -rf "$dist"
-mkdir -p "$dist/pkg" "$dist/arenas" "$dist/models"
-wasm-bindgen --target web --no-typescript --out-dir "$dist/pkg" "$target_dir/wasm32-unknown-unknown/web/recna_viewer.wasm"
-if [ -x web/node_modules/.bin/wasm-opt ]; then
-  web/node_modules/.bin/wasm-opt -Oz --strip-debug --strip-producers --enable-simd --enable-bulk-memory --enable-nontrapping-float-to-int --enable-sign-ext --enable-mutable-globals \
-    "$dist/pkg/recna_viewer_bg.wasm" -o "$dist/pkg/recna_viewer_bg.opt.wasm"
-  mv "$dist/pkg/recna_viewer_bg.opt.wasm" "$dist/pkg/recna_viewer_bg.wasm"
-fi
+mkdir -p "$dist/arenas" "$dist/models"
+# Two modules: pkg/ draws on WebGPU only (the workers and WebGPU browsers
+# load it); pkg-webgl/ adds wgpu's WebGL2 backend (see web/main.js).
+module() {
+  local out=$1
+  shift
+  cargo build --profile web --target wasm32-unknown-unknown -p recna-viewer --lib "$@"
+  mkdir -p "$dist/$out"
+  wasm-bindgen --target web --no-typescript --out-dir "$dist/$out" "$target_dir/wasm32-unknown-unknown/web/recna_viewer.wasm"
+  if [ -x web/node_modules/.bin/wasm-opt ]; then
+    web/node_modules/.bin/wasm-opt -Oz --strip-debug --strip-producers --enable-simd --enable-bulk-memory --enable-nontrapping-float-to-int --enable-sign-ext --enable-mutable-globals \
+      "$dist/$out/recna_viewer_bg.wasm" -o "$dist/$out/recna_viewer_bg.opt.wasm"
+    mv "$dist/$out/recna_viewer_bg.opt.wasm" "$dist/$out/recna_viewer_bg.wasm"
+  fi
+}
+module pkg
+module pkg-webgl --features webgl
 cp web/index.html web/main.js web/editor.js web/worker.js web/style.css "$dist/"
 cp assets/arenas/e1.json assets/arenas/e2.json assets/arenas/e3.json "$dist/arenas/"
 cp assets/models/recna-*.json "$dist/models/"
 mkdir -p "$dist/results"
 cp docs/results/table.json "$dist/results/"
-raw=$(stat -c %s "$dist/pkg/recna_viewer_bg.wasm")
-gz=$(gzip -9 -c "$dist/pkg/recna_viewer_bg.wasm" | wc -c)
-echo "built $root/$dist (wasm $raw bytes, $gz gzipped)"
+sizes() {
+  local f="$dist/$1/recna_viewer_bg.wasm"
+  echo "$(stat -c %s "$f") bytes, $(gzip -9 -c "$f" | wc -c) gzipped"
+}
+echo "built $root/$dist (wasm: WebGPU $(sizes pkg); WebGPU + WebGL2 $(sizes pkg-webgl))"

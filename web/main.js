@@ -1,9 +1,39 @@
 // The page owns the DOM and the controls; the wasm handle owns the run.
-import init, { start, random_arena_json, train_defaults } from "./pkg/recna_viewer.js";
 import { createEditor, pointerToArena } from "./editor.js";
 
 const params = new URLSearchParams(location.search);
 const backend = params.get("backend") || "auto";
+// The wasm module: `pkg/` draws on WebGPU only (and is what the workers run:
+// they never draw); `pkg-webgl/` adds wgpu's WebGL2 backend (wgpu-core and
+// naga, which translate the shaders to GLSL in the page), three times the
+// size. The page loads the small one where the browser offers a WebGPU
+// adapter and the large one for `?backend=webgl` or when WebGPU fails.
+let wasm = null;
+async function loadWasm(which) {
+  const mod = await import(which === "webgl" ? "./pkg-webgl/recna_viewer.js" : "./pkg/recna_viewer.js");
+  await mod.default();
+  return mod;
+}
+// Loads the module for `backend` (see above).
+async function pickWasm() {
+  const gpu = backend !== "webgl" && navigator.gpu && (await navigator.gpu.requestAdapter().catch(() => null));
+  if (!gpu && backend === "webgpu") throw new Error("no WebGPU adapter in this browser (try ?backend=webgl)");
+  wasm = await loadWasm(gpu ? "webgpu" : "webgl");
+  return gpu ? "webgpu" : "webgl";
+}
+// Starts the run on the picked module; in "auto", on WebGL2 if WebGPU fails.
+async function startRun(picked, canvas, ...args) {
+  try {
+    return await wasm.start(canvas, picked, ...args);
+  } catch (e) {
+    if (backend !== "auto" || picked !== "webgpu") throw e;
+  }
+  // A canvas keeps the first kind of context it gave: WebGL2 needs a new one.
+  const fresh = canvas.cloneNode();
+  canvas.replaceWith(fresh);
+  wasm = await loadWasm("webgl");
+  return wasm.start(fresh, "webgl", ...args);
+}
 const seed = Number(params.get("seed") || 1);
 const $ = (id) => document.getElementById(id);
 const status = $("status");
@@ -313,7 +343,7 @@ let editor = null;
 
 // A shipped arena by name, or a generated one ("random": the seed input's).
 function arenaText(name) {
-  if (name === "random") return random_arena_json(BigInt(Number($("arena-seed").value) || 0)) + "\n";
+  if (name === "random") return wasm.random_arena_json(BigInt(Number($("arena-seed").value) || 0)) + "\n";
   return fetchText(arenaUrl(name));
 }
 
@@ -445,7 +475,7 @@ function wire() {
   $("add-target").onclick = () => editor.addTarget();
   $("delete-shape").onclick = () => editor.remove();
   $("condition").onclick = conditionTeachers;
-  const defaults = JSON.parse(train_defaults());
+  const defaults = JSON.parse(wasm.train_defaults());
   $("train-ridge").value = String(defaults.ridge);
   $("train-behavior-scale").value = String(defaults.behavior_scale);
   const upload = async (file) => {
@@ -527,15 +557,15 @@ function wire() {
 
 async function main() {
   try {
-    await init();
     if (params.get("arena-seed")) $("arena-seed").value = params.get("arena-seed");
+    const picked = await pickWasm();
     const [model, arena, teacherArena] = await Promise.all([
       fetchText(modelUrl($("model").value)),
       arenaText($("arena").value),
       fetchText(arenaUrl("e1")),
     ]);
     arenaJson = arena;
-    handle = await start($("view"), backend, model, arena, teacherArena, seed);
+    handle = await startRun(picked, $("view"), model, arena, teacherArena, seed);
     shippedModel = customModel ? null : $("model").value;
     updateUrl();
     window.recna = handle;

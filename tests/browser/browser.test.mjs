@@ -112,11 +112,15 @@ for (const [backend, flags, expect] of [["webgl", [], "gl"], ["webgpu", WEBGPU, 
     const errors = [];
     page.on("console", (m) => { if (m.type() === "error") errors.push(m.text()); });
     page.on("pageerror", (e) => errors.push(String(e)));
+    const modules = [];
+    page.on("request", (r) => { if (r.url().endsWith(".wasm")) modules.push(new URL(r.url()).pathname.split("/").slice(-2).join("/")); });
     await page.goto(`${server.url}?backend=${backend}`);
     await page.waitForFunction(() => window.recnaStats || window.recnaError, null, { timeout: 60000 });
     assert.equal(await page.evaluate(() => window.recnaError), undefined, "the page started");
     const s0 = await stats(page);
     assert.equal(s0.backend, expect);
+    // WebGPU runs on the WebGPU-only module, WebGL2 on the one with wgpu's GL backend.
+    assert.deepEqual(modules, [backend === "webgpu" ? "pkg/recna_viewer_bg.wasm" : "pkg-webgl/recna_viewer_bg.wasm"]);
     await waitSteps(page, 200);
     const canvas = page.locator("#view");
     const shot1 = await canvas.screenshot({ path: join(out, `${backend}-running.png`) });
