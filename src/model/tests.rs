@@ -76,6 +76,7 @@ fn a_failed_fit_is_not_written() {
     let e = m.save(&p).unwrap_err();
     assert!(matches!(e, ModelError::NotFinite { .. }), "{e}");
     assert!(!p.exists());
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[cfg(target_os = "linux")]
