@@ -70,6 +70,28 @@ pub struct TrainingInfo {
     pub data_hash: String,
     /// The `recna` crate version that wrote the file.
     pub crate_version: String,
+    /// Versions 2 and 3, when the data grew by DAgger rounds after the
+    /// demonstrations (`recna fit`); absent for a fit of the recorded data
+    /// alone (`recna train`, the paper's one-shot fit).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dagger: Option<DaggerInfo>,
+}
+
+/// The DAgger rounds a model's data went through (`recna fit`'s
+/// `--dagger-rounds`, `--dagger-starts`, `--dagger-arenas`): each round the
+/// model drove the paper's protocol, the teachers labelled every frame, and
+/// the labels joined the data (`training.samples` counts them).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DaggerInfo {
+    /// Rounds after the one-shot fit (at least 1).
+    pub rounds: usize,
+    /// Start poses of each round's rollout (1: the arena's start only).
+    pub starts: usize,
+    /// The generated arenas the rollouts ran in (`recna arena --seed N`);
+    /// empty: the demonstrations' arena.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub arenas: Vec<u64>,
 }
 
 /// What a model was trained on (version 2's `training.data_files` and
@@ -221,6 +243,7 @@ impl Model {
                 seconds,
                 data_hash,
                 crate_version: env!("CARGO_PKG_VERSION").into(),
+                dagger: None,
             },
         };
         Model { file, reservoir, readout }
@@ -296,6 +319,17 @@ impl Model {
                 return Err(field("training.demo_arenas", "is missing".into()));
             }
             _ => {}
+        }
+        if let Some(d) = &t.dagger {
+            if mf.version == 1 {
+                return Err(field("training.dagger", "belongs to versions 2 and 3 (the file says version 1)".into()));
+            }
+            if d.rounds == 0 || d.starts == 0 {
+                return Err(field(
+                    "training.dagger",
+                    format!("rounds = {} and starts = {} must both be at least 1", d.rounds, d.starts),
+                ));
+            }
         }
         if mf.version < VERSION_TAUGHT && mf.behaviors != ["ee", "ts"] {
             return Err(field("behaviors", format!("expected [\"ee\", \"ts\"], found {:?}", mf.behaviors)));

@@ -120,3 +120,34 @@ fn behaviours_must_fit_the_version() {
     let e = edited(|v| v["version"] = 4.into()).unwrap_err();
     assert!(e.to_string().contains("versions 1 to 3"), "{e}");
 }
+
+/// `training.dagger` records a fit's DAgger rounds (absent for a plain fit),
+/// round-trips, and is checked: at least one round and one start pose,
+/// versions 2 and 3 only, no unknown fields.
+#[test]
+fn dagger_rounds_are_recorded_and_checked() {
+    assert!(!model().to_json().contains("dagger"), "a plain fit has no `training.dagger`");
+    let mut m = model();
+    m.file.training.dagger = Some(DaggerInfo { rounds: 5, starts: 10, arenas: vec![] });
+    let json = m.to_json();
+    assert!(json.contains("\"dagger\": {") && !json.contains("\"arenas\""), "{json}");
+    assert_eq!(Model::from_json(&json, "m.json").unwrap().file, m.file);
+    m.file.training.dagger = Some(DaggerInfo { rounds: 1, starts: 3, arenas: vec![1000, 1004] });
+    assert_eq!(Model::from_json(&m.to_json(), "m.json").unwrap().file, m.file);
+    let with = |dagger: serde_json::Value| {
+        let dagger = dagger.clone();
+        edited(move |v| v["training"]["dagger"] = dagger.clone()).unwrap_err().to_string()
+    };
+    let e = with(serde_json::json!({ "rounds": 0, "starts": 10 }));
+    assert!(e.contains("training.dagger") && e.contains("rounds = 0"), "{e}");
+    let e = with(serde_json::json!({ "rounds": 2, "starts": 0 }));
+    assert!(e.contains("training.dagger") && e.contains("starts = 0"), "{e}");
+    let e = with(serde_json::json!({ "rounds": 2, "starts": 1, "poses": 3 }));
+    assert!(e.contains("poses"), "unknown fields are refused: {e}");
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let v1 = std::fs::read_to_string(root.join("tests/fixtures/recna-100-v1.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&v1).unwrap();
+    v["training"]["dagger"] = serde_json::json!({ "rounds": 1, "starts": 1 });
+    let e = Model::from_json(&v.to_string(), "v1.json").unwrap_err().to_string();
+    assert!(e.contains("training.dagger") && e.contains("version 1"), "{e}");
+}

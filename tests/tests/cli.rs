@@ -390,6 +390,8 @@ fn fit_with_dagger_rounds_grows_the_data() {
     // 45,000 recorded samples and two protocol runs of 20,000 steps less
     // their 3 x 15 held steps.
     assert_eq!(m["training"]["samples"], 45_000 + 2 * (20_000 - 45));
+    // The file says how its data grew (10 start poses: the default).
+    assert_eq!(m["training"]["dagger"], serde_json::json!({ "rounds": 2, "starts": 10 }));
     // Beyond the paper: a round in a generated training arena, from three
     // start poses; a validation or test arena is refused.
     let args = ["fit", "--arena", "assets/arenas/e1.json", "--reservoir", "40", "--dagger-rounds", "1"];
@@ -400,6 +402,7 @@ fn fit_with_dagger_rounds_grows_the_data() {
     assert!(text(&o).contains(&format!("DAgger round 1 (in {name})")), "{}", text(&o));
     let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
     assert_eq!(m["training"]["samples"], 45_000 + (20_000 - 45));
+    assert_eq!(m["training"]["dagger"], serde_json::json!({ "rounds": 1, "starts": 3, "arenas": [1000] }));
     let o = recna(&[&args[..], &["--dagger-arenas", "2005", "--out", model.to_str().unwrap()][..]].concat());
     assert!(!o.status.success() && text(&o).contains("2005 is not a training arena"), "{}", text(&o));
 }

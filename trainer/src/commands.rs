@@ -12,7 +12,7 @@ use recna::dataset::{Dataset, Sample};
 use recna::episode::Driver;
 use recna::imitation::{labelled_rollout, RolloutStarts};
 use recna::io::write_atomic;
-use recna::model::{Model, TrainingSource};
+use recna::model::{DaggerInfo, Model, TrainingSource};
 use recna::protocol::{evaluate_driver, trajectory_csv, ProtocolConfig, TrajectoryRow};
 use recna::recna::Recna;
 use recna::reservoir::{Reservoir, ReservoirParams};
@@ -244,6 +244,10 @@ pub fn train_dagger(
                 model.file.training.nmse
             );
         }
+    }
+    if dagger.rounds > 0 {
+        model.file.training.dagger =
+            Some(DaggerInfo { rounds: dagger.rounds, starts: dagger.starts, arenas: dagger.arenas.clone() });
     }
     Ok((model, data))
 }
