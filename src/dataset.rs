@@ -113,8 +113,8 @@ impl Sample {
 /// Writes `v` as `format!("{v:.6}")` does, the same text (exactly rounded,
 /// ties to even, the sign of a negative value kept even when it rounds to
 /// zero) without the general formatting machinery: |v| × 10⁶ is rounded in
-/// integer arithmetic on v's binary significand. Values of 2⁶³ and beyond,
-/// and non-finite ones, go to `format!`.
+/// integer arithmetic on v's binary significand (below 9.2 × 10¹⁸, |v| × 10⁶
+/// × 2 fits in 84 bits). Larger values and non-finite ones go to `format!`.
 pub fn write_fixed6(out: &mut String, v: f64) {
     const SCALE: u128 = 1_000_000;
     if !v.is_finite() || v.abs() >= 9.2e18 {

@@ -450,6 +450,10 @@ fn run_normals(
     normals
 }
 
+/// The largest n1 (units + 1) a [`PartialFit`] read from numbers may have:
+/// MᵀM's n1² entries must be countable in 32 bits.
+const MAX_SHARE_N1: usize = 1 << 15;
+
 /// A share of a fit: the normal equations of some of the data's runs of
 /// the state (see the module docs), so that the runs can be harvested in
 /// separate workers (the web page's two Web Workers) and the fit finished
@@ -582,12 +586,15 @@ impl PartialFit {
         };
         let [n1, runs, shared, ..] = v else { return Err(bad("fewer than 3 numbers")) };
         let (n1, runs, shared) = (count(*n1, "n1")?, count(*runs, "runs")?, count(*shared, "its runs")?);
-        if n1 < 2 || shared > runs {
-            return Err(bad(&format!("n1 = {n1}, {shared} of {runs} runs")));
+        // n1² must fit a 32-bit usize (wasm32) before anything is allocated.
+        if !(2..=MAX_SHARE_N1).contains(&n1) || shared > runs {
+            return Err(bad(&format!("n1 = {n1} (2 to {MAX_SHARE_N1}), {shared} of {runs} runs")));
         }
         let each = 4 + n1 + n1 * (n1 + 1) / 2;
-        if v.len() != 3 + shared * each {
-            return Err(bad(&format!("{} numbers, {} expected", v.len(), 3 + shared * each)));
+        let expected = shared.checked_mul(each).and_then(|n| n.checked_add(3));
+        if expected != Some(v.len()) {
+            let expected = expected.map_or("more than fit in memory".to_string(), |n| n.to_string());
+            return Err(bad(&format!("{} numbers, {expected} expected", v.len())));
         }
         let mut normals = Vec::with_capacity(shared);
         for chunk in v[3..].chunks(each) {

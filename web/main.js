@@ -21,12 +21,15 @@ async function pickWasm() {
   wasm = await loadWasm(gpu ? "webgpu" : "webgl");
   return gpu ? "webgpu" : "webgl";
 }
-// Starts the run on the picked module; in "auto", on WebGL2 if WebGPU fails.
+// Starts the run on the picked module; in "auto", on WebGL2 if WebGPU fails
+// to give a surface, an adapter or a device (any other error, a bad model
+// file say, is the same on either backend and is shown as it is).
 async function startRun(picked, canvas, ...args) {
   try {
     return await wasm.start(canvas, picked, ...args);
   } catch (e) {
-    if (backend !== "auto" || picked !== "webgpu") throw e;
+    const gpu = /^(cannot draw on the canvas|no \S+ adapter|cannot open the \S+ device)/.test(String(e.message || e));
+    if (backend !== "auto" || picked !== "webgpu" || !gpu) throw e;
   }
   // A canvas keeps the first kind of context it gave: WebGL2 needs a new one.
   const fresh = canvas.cloneNode();
@@ -128,9 +131,12 @@ function refreshRecordings() {
   }));
 }
 
-// Training and conditioning run in a worker with the same wasm module; the
-// page keeps stepping and drawing. One job at a time.
+// Training and conditioning run in Web Workers (on the WebGPU-only module,
+// see above: they never draw); the page keeps stepping and drawing. One job
+// at a time; every job has an id, which the worker puts on each message, so
+// a late message of an earlier job is never taken for the current one's.
 let worker = null;
+let jobs = 0;
 let busy = false;
 const DEMO_CSV = "recna-demonstrations.csv";
 
@@ -169,8 +175,10 @@ function jobView(bar, out) {
 function runJob(job, bar, out, done) {
   worker ??= newWorker();
   const { say, finish, deliver } = jobView(bar, out);
+  const id = ++jobs;
   worker.onmessage = (e) => {
     const m = e.data;
+    if (m.id !== id) return;
     if (m.phase) say(`${m.phase}…`);
     else if (m.progress !== undefined) {
       bar.value = m.progress;
@@ -187,7 +195,7 @@ function runJob(job, bar, out, done) {
     showError(`worker: ${e.message || "could not start"}`);
   };
   say("starting the worker…");
-  worker.postMessage(job);
+  worker.postMessage({ ...job, id });
 }
 
 // A training splits its harvest over two workers where the machine has two
@@ -196,7 +204,6 @@ function runJob(job, bar, out, done) {
 // which finishes the fit, with the bits of one worker's (and `recna train`'s).
 // `?train-workers=1` keeps it to one worker.
 let shareWorker = null;
-let trainings = 0;
 const TRAIN_WORKERS = params.get("train-workers") === "1" || (navigator.hardwareConcurrency || 1) < 2 ? 1 : 2;
 
 function runTraining(job, bar, out, done) {
@@ -209,13 +216,15 @@ function runTraining(job, bar, out, done) {
   const { say, finish, deliver } = jobView(bar, out);
   // Samples harvested and to harvest, per worker.
   const counts = [[0, 0], [0, 0]];
-  // Messages of an earlier training (a worker still busy after the other
-  // failed) are not this one's.
-  const id = ++trainings;
+  const id = ++jobs;
   let waiting = false, share = null, failed = false;
   const fail = (text) => {
     if (failed) return;
     failed = true;
+    // The other worker may still be harvesting: stop both (the next job
+    // starts fresh ones), which also frees the data they hold.
+    for (const w of [worker, shareWorker]) w.terminate();
+    worker = shareWorker = null;
     finish();
     say("training failed");
     showError(text);

@@ -1,5 +1,5 @@
-// The lab's long jobs off the page's thread, with the page's own wasm module
-// (nothing of it draws here). The page posts one of
+// The lab's long jobs off the page's thread, with the WebGPU-only wasm module
+// (pkg/; nothing draws here, so the WebGL2 one is never needed). The page posts one of
 //   {kind: "train", csv, name, settings}: a whole training;
 //   {kind: "train", csv, name, settings, parts}: share 0 of a training over
 //     `parts` workers, then waits for {kind: "train-end", shares} (the other

@@ -284,6 +284,9 @@ fn wrong_partial_fits_are_refused() {
     let numbers = share(1, 2).to_f64s();
     for (bad, why) in [
         (numbers[..numbers.len() - 1].to_vec(), "numbers"),
+        // 65536² wraps to 0 in 32 bits: refused before any allocation.
+        ([&[65536.0, 1.0, 1.0][..], &vec![0.0; 98_308]].concat(), "n1 = 65536"),
+        ([&[32768.0, 1e8, 1e8][..], &numbers[3..]].concat(), "expected"),
         (vec![31.0, 5.0], "fewer than 3"),
         ([&[31.5][..], &numbers[1..]].concat(), "n1 is 31.5"),
         ([&[31.0, 5.0, f64::NAN][..], &numbers[3..]].concat(), "its runs is NaN"),

@@ -4,8 +4,9 @@
 //! Glyphs are rasterised on the CPU by `ab_glyph` into one coverage atlas
 //! (an `R8Unorm` texture, packed in shelves, uploaded when a glyph is
 //! added), each at one of [`SUBPIXEL_BINS`] horizontal offsets. A label is
-//! one line laid out left to right with the font's advances and kerning;
-//! each glyph is a textured quad on whole pixels, tinted by the label's
+//! one line laid out left to right with the font's advances (and the pairs
+//! of a legacy `kern` table, which the embedded subset does not carry: the
+//! labels were never kerned, glyphon's basic shaping did not either); each glyph is a textured quad on whole pixels, tinted by the label's
 //! colour. This is all the page's labels need (Latin text, three sizes),
 //! and a fraction of the code of a shaping engine.
 
@@ -369,6 +370,18 @@ mod tests {
         let large = atlas.layout(&font, &label("state", 14.0)).unwrap();
         let right = |q: &[GlyphQuad]| q.last().map(|g| g.min[0] + g.placed.size[0] as f32).unwrap();
         assert!(right(&large) > right(&small));
+    }
+
+    /// A character the subset lacks draws as the missing-glyph box, not as
+    /// nothing.
+    #[test]
+    fn a_missing_character_draws_a_box() {
+        let font = font();
+        assert_eq!(font.glyph_id('中'), GlyphId(0), "not in the subset");
+        let mut atlas = Atlas::default();
+        let quads = atlas.layout(&font, &label("中", 14.0)).expect("fits");
+        assert_eq!(quads.len(), 1, "the .notdef outline is inked");
+        assert!(quads[0].placed.size[0] >= 4 && quads[0].placed.size[1] >= 8, "{:?}", quads[0]);
     }
 
     /// When the atlas fills, it is cleared and the frame laid out again.
