@@ -30,7 +30,7 @@ cargo clippy --workspace --all-targets --release -- -D warnings
 echo "== core builds for wasm32-unknown-unknown"
 cargo check -p recna --target wasm32-unknown-unknown --release
 cargo clippy -p recna-viewer --target wasm32-unknown-unknown --release -- -D warnings
-cargo clippy -p recna-viewer --target wasm32-unknown-unknown --release --features webgl -- -D warnings
+cargo clippy -p recna-viewer --target wasm32-unknown-unknown --release --no-default-features --features webgl -- -D warnings
 echo "== tests"
 cargo test --workspace --release
 

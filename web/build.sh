@@ -23,7 +23,7 @@ dist=web/dist
 rm -rf "$dist"
 mkdir -p "$dist/arenas" "$dist/models"
 # Two modules: pkg/ draws on WebGPU only (the workers and WebGPU browsers
-# load it); pkg-webgl/ adds wgpu's WebGL2 backend (see web/main.js).
+# load it); pkg-webgl/ on WebGL2 only (see web/main.js).
 module() {
   local out=$1
   shift
@@ -37,7 +37,7 @@ module() {
   fi
 }
 module pkg
-module pkg-webgl --features webgl
+module pkg-webgl --no-default-features --features webgl
 cp web/index.html web/main.js web/editor.js web/worker.js web/style.css "$dist/"
 cp assets/arenas/e1.json assets/arenas/e2.json assets/arenas/e3.json "$dist/arenas/"
 cp assets/models/recna-*.json "$dist/models/"
@@ -47,4 +47,4 @@ sizes() {
   local f="$dist/$1/recna_viewer_bg.wasm"
   echo "$(stat -c %s "$f") bytes, $(gzip -9 -c "$f" | wc -c) gzipped"
 }
-echo "built $root/$dist (wasm: WebGPU $(sizes pkg); WebGPU + WebGL2 $(sizes pkg-webgl))"
+echo "built $root/$dist (wasm: WebGPU $(sizes pkg); WebGL2 $(sizes pkg-webgl))"

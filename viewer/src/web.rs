@@ -12,6 +12,9 @@ use recna::Arena;
 use std::sync::Arc;
 use wasm_bindgen::prelude::*;
 
+// The exports the page's Web Workers call (training and conditioning): in
+// the default (WebGPU) module, which the workers load, not in the WebGL2 one.
+#[cfg(feature = "workers")]
 mod train;
 
 fn js_err(e: impl std::fmt::Display) -> JsValue {
@@ -435,12 +438,22 @@ struct Curves {
     ts: recna::collect::Curve,
 }
 
+/// `recna train`'s defaults of the settings the page offers, as JSON
+/// (`{"units", "seed", "ridge", "behavior_scale"}`).
+#[wasm_bindgen]
+pub fn train_defaults() -> String {
+    let (r, t) = (recna::reservoir::ReservoirParams::default(), recna::training::TrainParams::default());
+    serde_json::json!({ "units": r.size, "seed": r.seed, "ridge": t.ridge, "behavior_scale": r.behavior_scale })
+        .to_string()
+}
+
 /// Conditions both teachers from naive in the arena (JSON text) as `recna
 /// collect --arena A --seed SEED` does (the same learning curves, bit for
 /// bit), calling `progress(done, total)` every 1,000 of the two teachers'
 /// conditioning steps; returns the pair and its curves as JSON for
 /// [`WebHandle::set_teachers`]. Runs to the end, so the page calls it from a
 /// Web Worker.
+#[cfg(feature = "workers")]
 #[wasm_bindgen]
 pub fn condition_teachers(arena_json: &str, seed: u32, progress: js_sys::Function) -> Result<String, JsValue> {
     use recna::collect::{condition_with_progress, CollectConfig};

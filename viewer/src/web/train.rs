@@ -20,15 +20,6 @@ struct TrainSettings {
     taught_behavior: Option<String>,
 }
 
-/// `recna train`'s defaults of the settings the page offers, as JSON
-/// (`{"units", "seed", "ridge", "behavior_scale"}`).
-#[wasm_bindgen]
-pub fn train_defaults() -> String {
-    let (r, t) = (recna::reservoir::ReservoirParams::default(), recna::training::TrainParams::default());
-    serde_json::json!({ "units": r.size, "seed": r.seed, "ridge": t.ridge, "behavior_scale": r.behavior_scale })
-        .to_string()
-}
-
 /// What [`train_csv`] returns.
 #[derive(serde::Serialize)]
 struct Trained {
