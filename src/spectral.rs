@@ -88,21 +88,131 @@ fn rows(w: &[f64], x: &[f64], y: &mut [f64]) {
     rows_portable(w, x, y)
 }
 
+/// Rows the x86 kernels sum together: independent add chains that overlap
+/// in the pipeline (one chain alone is bound by the add's latency); each
+/// row's lanes and sum order are [`dot`]'s.
+#[cfg(target_arch = "x86_64")]
+const BLOCK_ROWS: usize = 4;
+
+/// Lanes 0-3 in `lo`, 4-7 in `hi` reduced as [`dot`] does, then the tail.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn reduce_lanes(
+    lo: std::arch::x86_64::__m256d,
+    hi: std::arch::x86_64::__m256d,
+    row_tail: &[f64],
+    x_tail: &[f64],
+) -> f64 {
+    use std::arch::x86_64::*;
+    // [a0 + a4, a1 + a5, a2 + a6, a3 + a7]
+    // SAFETY: a __m256d is four f64 lanes, lane 0 first.
+    let t: [f64; 4] = unsafe { std::mem::transmute(_mm256_add_pd(lo, hi)) };
+    let mut s = (t[0] + t[1]) + (t[2] + t[3]);
+    for (p, q) in row_tail.iter().zip(x_tail) {
+        s += p * q;
+    }
+    s
+}
+
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 fn rows_avx512(w: &[f64], x: &[f64], y: &mut [f64]) {
-    rows_portable(w, x, y)
+    use std::arch::x86_64::*;
+    let n = x.len();
+    let body = n / 8 * 8;
+    assert_eq!(w.len(), n * y.len());
+    let blocks = y.len() / BLOCK_ROWS * BLOCK_ROWS;
+    for i in (0..blocks).step_by(BLOCK_ROWS) {
+        // SAFETY: AVX-512F is enabled for this function; rows i..i + 4 of
+        // `w` are inside it (asserted above) and every load reads 8 values
+        // at c + 8 <= body <= n of a row or of `x`.
+        let acc = unsafe {
+            let mut acc = [_mm512_setzero_pd(); BLOCK_ROWS];
+            for c in (0..body).step_by(8) {
+                let v = _mm512_loadu_pd(x.as_ptr().add(c));
+                for (r, a) in acc.iter_mut().enumerate() {
+                    *a = _mm512_add_pd(*a, _mm512_mul_pd(_mm512_loadu_pd(w.as_ptr().add((i + r) * n + c)), v));
+                }
+            }
+            acc
+        };
+        for (r, a) in acc.iter().enumerate() {
+            let row = &w[(i + r) * n..(i + r + 1) * n];
+            y[i + r] =
+                reduce_lanes(_mm512_castpd512_pd256(*a), _mm512_extractf64x4_pd(*a, 1), &row[body..], &x[body..]);
+        }
+    }
+    for (row, yi) in w[blocks * n..].chunks_exact(n).zip(y[blocks..].iter_mut()) {
+        *yi = dot(row, x);
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn rows_avx2(w: &[f64], x: &[f64], y: &mut [f64]) {
-    rows_portable(w, x, y)
+    use std::arch::x86_64::*;
+    let n = x.len();
+    let body = n / 8 * 8;
+    assert_eq!(w.len(), n * y.len());
+    let blocks = y.len() / BLOCK_ROWS * BLOCK_ROWS;
+    for i in (0..blocks).step_by(BLOCK_ROWS) {
+        // SAFETY: AVX2 is enabled for this function; rows i..i + 4 of `w`
+        // are inside it (asserted above) and every load reads 4 values at
+        // c + 8 <= body <= n of a row or of `x`.
+        let acc = unsafe {
+            let mut acc = [[_mm256_setzero_pd(); 2]; BLOCK_ROWS];
+            for c in (0..body).step_by(8) {
+                let (v0, v1) = (_mm256_loadu_pd(x.as_ptr().add(c)), _mm256_loadu_pd(x.as_ptr().add(c + 4)));
+                for (r, [lo, hi]) in acc.iter_mut().enumerate() {
+                    let p = w.as_ptr().add((i + r) * n + c);
+                    *lo = _mm256_add_pd(*lo, _mm256_mul_pd(_mm256_loadu_pd(p), v0));
+                    *hi = _mm256_add_pd(*hi, _mm256_mul_pd(_mm256_loadu_pd(p.add(4)), v1));
+                }
+            }
+            acc
+        };
+        for (r, [lo, hi]) in acc.iter().enumerate() {
+            let row = &w[(i + r) * n..(i + r + 1) * n];
+            y[i + r] = reduce_lanes(*lo, *hi, &row[body..], &x[body..]);
+        }
+    }
+    for (row, yi) in w[blocks * n..].chunks_exact(n).zip(y[blocks..].iter_mut()) {
+        *yi = dot(row, x);
+    }
 }
 
+/// Four rows at a time: four independent sums (one add chain each would be
+/// bound by the add's latency), each row's lanes and order as [`dot`]'s, so
+/// the bits are the same as one row at a time.
 #[inline(always)]
 fn rows_portable(w: &[f64], x: &[f64], y: &mut [f64]) {
-    for (row, yi) in w.chunks_exact(x.len()).zip(y.iter_mut()) {
+    let n = x.len();
+    let mut blocks = w.chunks_exact(4 * n).zip(y.chunks_exact_mut(4));
+    for (block, y4) in &mut blocks {
+        let (r0, rest) = block.split_at(n);
+        let (r1, rest) = rest.split_at(n);
+        let (r2, r3) = rest.split_at(n);
+        let mut acc = [[0.0f64; 8]; 4];
+        let chunks = n / 8 * 8;
+        for c in (0..chunks).step_by(8) {
+            let xc = &x[c..c + 8];
+            for (a, row) in acc.iter_mut().zip([r0, r1, r2, r3]) {
+                let rc = &row[c..c + 8];
+                for l in 0..8 {
+                    a[l] += rc[l] * xc[l];
+                }
+            }
+        }
+        for ((yi, a), row) in y4.iter_mut().zip(&acc).zip([r0, r1, r2, r3]) {
+            let mut s = ((a[0] + a[4]) + (a[1] + a[5])) + ((a[2] + a[6]) + (a[3] + a[7]));
+            for (p, q) in row[chunks..].iter().zip(&x[chunks..]) {
+                s += p * q;
+            }
+            *yi = s;
+        }
+    }
+    let done = y.len() / 4 * 4;
+    for (row, yi) in w[done * n..].chunks_exact(n).zip(y[done..].iter_mut()) {
         *yi = dot(row, x);
     }
 }
@@ -317,6 +427,14 @@ fn matmul(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
         let cj = &mut c.as_mut_slice()[j * m..(j + 1) * m];
         for k in 0..a.ncols() {
             let bkj = b[(k, j)];
+            // The Hessenberg factors are half zeros. Skipping an exact zero
+            // term gives the same bits: c starts at +0 and never becomes -0
+            // (x - x rounds to +0), so adding ±0 changes nothing (finite
+            // inputs; a NaN or infinity in `a` would be lost, and the
+            // Arnoldi answer is checked against W itself).
+            if bkj == 0.0 {
+                continue;
+            }
             for (ci, &aik) in cj.iter_mut().zip(&a.as_slice()[k * m..(k + 1) * m]) {
                 *ci += aik * bkj;
             }

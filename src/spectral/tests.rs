@@ -70,3 +70,51 @@ fn arnoldi_matches_dense_at_a_thousand_units() {
     let gap = relative_gap(1000, 1);
     assert!(gap < 1e-12, "n = 1000: gap {gap:e}");
 }
+
+#[test]
+fn every_matvec_kernel_sums_each_row_as_dot_does() {
+    // Row counts with and without a partial block of 4, lengths with and
+    // without a tail past the 8 lanes; matvec's two-thread split at 1,000.
+    for (m, n) in [(1, 1), (3, 7), (4, 8), (9, 13), (160, 163), (1001, 1001)] {
+        let w: Vec<f64> = gaussian(m.max(n), 7)[..m * n].to_vec();
+        let x: Vec<f64> = gaussian(n, 8)[..n].to_vec();
+        let want: Vec<u64> = w.chunks_exact(n).map(|row| dot(row, &x).to_bits()).collect();
+        let mut y = vec![0.0; m];
+        rows_portable(&w, &x, &mut y);
+        assert_eq!(y.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), want, "portable, {m} x {n}");
+        rows(&w, &x, &mut y);
+        assert_eq!(y.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), want, "widest SIMD, {m} x {n}");
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2.
+            unsafe { rows_avx2(&w, &x, &mut y) };
+            assert_eq!(y.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), want, "AVX2, {m} x {n}");
+        }
+        if m == n {
+            matvec(&w, &x, &mut y);
+            assert_eq!(y.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), want, "matvec, {n}");
+        }
+    }
+}
+
+#[test]
+fn matmul_skipping_zero_terms_sums_as_the_full_product_does() {
+    // A Hessenberg factor (zeros below the subdiagonal) against a dense one,
+    // against the triple loop with every term.
+    let m = 12;
+    let g = gaussian(m, 3);
+    let a = DMatrix::from_fn(m, m, |r, c| g[r * m + c]);
+    let h = DMatrix::from_fn(m, m, |r, c| if r > c + 1 { 0.0 } else { g[c * m + r] - 0.5 });
+    for (x, y) in [(&a, &h), (&h, &a), (&h, &h)] {
+        let got = matmul(x, y);
+        for i in 0..m {
+            for j in 0..m {
+                let mut s = 0.0;
+                for k in 0..m {
+                    s += x[(i, k)] * y[(k, j)];
+                }
+                assert_eq!(got[(i, j)].to_bits(), s.to_bits(), "({i}, {j})");
+            }
+        }
+    }
+}
