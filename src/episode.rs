@@ -308,6 +308,15 @@ impl StepRow {
     }
 }
 
+/// What [`Episode::begin`] saw.
+struct Begun {
+    t: usize,
+    behavior: Behavior,
+    held: bool,
+    pose: Pose,
+    frame: SensorFrame,
+}
+
 /// A robot, its driver, an optional labeller and a behaviour schedule.
 pub struct Episode {
     world: World,
@@ -444,21 +453,39 @@ impl Episode {
     }
 
     fn step_overridden(&mut self, turn_override: Option<f64>) -> (StepRow, StepOutcome) {
+        let begun = self.begin();
+        let own = if begun.held {
+            self.driver.controller().hold(&begun.frame, begun.behavior);
+            0.0
+        } else {
+            self.driver.controller().act(&begun.frame, begun.behavior)
+        };
+        self.finish(begun, own, turn_override)
+    }
+
+    /// A step's first half, up to the driver: the schedule's behaviour, the
+    /// pose (hashed) and the sensors' frame.
+    fn begin(&mut self) -> Begun {
         let t = self.steps;
         let (behavior, held) = self.schedule.begin_step(t);
         let pose = self.world.pose();
         self.hash.push(pose.position.x, pose.position.y);
         let frame = self.world.sense();
+        Begun { t, behavior, held, pose, frame }
+    }
+
+    /// A step's second half, after the driver has acted (or held) on the
+    /// frame and commanded `own`: the labeller, the world, what both hear.
+    fn finish(&mut self, begun: Begun, own: f64, turn_override: Option<f64>) -> (StepRow, StepOutcome) {
+        let Begun { t, behavior, held, pose, frame } = begun;
         let max = self.world.config().max_turn_deg;
         let (turn_deg, label_deg, outcome) = if held {
-            self.driver.controller().hold(&frame, behavior);
             if let Some(l) = &mut self.labeller {
                 l.controller().hold(&frame, behavior);
             }
             self.world.hold();
             (0.0, self.labeller.as_ref().map(|_| 0.0), StepOutcome::default())
         } else {
-            let own = self.driver.controller().act(&frame, behavior);
             let turn = turn_override.unwrap_or(own);
             let label = self.labeller.as_mut().map(|l| applied(l.controller().act(&frame, behavior), max));
             let outcome = self.world.step(turn);
@@ -482,6 +509,26 @@ impl Episode {
             probes: self.recna().map(Recna::probe_values),
         };
         (row, outcome)
+    }
+
+    /// One step of each of two episodes, the same bits as `a.step()` then
+    /// `b.step()`. Where both are driven by RECNA on the same reservoir
+    /// (other readouts, worlds and schedules allowed), the two state updates
+    /// are one pass over W ([`Recna::step_pair`]), about half again as fast
+    /// as two; otherwise the episodes step one after the other.
+    pub fn step_pair(a: &mut Episode, b: &mut Episode) -> [StepRow; 2] {
+        if !matches!((&a.driver, &b.driver), (Driver::Recna(ra), Driver::Recna(rb)) if ra.shares_reservoir(rb)) {
+            return [a.step(), b.step()];
+        }
+        let (ba, bb) = (a.begin(), b.begin());
+        let (Driver::Recna(ra), Driver::Recna(rb)) = (&mut a.driver, &mut b.driver) else {
+            unreachable!("checked above")
+        };
+        // RECNA holds as it acts (its state moves on the frame); a held
+        // step's command is not executed.
+        let [ta, tb] = Recna::step_pair([ra, rb], [(&ba.frame, ba.behavior), (&bb.frame, bb.behavior)]);
+        let (own_a, own_b) = (if ba.held { 0.0 } else { ta }, if bb.held { 0.0 } else { tb });
+        [a.finish(ba, own_a, None).0, b.finish(bb, own_b, None).0]
     }
 
     /// One step; returns its row.

@@ -195,6 +195,44 @@ pub fn evaluate(world: World, recna: Recna, cfg: &ProtocolConfig, seed: u64) -> 
     evaluate_driver(world, Driver::Recna(Box::new(recna)), cfg, seed)
 }
 
+/// Runs drivers through the protocol in several worlds (each run with its
+/// own noise seed): the same runs as [`evaluate_driver`] on each, faster:
+/// the runs step in lockstep two by two, and where two are RECNA on one
+/// reservoir (a model in two arenas, or two readouts of one reservoir) both
+/// state updates are one pass over W ([`Episode::step_pair`]). Other drivers
+/// step one after the other.
+pub fn evaluate_many(runs: Vec<(World, Driver, u64)>, cfg: &ProtocolConfig) -> Vec<Run> {
+    let mut eps: Vec<(Episode, String, Option<[usize; N_PROBES]>, u64)> = runs
+        .into_iter()
+        .map(|(world, driver, seed)| {
+            let arena = world.arena().name.clone();
+            let probes = driver.as_recna().map(Recna::probes);
+            (Episode::new(world, driver, cfg.schedule()), arena, probes, seed)
+        })
+        .collect();
+    let mut rows: Vec<Vec<TrajectoryRow>> = eps.iter().map(|_| Vec::with_capacity(cfg.steps)).collect();
+    for _ in 0..cfg.steps {
+        for (pair, out) in eps.chunks_mut(2).zip(rows.chunks_mut(2)) {
+            match (pair, out) {
+                ([(a, ..), (b, ..)], [ra, rb]) => {
+                    let [sa, sb] = Episode::step_pair(a, b);
+                    ra.push(TrajectoryRow::from(&sa));
+                    rb.push(TrajectoryRow::from(&sb));
+                }
+                ([(a, ..)], [ra]) => ra.push(TrajectoryRow::from(&a.step())),
+                _ => unreachable!("chunks of the same lengths"),
+            }
+        }
+    }
+    eps.into_iter()
+        .zip(rows)
+        .map(|((episode, arena, probes, seed), trajectory)| {
+            let summary = summarise(&trajectory, cfg, &arena, seed, episode.driver().kind(), probes);
+            Run { summary, trajectory }
+        })
+        .collect()
+}
+
 /// Runs any driver (RECNA, the teacher pair, ...) through the protocol from
 /// the world's current pose, and summarises.
 pub fn evaluate_driver(world: World, driver: Driver, cfg: &ProtocolConfig, seed: u64) -> Run {

@@ -133,6 +133,44 @@ impl Recna {
             Some(split) => split.update(&self.reservoir, &mut self.state, &u),
             None => self.reservoir.update(&mut self.state, &u, &mut self.scratch),
         }
+        self.output()
+    }
+
+    /// Whether `other` runs the same reservoir (the same parameters and
+    /// scale factor, so the same W, W_in and bias).
+    pub fn shares_reservoir(&self, other: &Recna) -> bool {
+        self.reservoir.params == other.reservoir.params
+            && self.reservoir.scale_factor.to_bits() == other.reservoir.scale_factor.to_bits()
+    }
+
+    /// One step of two RECNAs on the same reservoir (see
+    /// [`Recna::shares_reservoir`]; their readouts and states may differ),
+    /// each on its own frame and behaviour: both state updates in one pass
+    /// over W, the same bits as stepping each alone. Returns the two turns.
+    ///
+    /// Panics if the reservoirs differ.
+    pub fn step_pair(pair: [&mut Recna; 2], inputs: [(&SensorFrame, Behavior); 2]) -> [f64; 2] {
+        let [a, b] = pair;
+        assert!(a.shares_reservoir(b), "Recna::step_pair: the two runs have different reservoirs");
+        let [(fa, ba), (fb, bb)] = inputs;
+        let (ua, ub) = (input_vector(fa, ba), input_vector(fb, bb));
+        let n = a.reservoir.size();
+        let mut scratch = std::mem::take(&mut a.scratch);
+        if scratch.len() < 5 * n {
+            scratch.resize(5 * n, 0.0);
+        }
+        let (out, rest) = scratch.split_at_mut(2 * n);
+        let (out_a, out_b) = out.split_at_mut(n);
+        a.reservoir.update_rows_pair([&a.state, &b.state], [&ua, &ub], 0..n, [&mut *out_a, &mut *out_b], rest);
+        a.state[..n].copy_from_slice(out_a);
+        b.state[..n].copy_from_slice(out_b);
+        a.scratch = scratch;
+        [a.output(), b.output()]
+    }
+
+    /// The readout on the current state (eq. 4), clamped and scaled to
+    /// degrees; keeps the raw value.
+    fn output(&mut self) -> f64 {
         let mut acc = [0.0f32; 8];
         let n = self.reservoir.size();
         for (w, x) in self.readout.chunks(8).zip(self.state[..n].chunks(8)) {

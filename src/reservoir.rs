@@ -163,8 +163,10 @@ pub struct Reservoir {
     pub scale_factor: f64,
     /// Row stride of the padded matrices (size rounded up to 16).
     stride: usize,
-    /// W, row-major, `size` rows of `stride` (zero padding).
-    w: Vec<f32>,
+    /// W, row-major, `size` rows of `stride` (zero padding); shared by the
+    /// clones (never written after the draw), so that runs of one model in
+    /// lockstep read one copy from the cache.
+    w: std::sync::Arc<[f32]>,
     /// W_in, row-major, `size` rows of `N_INPUTS`.
     w_in: Vec<f32>,
     /// W_in column-major (`N_INPUTS` columns of `size`), for the update.
@@ -259,7 +261,7 @@ impl Reservoir {
             params,
             scale_factor,
             stride,
-            w: wp,
+            w: wp.into(),
             w_in,
             w_in_cols,
             bias: bias.iter().map(|&v| v as f32).collect(),

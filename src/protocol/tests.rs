@@ -198,3 +198,45 @@ fn strict_is_correct_with_at_most_one_collision() {
     let s = summarise(&rows, &cfg, "E1", 1, "custom", None);
     assert!(s.correct && !s.strict, "two collisions");
 }
+
+/// Runs in lockstep (paired where two share a reservoir) are the runs
+/// `evaluate` gives one by one, row for row and bit for bit.
+#[test]
+fn runs_in_lockstep_are_the_runs_one_by_one() {
+    let shared = Reservoir::generate(ReservoirParams::recna(300, 2)).unwrap();
+    let other = Reservoir::generate(ReservoirParams::recna(300, 5)).unwrap();
+    let readout = |k: usize| {
+        let weights = (0..=300).map(|i| ((i * k % 11) as f64 - 5.0) / 50.0).collect();
+        Readout { weights }
+    };
+    let arena = |name: &str| {
+        let path = format!("{}/assets/arenas/{name}.json", env!("CARGO_MANIFEST_DIR"));
+        Arc::new(Arena::load(std::path::Path::new(&path)).unwrap())
+    };
+    // Pairs (E1 a, E2 b): one reservoir, two readouts; (E3 c, E2 a): two
+    // reservoirs, stepped one after the other; then E1 c alone.
+    let plan = [
+        ("e1", &shared, 37, 3),
+        ("e2", &shared, 13, 4),
+        ("e3", &other, 37, 5),
+        ("e2", &shared, 37, 6),
+        ("e1", &other, 29, 7),
+    ];
+    let cfg = ProtocolConfig { steps: 5100, ..Default::default() };
+    let make = |&(name, reservoir, k, seed): &(&str, &Reservoir, usize, u64)| {
+        let recna = Recna::new(reservoir.clone(), &readout(k));
+        (World::new(arena(name), Default::default(), seed).unwrap(), recna, seed)
+    };
+    let drivers = plan.iter().map(make).map(|(w, recna, seed)| (w, Driver::Recna(Box::new(recna)), seed)).collect();
+    let together = evaluate_many(drivers, &cfg);
+    assert_eq!(together.len(), plan.len());
+    for (p, run) in plan.iter().zip(&together) {
+        let (world, recna, seed) = make(p);
+        let alone = evaluate(world, recna, &cfg, seed);
+        assert_eq!(run.summary.trajectory_hash, alone.summary.trajectory_hash, "{} seed {}", p.0, p.3);
+        assert_eq!(serde_json::to_string(&run.summary).unwrap(), serde_json::to_string(&alone.summary).unwrap());
+        assert!(run.trajectory == alone.trajectory, "{} seed {}: the trajectories differ", p.0, p.3);
+    }
+    // The pair really moved: the runs are not all one.
+    assert_ne!(together[0].summary.trajectory_hash, together[1].summary.trajectory_hash);
+}

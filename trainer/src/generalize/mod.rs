@@ -22,7 +22,7 @@ use recna::controller::{Behavior, TeacherPair};
 use recna::dataset::Dataset;
 use recna::episode::Driver;
 use recna::model::TrainingSource;
-use recna::protocol::{evaluate_driver, ProtocolConfig, RunSummary, TrajectoryRow};
+use recna::protocol::{evaluate_many, ProtocolConfig, RunSummary, TrajectoryRow};
 use recna::recna::Recna;
 use recna::reservoir::ReservoirParams;
 use recna::training::TrainParams;
@@ -397,15 +397,18 @@ fn run_jobs(
                 .expect("every kind and data seed was recorded");
             let trained = build(a, method, size, r, rec, train_arena)
                 .with_context(|| format!("{} (size {size}, data seed {d}, seed {r})", method.name()))?;
+            // Every arena in lockstep (RECNA's state updates two by two).
+            let runs = arenas
+                .iter()
+                .map(|arena| Ok((World::new(arena.clone(), Default::default(), r)?, trained.driver(), r)))
+                .collect::<Result<Vec<_>>>()?;
             let mut out = Vec::new();
-            for (k, arena) in arenas.iter().enumerate() {
-                let world = World::new(arena.clone(), Default::default(), r)?;
-                let run = evaluate_driver(world, trained.driver(), &protocol, r);
+            for (k, run) in evaluate_many(runs, &protocol).into_iter().enumerate() {
                 let keep = (d == 1 && r == 1 && method == a.methods[0] && (size == a.sizes[0] || size == 0))
                     .then_some(run.trajectory);
                 out.push((k, Record { method, size, data_seed: d, reservoir_seed: r, summary: run.summary }, keep));
-                bar.inc(1);
             }
+            bar.inc(arenas.len() as u64);
             Ok((i, out))
         })
         .collect::<Result<_>>()?;

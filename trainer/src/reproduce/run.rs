@@ -9,9 +9,10 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use recna::arena::Arena;
 use recna::dataset::Dataset;
+use recna::episode::Driver;
 use recna::io::write_atomic;
 use recna::model::{Model, TrainingSource};
-use recna::protocol::{evaluate, RunSummary, TrajectoryRow};
+use recna::protocol::{evaluate_many, RunSummary, TrajectoryRow};
 use recna::recna::Recna;
 use recna::recna::N_PROBES;
 use recna::training::TrainParams;
@@ -126,11 +127,17 @@ fn run_job(plan: &Plan, inputs: &Inputs, job: &Job, bar: &ProgressBar) -> Result
     if job.size == plan.largest {
         arenas.extend(inputs.general.iter().cloned());
     }
+    // The arenas in lockstep: one pass over W for two runs' state updates.
+    let runs = arenas
+        .iter()
+        .map(|arena| {
+            let world = World::new(arena.clone(), Default::default(), job.seed)?;
+            let recna = Recna::new(model.reservoir.clone(), &model.readout);
+            Ok((world, Driver::Recna(Box::new(recna)), job.seed))
+        })
+        .collect::<Result<Vec<_>>>()?;
     let mut records = Vec::new();
-    for arena in arenas {
-        let world = World::new(arena.clone(), Default::default(), job.seed)?;
-        let recna = Recna::new(model.reservoir.clone(), &model.readout);
-        let run = evaluate(world, recna, &plan.protocol, job.seed);
+    for (arena, run) in arenas.iter().zip(evaluate_many(runs, &plan.protocol)) {
         let kept = (job.seed == 1).then(|| KeptTrajectory {
             setting: job.setting,
             size: job.size,
