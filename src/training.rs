@@ -392,6 +392,39 @@ pub fn train_with_progress(
     solve_total(total, params)
 }
 
+/// [`train_with_progress`] for several ridge factors at once: one harvest
+/// and one sum of the normal equations, then a solve for each factor, each
+/// the bits of [`train`] with `params` and that ridge (`params.ridge` is not
+/// used). `progress` hears the harvest, then [`TrainProgress::Solve`] before
+/// each solve. For rows of a table that differ only in the ridge.
+pub fn train_ridges(
+    reservoir: &Reservoir,
+    data: &Dataset,
+    params: &TrainParams,
+    ridges: &[f64],
+    progress: &(dyn Fn(TrainProgress) + Sync),
+) -> Result<Vec<(Readout, FitReport)>, TrainError> {
+    let with = |ridge: f64| TrainParams { ridge, ..*params };
+    let mut runs = None;
+    for &ridge in ridges {
+        runs = Some(checked_runs(data, &with(ridge))?);
+    }
+    let Some(runs) = runs else { return Ok(Vec::new()) };
+    let mut total = Normal::new(reservoir.size() + 1);
+    for normal in run_normals(reservoir, &runs, params, progress) {
+        total.add(&normal);
+    }
+    total.mirror();
+    total.check_variance()?;
+    ridges
+        .iter()
+        .map(|&ridge| {
+            progress(TrainProgress::Solve);
+            solved(&total, ridge)
+        })
+        .collect()
+}
+
 /// Checks the settings against the data and returns its runs of the state.
 fn checked_runs<'a>(data: &'a Dataset, params: &TrainParams) -> Result<Vec<&'a [Sample]>, TrainError> {
     if !(params.ridge.is_finite() && params.ridge >= 0.0) {
@@ -457,7 +490,12 @@ fn run_normals(
 fn solve_total(mut total: Normal, params: &TrainParams) -> Result<(Readout, FitReport), TrainError> {
     total.mirror();
     total.check_variance()?;
-    let (readout, report) = total.solve(params.ridge)?;
+    solved(&total, params.ridge)
+}
+
+/// Solves mirrored, checked normal equations with `ridge`.
+fn solved(total: &Normal, ridge: f64) -> Result<(Readout, FitReport), TrainError> {
+    let (readout, report) = total.solve(ridge)?;
     if !report.nmse.is_finite() {
         return Err(TrainError::NotFinite { nmse: report.nmse });
     }

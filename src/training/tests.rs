@@ -300,3 +300,29 @@ fn wrong_partial_fits_are_refused() {
     let share_9 = PartialFit::from_f64s(&out_of_range).unwrap();
     assert!(message(vec![share(0, 2), share_9]).contains("run 9 of 5"));
 }
+
+#[test]
+fn one_harvest_for_several_ridges_gives_each_ridges_fit() {
+    let data = synthetic(1200, 5);
+    let reservoir = Reservoir::generate(ReservoirParams::recna(40, 3)).unwrap();
+    for reset in [true, false] {
+        let base = params(0.02, 10, reset);
+        let ridges = [0.02, 1e-8, 0.5];
+        let solves = std::sync::atomic::AtomicUsize::new(0);
+        let fits = train_ridges(&reservoir, &data, &base, &ridges, &|p| {
+            if p == TrainProgress::Solve {
+                solves.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            }
+        })
+        .unwrap();
+        assert_eq!(solves.into_inner(), ridges.len());
+        for (&ridge, (readout, report)) in ridges.iter().zip(&fits) {
+            let (want, want_report) = train(&reservoir, &data, &TrainParams { ridge, ..base }).unwrap();
+            let bits = |r: &Readout| r.weights.iter().map(|w| w.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(readout), bits(&want), "ridge {ridge}, reset {reset}");
+            assert_eq!(report.ridge_used.to_bits(), want_report.ridge_used.to_bits());
+        }
+    }
+    assert!(train_ridges(&reservoir, &data, &params(0.02, 0, true), &[0.02, -1.0], &|_| {}).is_err());
+    assert!(train_ridges(&reservoir, &data, &params(0.02, 0, true), &[], &|_| {}).unwrap().is_empty());
+}

@@ -173,6 +173,31 @@ fn small_reproduce_end_to_end() {
         m
     };
     assert_eq!(model(&d), model(&merged), "the merged run saves the same models");
+    // Trained with the ablations of its reservoir (one draw, one harvest for
+    // RECNA's and plain least squares' ridges), the saved model is still
+    // the one `recna train` fits on the same data.
+    let alone = d.join("alone-40.json");
+    let data = d.join("data.csv");
+    let o = recna(&[
+        "train",
+        "--data",
+        data.to_str().unwrap(),
+        "--reservoir",
+        "40",
+        "--seed",
+        "1",
+        "--out",
+        alone.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let fitted = |path: &std::path::Path| -> serde_json::Value {
+        let mut m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        let t = m["training"].as_object_mut().unwrap();
+        t.remove("seconds");
+        t.remove("demo_arenas");
+        m
+    };
+    assert_eq!(fitted(&d.join("model-40.json")), fitted(&alone), "reproduce's model is recna train's");
     let o = small_reproduce(&["--merge", &files[..2].join(","), "--out", scratch("reproduce-gap").to_str().unwrap()]);
     assert_clean_failure(&o, "a missing shard", "shard 3/3 missing");
 }

@@ -153,6 +153,61 @@ pub fn train_model(
     Ok(Model::trained(reservoir, readout, &report, train, source, seconds, data_hash))
 }
 
+/// Models of one reservoir for several training settings, each the model
+/// [`train_model`] gives (the same bits; no progress shown): the reservoir
+/// is drawn and the data hashed once, and settings that differ only in the
+/// ridge share one harvest (see [`recna::training::train_ridges`]). Each
+/// model's training seconds are its harvest's plus its own solve's, what it
+/// would have taken alone.
+pub fn train_models(
+    data: &Dataset,
+    source: &TrainingSource,
+    params: ReservoirParams,
+    trains: &[TrainParams],
+) -> Result<Vec<Model>> {
+    let (reservoir, data_hash) = std::thread::scope(|s| {
+        let hash = s.spawn(|| data.hash_hex());
+        let reservoir = Reservoir::generate(params);
+        (reservoir, hash.join().expect("hashing the data does not panic"))
+    });
+    let reservoir = reservoir?;
+    let mut models: Vec<Option<Model>> = trains.iter().map(|_| None).collect();
+    for i in 0..trains.len() {
+        if models[i].is_some() {
+            continue;
+        }
+        let same: Vec<usize> = (i..trains.len())
+            .filter(|&j| models[j].is_none() && TrainParams { ridge: trains[i].ridge, ..trains[j] } == trains[i])
+            .collect();
+        let ridges: Vec<f64> = same.iter().map(|&j| trains[j].ridge).collect();
+        let solves = std::sync::Mutex::new(Vec::new());
+        let t0 = Instant::now();
+        let fits = recna::training::train_ridges(&reservoir, data, &trains[i], &ridges, &|p| {
+            if p == TrainProgress::Solve {
+                solves.lock().expect("not poisoned").push(Instant::now());
+            }
+        })?;
+        let end = Instant::now();
+        let solves = solves.into_inner().expect("not poisoned");
+        let harvest = solves[0] - t0;
+        for (k, (&j, (readout, report))) in same.iter().zip(fits).enumerate() {
+            let solve = solves.get(k + 1).copied().unwrap_or(end) - solves[k];
+            let seconds = (harvest + solve).as_secs_f64();
+            let model = Model::trained(
+                reservoir.clone(),
+                readout,
+                &report,
+                &trains[j],
+                source.clone(),
+                seconds,
+                data_hash.clone(),
+            );
+            models[j] = Some(model);
+        }
+    }
+    Ok(models.into_iter().map(|m| m.expect("every setting trained")).collect())
+}
+
 /// `recna train`.
 pub fn train(a: &TrainArgs) -> Result<()> {
     let params = checked_params(&a.params, a.reservoir, a.seed)?;

@@ -134,18 +134,19 @@ pub fn run(a: &ReproduceArgs) -> Result<()> {
         let arenas: Vec<_> = std::iter::once(&train_arena).chain(&general).collect();
         shard::fingerprint(&format!("{settings:?}"), &format!("{arenas:?}"))
     };
-    let outputs = if a.sharding.merge.is_empty() {
+    // Shards share out the job groups (see `Plan::groups`).
+    let groups = if a.sharding.merge.is_empty() {
         let results = run::run_jobs(&plan, &inputs, a.sharding.shard.unwrap_or(Shard::ALL))?;
         if let Some(k) = a.sharding.shard {
-            let path = shard::write(out, k, &fingerprint, plan.jobs.len(), results)?;
+            let path = shard::write(out, k, &fingerprint, plan.groups.len(), results)?;
             println!("wrote {}", path.display());
             return Ok(());
         }
         results.into_iter().map(|(_, r)| r).collect()
     } else {
-        shard::merge(&a.sharding.merge, &fingerprint, plan.jobs.len())?
+        shard::merge(&a.sharding.merge, &fingerprint, plan.groups.len())?
     };
-    let outcome = run::outcome(outputs, out)?;
+    let outcome = run::outcome(run::job_outputs(groups), out)?;
     let cx = report::Subject {
         collection: &c,
         data: &data,

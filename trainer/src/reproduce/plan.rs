@@ -95,6 +95,12 @@ pub struct Job {
 pub struct Plan {
     /// The jobs, in the table's order.
     pub jobs: Vec<Job>,
+    /// The jobs run together (indices into `jobs`, each once): those of one
+    /// reservoir (the same size, seed and reservoir settings: RECNA and the
+    /// ablations of its training), which is drawn once, harvested once for
+    /// settings that differ only in the ridge, and evaluated in lockstep.
+    /// `--shard` shares out the groups.
+    pub groups: Vec<Vec<usize>>,
     /// The largest size, also evaluated in the generalization arenas.
     pub largest: usize,
     /// The evaluation protocol.
@@ -132,11 +138,14 @@ impl Plan {
         let rows = count(a.stage_steps).saturating_mul(2).saturating_mul(arenas);
         let threads = count(rayon::current_num_threads());
         let kept = count(a.sizes.len() + settings).saturating_mul(evals_per_job);
+        // A group's runs are evaluated together: at most RECNA and the
+        // ablations at one size and seed.
+        let in_flight = threads.saturating_mul(count(1 + settings)).saturating_mul(evals_per_job);
         Need::default()
             .add("--stage-steps", rows, sample_bytes() + 2 * count(std::mem::size_of::<Sample>()))
             .add("--conditioning-steps", count(a.conditioning_steps).saturating_mul(arenas), CURVE_BYTES_PER_STEP)
             .add("--runs", jobs.saturating_mul(evals_per_job), record_bytes(a.eval_steps, protocol.switch_every))
-            .add("--eval-steps", count(a.eval_steps).saturating_mul(kept + threads), trajectory_row_bytes())
+            .add("--eval-steps", count(a.eval_steps).saturating_mul(kept + in_flight), trajectory_row_bytes())
             .add("--sizes", threads, reservoir_bytes(largest).unwrap_or(u64::MAX))
             .check()?;
         let mut list = Vec::new();
@@ -152,7 +161,15 @@ impl Plan {
                 }
             }
         }
-        Ok(Plan { jobs: list, largest, protocol })
+        let reservoir_of = |j: &Job| j.setting.args(&a.reservoir).params(j.size, j.seed);
+        let mut groups: Vec<Vec<usize>> = Vec::new();
+        for (i, job) in list.iter().enumerate() {
+            match groups.iter_mut().find(|g| reservoir_of(&list[g[0]]) == reservoir_of(job)) {
+                Some(g) => g.push(i),
+                None => groups.push(vec![i]),
+            }
+        }
+        Ok(Plan { jobs: list, groups, largest, protocol })
     }
 
     /// Evaluations of `job`: the training arena, and the generalization

@@ -2,7 +2,7 @@
 //! keep the seed-1 trajectories and models.
 
 use super::plan::{Job, Plan, Setting};
-use crate::commands::train_model;
+use crate::commands::train_models;
 use crate::shard::Shard;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -86,17 +86,30 @@ pub struct Inputs<'a> {
     pub reservoir: &'a crate::args::ReservoirArgs,
 }
 
-/// Runs the jobs of shard `mine` (in parallel; the results do not depend on
-/// the thread count) and returns (job index, its output).
-pub fn run_jobs(plan: &Plan, inputs: &Inputs, mine: Shard) -> Result<Vec<(usize, JobOutput)>> {
-    let jobs: Vec<(usize, &Job)> = plan.jobs.iter().enumerate().filter(|(i, _)| mine.owns(*i)).collect();
-    let total: usize = jobs.iter().map(|(_, j)| plan.evals(j, inputs.general.len())).sum();
+/// Runs the job groups of shard `mine` (in parallel; the results do not
+/// depend on the thread count) and returns (group index, its jobs' (job
+/// index, output)).
+pub fn run_jobs(plan: &Plan, inputs: &Inputs, mine: Shard) -> Result<Vec<(usize, GroupOutput)>> {
+    let groups: Vec<(usize, &[usize])> =
+        plan.groups.iter().enumerate().filter(|(g, _)| mine.owns(*g)).map(|(g, jobs)| (g, jobs.as_slice())).collect();
+    let total: usize =
+        groups.iter().flat_map(|(_, g)| g.iter()).map(|&i| plan.evals(&plan.jobs[i], inputs.general.len())).sum();
     let bar = ProgressBar::new(total as u64);
     bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} runs  {elapsed} {msg}").expect("template"));
-    let results: Vec<Result<(usize, JobOutput)>> =
-        jobs.par_iter().map(|&(i, job)| Ok((i, run_job(plan, inputs, job, &bar)?))).collect();
+    let results: Vec<Result<(usize, GroupOutput)>> =
+        groups.par_iter().map(|&(g, group)| Ok((g, run_group(plan, inputs, group, &bar)?))).collect();
     bar.finish_with_message("done");
     results.into_iter().collect()
+}
+
+/// A group's jobs: (job index, its output).
+pub type GroupOutput = Vec<(usize, JobOutput)>;
+
+/// The groups' outputs as every job's, in the plan's order.
+pub fn job_outputs(groups: Vec<GroupOutput>) -> Vec<JobOutput> {
+    let mut jobs: Vec<(usize, JobOutput)> = groups.into_iter().flatten().collect();
+    jobs.sort_by_key(|(i, _)| *i);
+    jobs.into_iter().map(|(_, j)| j).collect()
 }
 
 /// Every job's output, in the plan's order, into what the report reads;
@@ -118,47 +131,62 @@ pub fn outcome(outputs: Vec<JobOutput>, out: &Path) -> Result<Outcome> {
     Ok(outcome)
 }
 
-fn run_job(plan: &Plan, inputs: &Inputs, job: &Job, bar: &ProgressBar) -> Result<JobOutput> {
-    let args = job.setting.args(inputs.reservoir);
+/// Trains the models of one group (one reservoir; see [`Plan::groups`]) and
+/// evaluates every one in its arenas, all in lockstep.
+fn run_group(plan: &Plan, inputs: &Inputs, group: &[usize], bar: &ProgressBar) -> Result<GroupOutput> {
+    let jobs: Vec<&Job> = group.iter().map(|&i| &plan.jobs[i]).collect();
+    let first = jobs[0];
     // One training per core already: each harvests on one thread.
-    let train = TrainParams { single_thread: true, ..args.train_params() };
-    let model = train_model(inputs.data, inputs.source.clone(), args.params(job.size, job.seed), &train, false)?;
-    let mut arenas = vec![inputs.train_arena.clone()];
-    if job.size == plan.largest {
-        arenas.extend(inputs.general.iter().cloned());
-    }
-    // The arenas in lockstep: one pass over W for two runs' state updates.
-    let runs = arenas
+    let trains: Vec<TrainParams> = jobs
         .iter()
-        .map(|arena| {
+        .map(|j| TrainParams { single_thread: true, ..j.setting.args(inputs.reservoir).train_params() })
+        .collect();
+    let params = first.setting.args(inputs.reservoir).params(first.size, first.seed);
+    let models = train_models(inputs.data, &inputs.source, params, &trains)?;
+    let mut runs = Vec::new();
+    let mut which = Vec::new();
+    for (k, (job, model)) in jobs.iter().zip(&models).enumerate() {
+        let mut arenas = vec![&inputs.train_arena];
+        if job.size == plan.largest {
+            arenas.extend(&inputs.general);
+        }
+        for arena in arenas {
             let world = World::new(arena.clone(), Default::default(), job.seed)?;
             let recna = Recna::new(model.reservoir.clone(), &model.readout);
-            Ok((world, Driver::Recna(Box::new(recna)), job.seed))
-        })
-        .collect::<Result<Vec<_>>>()?;
-    let mut records = Vec::new();
-    for (arena, run) in arenas.iter().zip(evaluate_many(runs, &plan.protocol)) {
+            runs.push((world, Driver::Recna(Box::new(recna)), job.seed));
+            which.push((k, arena.name.clone()));
+        }
+    }
+    let mut records: Vec<Vec<(RunRecord, Option<KeptTrajectory>)>> = jobs.iter().map(|_| Vec::new()).collect();
+    for ((k, arena), run) in which.into_iter().zip(evaluate_many(runs, &plan.protocol)) {
+        let (job, model) = (jobs[k], &models[k]);
         let kept = (job.seed == 1).then(|| KeptTrajectory {
             setting: job.setting,
             size: job.size,
-            arena: arena.name.clone(),
+            arena: arena.clone(),
             probes: run.summary.probe_units.unwrap_or_default(),
             rows: run.trajectory,
         });
-        records.push((
-            RunRecord {
-                setting: job.setting,
-                size: job.size,
-                reservoir_seed: job.seed,
-                arena: arena.name.clone(),
-                nmse: model.file.training.nmse,
-                train_seconds: model.file.training.seconds,
-                summary: run.summary,
-            },
-            kept,
-        ));
+        let record = RunRecord {
+            setting: job.setting,
+            size: job.size,
+            reservoir_seed: job.seed,
+            arena,
+            nmse: model.file.training.nmse,
+            train_seconds: model.file.training.seconds,
+            summary: run.summary,
+        };
+        records[k].push((record, kept));
         bar.inc(1);
     }
-    let model = (job.seed == 1 && job.setting == Setting::Recna).then(|| (job.size, model.to_json()));
-    Ok(JobOutput { runs: records, model })
+    Ok(group
+        .iter()
+        .zip(jobs)
+        .zip(models)
+        .zip(records)
+        .map(|(((&i, job), model), runs)| {
+            let model = (job.seed == 1 && job.setting == Setting::Recna).then(|| (job.size, model.to_json()));
+            (i, JobOutput { runs, model })
+        })
+        .collect())
 }
