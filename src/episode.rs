@@ -309,6 +309,7 @@ impl StepRow {
 }
 
 /// What [`Episode::begin`] saw.
+#[derive(Clone, Copy)]
 struct Begun {
     t: usize,
     behavior: Behavior,
@@ -511,24 +512,59 @@ impl Episode {
         (row, outcome)
     }
 
-    /// One step of each of two episodes, the same bits as `a.step()` then
-    /// `b.step()`. Where both are driven by RECNA on the same reservoir
-    /// (other readouts, worlds and schedules allowed), the two state updates
-    /// are one pass over W ([`Recna::step_pair`]), about half again as fast
-    /// as two; otherwise the episodes step one after the other.
-    pub fn step_pair(a: &mut Episode, b: &mut Episode) -> [StepRow; 2] {
-        if !matches!((&a.driver, &b.driver), (Driver::Recna(ra), Driver::Recna(rb)) if ra.shares_reservoir(rb)) {
-            return [a.step(), b.step()];
+    /// One step of each episode of `eps` (each row handed to `row` with the
+    /// episode's index), the same bits as stepping each in turn. Where four
+    /// (or two) are driven by RECNA on one reservoir (other readouts, worlds
+    /// and schedules allowed), their state updates are one pass over W
+    /// ([`Recna::step_quad`], [`Recna::step_pair`]); otherwise they step in
+    /// pairs, or one after the other.
+    pub fn step_together(eps: &mut [Episode], mut row: impl FnMut(usize, StepRow)) {
+        if let [a, b, c, d] = eps {
+            if let Some(rows) = Self::step_shared([a, b, c, d], Recna::step_quad) {
+                rows.into_iter().enumerate().for_each(|(k, r)| row(k, r));
+                return;
+            }
         }
-        let (ba, bb) = (a.begin(), b.begin());
-        let (Driver::Recna(ra), Driver::Recna(rb)) = (&mut a.driver, &mut b.driver) else {
-            unreachable!("checked above")
+        for (p, pair) in eps.chunks_mut(2).enumerate() {
+            match pair {
+                [a, b] => match Self::step_shared([a, b], Recna::step_pair) {
+                    Some([ra, rb]) => {
+                        row(2 * p, ra);
+                        row(2 * p + 1, rb);
+                    }
+                    None => {
+                        row(2 * p, a.step());
+                        row(2 * p + 1, b.step());
+                    }
+                },
+                [a] => row(2 * p, a.step()),
+                _ => unreachable!("chunks of at most two"),
+            }
+        }
+    }
+
+    /// One step of `S` episodes whose drivers are RECNA on one reservoir,
+    /// their state updates done together by `update`; None (nothing
+    /// stepped) when they are not.
+    fn step_shared<const S: usize>(
+        mut eps: [&mut Episode; S],
+        update: impl FnOnce([&mut Recna; S], [(&SensorFrame, Behavior); S]) -> [f64; S],
+    ) -> Option<[StepRow; S]> {
+        let first = eps[0].driver.as_recna()?;
+        if !eps.iter().all(|e| e.driver.as_recna().is_some_and(|r| r.shares_reservoir(first))) {
+            return None;
+        }
+        let begun: [Begun; S] = std::array::from_fn(|k| eps[k].begin());
+        let turns = {
+            let recnas = eps.each_mut().map(|e| e.driver.as_recna_mut().expect("checked above"));
+            update(recnas, std::array::from_fn(|k| (&begun[k].frame, begun[k].behavior)))
         };
         // RECNA holds as it acts (its state moves on the frame); a held
         // step's command is not executed.
-        let [ta, tb] = Recna::step_pair([ra, rb], [(&ba.frame, ba.behavior), (&bb.frame, bb.behavior)]);
-        let (own_a, own_b) = (if ba.held { 0.0 } else { ta }, if bb.held { 0.0 } else { tb });
-        [a.finish(ba, own_a, None).0, b.finish(bb, own_b, None).0]
+        Some(std::array::from_fn(|k| {
+            let own = if begun[k].held { 0.0 } else { turns[k] };
+            eps[k].finish(begun[k], own, None).0
+        }))
     }
 
     /// One step; returns its row.

@@ -197,36 +197,28 @@ pub fn evaluate(world: World, recna: Recna, cfg: &ProtocolConfig, seed: u64) -> 
 
 /// Runs drivers through the protocol in several worlds (each run with its
 /// own noise seed): the same runs as [`evaluate_driver`] on each, faster:
-/// the runs step in lockstep two by two, and where two are RECNA on one
-/// reservoir (a model in two arenas, or two readouts of one reservoir) both
-/// state updates are one pass over W ([`Episode::step_pair`]). Other drivers
-/// step one after the other.
+/// the runs step in lockstep four by four, and where four (or two) are RECNA
+/// on one reservoir (a model in several arenas, or readouts of one
+/// reservoir) their state updates are one pass over W
+/// ([`Episode::step_together`]). Other drivers step one after the other.
 pub fn evaluate_many(runs: Vec<(World, Driver, u64)>, cfg: &ProtocolConfig) -> Vec<Run> {
-    let mut eps: Vec<(Episode, String, Option<[usize; N_PROBES]>, u64)> = runs
-        .into_iter()
-        .map(|(world, driver, seed)| {
-            let arena = world.arena().name.clone();
-            let probes = driver.as_recna().map(Recna::probes);
-            (Episode::new(world, driver, cfg.schedule()), arena, probes, seed)
-        })
-        .collect();
-    let mut rows: Vec<Vec<TrajectoryRow>> = eps.iter().map(|_| Vec::with_capacity(cfg.steps)).collect();
+    let mut episodes = Vec::with_capacity(runs.len());
+    let mut about: Vec<(String, Option<[usize; N_PROBES]>, u64)> = Vec::with_capacity(runs.len());
+    for (world, driver, seed) in runs {
+        about.push((world.arena().name.clone(), driver.as_recna().map(Recna::probes), seed));
+        episodes.push(Episode::new(world, driver, cfg.schedule()));
+    }
+    let mut rows: Vec<Vec<TrajectoryRow>> = episodes.iter().map(|_| Vec::with_capacity(cfg.steps)).collect();
     for _ in 0..cfg.steps {
-        for (pair, out) in eps.chunks_mut(2).zip(rows.chunks_mut(2)) {
-            match (pair, out) {
-                ([(a, ..), (b, ..)], [ra, rb]) => {
-                    let [sa, sb] = Episode::step_pair(a, b);
-                    ra.push(TrajectoryRow::from(&sa));
-                    rb.push(TrajectoryRow::from(&sb));
-                }
-                ([(a, ..)], [ra]) => ra.push(TrajectoryRow::from(&a.step())),
-                _ => unreachable!("chunks of the same lengths"),
-            }
+        for (group, out) in episodes.chunks_mut(4).zip(rows.chunks_mut(4)) {
+            Episode::step_together(group, |k, row| out[k].push(TrajectoryRow::from(&row)));
         }
     }
-    eps.into_iter()
+    episodes
+        .into_iter()
+        .zip(about)
         .zip(rows)
-        .map(|((episode, arena, probes, seed), trajectory)| {
+        .map(|((episode, (arena, probes, seed)), trajectory)| {
             let summary = summarise(&trajectory, cfg, &arena, seed, episode.driver().kind(), probes);
             Run { summary, trajectory }
         })

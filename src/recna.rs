@@ -150,22 +150,44 @@ impl Recna {
     ///
     /// Panics if the reservoirs differ.
     pub fn step_pair(pair: [&mut Recna; 2], inputs: [(&SensorFrame, Behavior); 2]) -> [f64; 2] {
-        let [a, b] = pair;
-        assert!(a.shares_reservoir(b), "Recna::step_pair: the two runs have different reservoirs");
-        let [(fa, ba), (fb, bb)] = inputs;
-        let (ua, ub) = (input_vector(fa, ba), input_vector(fb, bb));
-        let n = a.reservoir.size();
-        let mut scratch = std::mem::take(&mut a.scratch);
-        if scratch.len() < 5 * n {
-            scratch.resize(5 * n, 0.0);
+        Self::step_together(pair, inputs, |r, x, u, out, scratch| r.update_rows_pair(x, u, 0..r.size(), out, scratch))
+    }
+
+    /// [`Recna::step_pair`] for four RECNAs on one reservoir.
+    pub fn step_quad(quad: [&mut Recna; 4], inputs: [(&SensorFrame, Behavior); 4]) -> [f64; 4] {
+        Self::step_together(quad, inputs, |r, x, u, out, scratch| r.update_rows_quad(x, u, 0..r.size(), out, scratch))
+    }
+
+    /// One step of `S` RECNAs on one reservoir, their states updated together
+    /// by `update` (the reservoir, the states, the inputs, the next states,
+    /// `(S + 1) n` values of scratch).
+    fn step_together<const S: usize>(
+        mut group: [&mut Recna; S],
+        inputs: [(&SensorFrame, Behavior); S],
+        update: impl FnOnce(&Reservoir, [&[f32]; S], [&[f32; N_INPUTS]; S], [&mut [f32]; S], &mut [f32]),
+    ) -> [f64; S] {
+        assert!(
+            group.iter().all(|r| r.shares_reservoir(group[0])),
+            "Recna::step_together: the runs have different reservoirs"
+        );
+        let u: [[f32; N_INPUTS]; S] = inputs.map(|(frame, behavior)| input_vector(frame, behavior));
+        let n = group[0].reservoir.size();
+        let mut scratch = std::mem::take(&mut group[0].scratch);
+        if scratch.len() < (2 * S + 1) * n {
+            scratch.resize((2 * S + 1) * n, 0.0);
         }
-        let (out, rest) = scratch.split_at_mut(2 * n);
-        let (out_a, out_b) = out.split_at_mut(n);
-        a.reservoir.update_rows_pair([&a.state, &b.state], [&ua, &ub], 0..n, [&mut *out_a, &mut *out_b], rest);
-        a.state[..n].copy_from_slice(out_a);
-        b.state[..n].copy_from_slice(out_b);
-        a.scratch = scratch;
-        [a.output(), b.output()]
+        let (next, rest) = scratch.split_at_mut(S * n);
+        {
+            let mut parts = next.chunks_exact_mut(n);
+            let out: [&mut [f32]; S] = std::array::from_fn(|_| parts.next().expect("S parts of n"));
+            let x: [&[f32]; S] = std::array::from_fn(|k| group[k].state.as_slice());
+            update(&group[0].reservoir, x, std::array::from_fn(|k| &u[k]), out, rest);
+        }
+        for (r, x) in group.iter_mut().zip(next.chunks_exact(n)) {
+            r.state[..n].copy_from_slice(x);
+        }
+        group[0].scratch = scratch;
+        group.map(|r| r.output())
     }
 
     /// The readout on the current state (eq. 4), clamped and scaled to

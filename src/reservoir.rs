@@ -22,7 +22,7 @@ pub use crate::inputs::{BEHAVIOR_INPUT, N_INPUTS};
 const LANES: usize = 16;
 
 mod matvec;
-use matvec::{matvec, matvec_pair};
+use matvec::{matvec, matvec_pair, matvec_quad};
 
 /// Hyper-parameters of a reservoir (checked by [`ReservoirParams::validate`]).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -407,6 +407,40 @@ impl Reservoir {
         let [out0, out1] = out;
         self.finish_rows(pre0, inp, x[0], u[0], rows.clone(), out0);
         self.finish_rows(pre1, inp, x[1], u[1], rows, out1);
+    }
+
+    simd_dispatch! {
+        /// Units `rows` of the next states of four sequences at once (runs of
+        /// one reservoir in lockstep), reading W's rows once for all four. Each
+        /// state's arithmetic is exactly [`Reservoir::update_rows`]'s; `scratch`
+        /// holds at least `5 * rows.len()` values.
+        pub fn update_rows_quad / update_rows_quad_avx512 / update_rows_quad_avx2 => update_rows_quad_portable(
+            x: [&[f32]; 4],
+            u: [&[f32; N_INPUTS]; 4],
+            rows: std::ops::Range<usize>,
+            out: [&mut [f32]; 4],
+            scratch: &mut [f32],
+        )
+    }
+
+    #[inline(always)]
+    fn update_rows_quad_portable(
+        &self,
+        x: [&[f32]; 4],
+        u: [&[f32; N_INPUTS]; 4],
+        rows: std::ops::Range<usize>,
+        out: [&mut [f32]; 4],
+        scratch: &mut [f32],
+    ) {
+        let m = rows.len();
+        let (pre, inp) = scratch[..5 * m].split_at_mut(4 * m);
+        let (p01, p23) = pre.split_at_mut(2 * m);
+        let (p0, p1) = p01.split_at_mut(m);
+        let (p2, p3) = p23.split_at_mut(m);
+        matvec_quad(&self.w[rows.start * self.stride..], self.stride, m, x, [&mut *p0, &mut *p1, &mut *p2, &mut *p3]);
+        for (((pre, o), xk), uk) in [p0, p1, p2, p3].into_iter().zip(out).zip(x).zip(u) {
+            self.finish_rows(pre, inp, xk, uk, rows.clone(), o);
+        }
     }
 
     /// The rest of an update once `pre` holds W x for units `rows`: adds the

@@ -1,10 +1,28 @@
 use super::*;
 
-fn scratch(name: &str) -> PathBuf {
+/// A scratch folder, removed when the test passes (kept when it fails).
+struct Scratch(PathBuf);
+
+impl std::ops::Deref for Scratch {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        if !std::thread::panicking() {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+}
+
+fn scratch(name: &str) -> Scratch {
     let d = std::env::temp_dir().join(format!("recna-io-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
-    d
+    Scratch(d)
 }
 
 #[test]
@@ -41,7 +59,7 @@ fn atomic_write_replaces_and_leaves_no_temp() {
     write_atomic(&p, b"one").unwrap();
     write_atomic(&p, b"two").unwrap();
     assert_eq!(std::fs::read_to_string(&p).unwrap(), "two");
-    let names: Vec<_> = std::fs::read_dir(&d).unwrap().map(|e| e.unwrap().file_name()).collect();
+    let names: Vec<_> = std::fs::read_dir(&*d).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert_eq!(names, vec![std::ffi::OsString::from("out.txt")]);
 }
 

@@ -213,14 +213,22 @@ fn runs_in_lockstep_are_the_runs_one_by_one() {
         let path = format!("{}/assets/arenas/{name}.json", env!("CARGO_MANIFEST_DIR"));
         Arc::new(Arena::load(std::path::Path::new(&path)).unwrap())
     };
-    // Pairs (E1 a, E2 b): one reservoir, two readouts; (E3 c, E2 a): two
-    // reservoirs, stepped one after the other; then E1 c alone.
+    // Groups of four: (E1 a, E2 b, E3 a, E1 b) one reservoir, two readouts,
+    // one pass over W; (E1 c, E2 d, E3 c, E2 a): not one reservoir, so two
+    // pairs, the first on one reservoir, the second not (stepped one after
+    // the other); then (E1 c, E3 d), a pair, and E2 c alone.
     let plan = [
         ("e1", &shared, 37, 3),
         ("e2", &shared, 13, 4),
-        ("e3", &other, 37, 5),
+        ("e3", &shared, 37, 8),
+        ("e1", &shared, 13, 9),
+        ("e1", &other, 29, 10),
+        ("e2", &other, 31, 11),
+        ("e3", &other, 29, 5),
         ("e2", &shared, 37, 6),
         ("e1", &other, 29, 7),
+        ("e3", &other, 31, 12),
+        ("e2", &other, 29, 13),
     ];
     let cfg = ProtocolConfig { steps: 5100, ..Default::default() };
     let make = |&(name, reservoir, k, seed): &(&str, &Reservoir, usize, u64)| {
@@ -237,6 +245,7 @@ fn runs_in_lockstep_are_the_runs_one_by_one() {
         assert_eq!(serde_json::to_string(&run.summary).unwrap(), serde_json::to_string(&alone.summary).unwrap());
         assert!(run.trajectory == alone.trajectory, "{} seed {}: the trajectories differ", p.0, p.3);
     }
-    // The pair really moved: the runs are not all one.
+    // The runs really differ: not all one run.
     assert_ne!(together[0].summary.trajectory_hash, together[1].summary.trajectory_hash);
+    assert_ne!(together[0].summary.trajectory_hash, together[3].summary.trajectory_hash);
 }

@@ -316,6 +316,77 @@ fn matvec_pair_simd128(w: &[f32], stride: usize, n: usize, x: [&[f32]; 2], out: 
     }
 }
 
+/// Rows the four-state AVX-512 kernel processes together: 4 rows x 4
+/// states = 16 accumulators.
+#[cfg(target_arch = "x86_64")]
+const QUAD_ROWS: usize = 4;
+
+/// `R` rows (from row `i`) of [`matvec_quad_avx512`].
+///
+/// SAFETY: AVX-512F must be present; rows i..i + R of `w` (`stride` apart,
+/// a multiple of 16) and `stride` floats of each state must be readable.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+unsafe fn quad_rows_avx512<const R: usize>(w: *const f32, stride: usize, x: [*const f32; 4]) -> [[f32; 4]; R] {
+    use std::arch::x86_64::*;
+    // SAFETY: as the caller promises.
+    unsafe {
+        let mut acc = [[_mm512_setzero_ps(); 4]; R];
+        for c in (0..stride).step_by(LANES) {
+            let v = x.map(|xs| _mm512_loadu_ps(xs.add(c)));
+            for (r, a) in acc.iter_mut().enumerate() {
+                let m = _mm512_loadu_ps(w.add(r * stride + c));
+                for (a, v) in a.iter_mut().zip(&v) {
+                    *a = _mm512_add_ps(*a, _mm512_mul_ps(m, *v));
+                }
+            }
+        }
+        std::array::from_fn(|r| acc[r].map(|a| reduce_zmm(a)))
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn matvec_quad_avx512(w: &[f32], stride: usize, n: usize, x: [&[f32]; 4], out: [&mut [f32]; 4]) {
+    assert!(w.len() >= n * stride && stride.is_multiple_of(LANES));
+    assert!(x.iter().all(|x| x.len() >= stride) && out.iter().all(|o| o.len() >= n));
+    let xp = x.map(|x| x.as_ptr());
+    let mut i = 0;
+    while i < n {
+        // SAFETY: AVX-512F is enabled for this function, and rows i.. of
+        // `w` and the four states are inside the slices (asserted above).
+        let (rows, sums) = unsafe {
+            let wi = w.as_ptr().add(i * stride);
+            if n - i >= QUAD_ROWS {
+                (QUAD_ROWS, quad_rows_avx512::<QUAD_ROWS>(wi, stride, xp))
+            } else {
+                (1, [quad_rows_avx512::<1>(wi, stride, xp)[0]; QUAD_ROWS])
+            }
+        };
+        for (r, s) in sums.iter().take(rows).enumerate() {
+            for k in 0..4 {
+                out[k][i + r] = s[k];
+            }
+        }
+        i += rows;
+    }
+}
+
+/// Four matrix-vector products sharing each load of W (four runs of one
+/// reservoir in lockstep), on the widest SIMD the CPU has; each product has
+/// [`matvec`]'s bits. Without AVX-512, two pair products.
+pub(super) fn matvec_quad(w: &[f32], stride: usize, n: usize, x: [&[f32]; 4], out: [&mut [f32]; 4]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        // SAFETY: the CPU supports AVX-512F, checked just above.
+        return unsafe { matvec_quad_avx512(w, stride, n, x, out) };
+    }
+    let [o0, o1, o2, o3] = out;
+    matvec_pair(w, stride, n, [x[0], x[1]], [o0, o1]);
+    matvec_pair(w, stride, n, [x[2], x[3]], [o2, o3]);
+}
+
 /// Two matrix-vector products sharing each load of W, on the widest SIMD
 /// the CPU has; each product has [`matvec`]'s bits.
 pub(super) fn matvec_pair(w: &[f32], stride: usize, n: usize, x: [&[f32]; 2], out: [&mut [f32]; 2]) {

@@ -190,3 +190,38 @@ fn spectral_radius_zero_has_no_memory() {
     let e = Reservoir::with_scale(ReservoirParams::recna(50, 5), 0.0).unwrap_err();
     assert_eq!(e.field, "scale_factor");
 }
+
+/// Four states updated in one pass over W are the bits of four single
+/// updates (n = 203 leaves a partial block of rows; 45 a short reservoir).
+#[test]
+fn four_state_update_gives_the_bits_of_four_single_updates() {
+    for (n, leak) in [(203, 1.0), (45, 0.7)] {
+        let r = Reservoir::generate(ReservoirParams { leak_rate: leak, ..ReservoirParams::recna(n, 9) }).unwrap();
+        let mut rng = Rng::seed_from_u64(4);
+        let xs: Vec<Vec<f32>> = (0..4)
+            .map(|_| {
+                let mut x = r.zero_state();
+                for v in x.iter_mut().take(n) {
+                    *v = (rng.uniform() * 2.0 - 1.0) as f32;
+                }
+                x
+            })
+            .collect();
+        let us: Vec<[f32; N_INPUTS]> =
+            (0..4).map(|s| std::array::from_fn(|k| ((k + 3 * s) % 7) as f32 / 3.0 - 1.0)).collect();
+        let mut ys = vec![vec![0.0f32; n]; 4];
+        let mut scratch = vec![0.0f32; 5 * n];
+        {
+            let [y0, y1, y2, y3] = &mut ys[..] else { unreachable!() };
+            let x: [&[f32]; 4] = std::array::from_fn(|s| xs[s].as_slice());
+            let u: [&[f32; N_INPUTS]; 4] = std::array::from_fn(|s| &us[s]);
+            r.update_rows_quad(x, u, 0..n, [y0, y1, y2, y3], &mut scratch);
+        }
+        let mut one = Vec::new();
+        for s in 0..4 {
+            let mut want = xs[s].clone();
+            r.update(&mut want, &us[s], &mut one);
+            assert!(ys[s].iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits()), "n = {n}, state {s}");
+        }
+    }
+}

@@ -286,7 +286,6 @@ impl Renderer {
             self.text.render(&mut pass)?;
         }
         queue.submit(Some(encoder.finish()));
-        self.text.trim();
         Ok(())
     }
 }

@@ -324,9 +324,6 @@ impl TextLayer {
         }
         Ok(())
     }
-
-    /// Nothing to trim: the atlas is cleared only when it fills.
-    pub fn trim(&mut self) {}
 }
 
 #[cfg(test)]
