@@ -73,6 +73,56 @@ pub fn harvest_serial(reservoir: &Reservoir, inputs: &[[f32; N_INPUTS]], mut vis
     }
 }
 
+/// Up to four sequences on the calling thread, each from x(0) = 0: calls
+/// `visit(k, t, x_k(t+1))` for each input t of sequence k, in order within
+/// each sequence. The states are updated four at a time in one pass over W
+/// while four sequences last, then two and one: the same bits as
+/// [`harvest_serial`] of each (for the many runs of a DAgger fit).
+pub fn harvest_four_serial(
+    reservoir: &Reservoir,
+    seqs: &[&[[f32; N_INPUTS]]],
+    mut visit: impl FnMut(usize, usize, &[f32]),
+) {
+    assert!(seqs.len() <= 4, "harvest_four_serial: at most four sequences");
+    let n = reservoir.size();
+    // Longest first, so that the sequences still running are a prefix.
+    let mut order: Vec<usize> = (0..seqs.len()).collect();
+    order.sort_by_key(|&k| std::cmp::Reverse(seqs[k].len()));
+    let mut x: Vec<Vec<f32>> = order.iter().map(|_| reservoir.zero_state()).collect();
+    let mut y = x.clone();
+    let mut scratch = vec![0.0f32; 5 * n];
+    let longest = order.first().map_or(0, |&k| seqs[k].len());
+    for t in 0..longest {
+        let live = order.iter().take_while(|&&k| t < seqs[k].len()).count();
+        let u = |i: usize| &seqs[order[i]][t];
+        match &mut y[..live] {
+            [y0, y1, y2, y3] => {
+                let xs = [&x[0][..], &x[1][..], &x[2][..], &x[3][..]];
+                let out = [&mut y0[..n], &mut y1[..n], &mut y2[..n], &mut y3[..n]];
+                reservoir.update_rows_quad(xs, [u(0), u(1), u(2), u(3)], 0..n, out, &mut scratch);
+            }
+            [y0, y1, rest @ ..] => {
+                reservoir.update_rows_pair(
+                    [&x[0], &x[1]],
+                    [u(0), u(1)],
+                    0..n,
+                    [&mut y0[..n], &mut y1[..n]],
+                    &mut scratch,
+                );
+                if let [y2] = rest {
+                    reservoir.update_rows(&x[2], u(2), 0..n, &mut y2[..n], &mut scratch);
+                }
+            }
+            [y0] => reservoir.update_rows(&x[0], u(0), 0..n, &mut y0[..n], &mut scratch),
+            [] => unreachable!("the longest sequence is live"),
+        }
+        for (i, &k) in order.iter().enumerate().take(live) {
+            std::mem::swap(&mut x[i], &mut y[i]);
+            visit(k, t, &x[i][..n]);
+        }
+    }
+}
+
 /// Two sequences on the calling thread, paired while both last.
 fn harvest_pair_serial(
     reservoir: &Reservoir,
@@ -231,6 +281,36 @@ mod tests {
             assert_eq!(t, next, "visited in order");
             next += 1;
             out.extend(x.iter().map(|v| v.to_bits()));
+        }
+    }
+
+    /// Four, three, two or one sequences of different lengths a pass over W
+    /// (four, then pairs and one as they end): each sequence's states are its
+    /// own serial harvest's, visited in order.
+    #[test]
+    fn four_at_a_time_gives_the_serial_bits() {
+        for (n, leak) in [(203, 1.0), (45, 0.6)] {
+            let r = Reservoir::generate(ReservoirParams { leak_rate: leak, ..ReservoirParams::recna(n, 6) }).unwrap();
+            let seqs: Vec<Vec<[f32; N_INPUTS]>> = [300, 420, 257, 300].iter().map(|&l| inputs(l, l % 7)).collect();
+            let want: Vec<Vec<u32>> = seqs
+                .iter()
+                .map(|s| {
+                    let mut w = Vec::new();
+                    harvest_serial(&r, s, bits(&mut w));
+                    w
+                })
+                .collect();
+            for count in 1..=4 {
+                let used: Vec<&[[f32; N_INPUTS]]> = seqs[..count].iter().map(|s| s.as_slice()).collect();
+                let mut got = vec![Vec::new(); count];
+                let mut next = vec![0; count];
+                harvest_four_serial(&r, &used, |k, t, x| {
+                    assert_eq!(t, next[k], "sequence {k} visited in order");
+                    next[k] += 1;
+                    got[k].extend(x.iter().map(|v| v.to_bits()));
+                });
+                assert!(got == want[..count], "n = {n}, {count} sequences");
+            }
         }
     }
 

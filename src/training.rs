@@ -454,6 +454,23 @@ fn run_normals(
         progress(TrainProgress::Harvest { done: d, total });
     };
     let mut normals = Vec::with_capacity(runs.len());
+    if !two_threads {
+        // One core: four runs a pass over W (a DAgger fit has many).
+        for group in runs.chunks(4) {
+            let inputs: Vec<Vec<[f32; N_INPUTS]>> = group.iter().map(|r| r.iter().map(input_of).collect()).collect();
+            let seqs: Vec<&[[f32; N_INPUTS]]> = inputs.iter().map(|u| u.as_slice()).collect();
+            let mut accs: Vec<Accumulator> = group.iter().map(|r| Accumulator::new(n1, r, params.washout)).collect();
+            crate::harvest::harvest_four_serial(reservoir, &seqs, |k, t, x| {
+                accs[k].visit(t, x);
+                if t % BLOCK_ROWS == BLOCK_ROWS - 1 {
+                    tick(BLOCK_ROWS);
+                }
+            });
+            tick(group.iter().map(|r| r.len() % BLOCK_ROWS).sum());
+            normals.extend(accs.into_iter().map(Accumulator::finish));
+        }
+        return normals;
+    }
     for pair in runs.chunks(2) {
         let (a, b) = (pair[0], pair.get(1).copied().unwrap_or(&[]));
         let (ua, ub): (Vec<_>, Vec<_>) = (a.iter().map(input_of).collect(), b.iter().map(input_of).collect());

@@ -97,11 +97,14 @@ fn nmse_from_normal_equations_equals_direct_residuals() {
     assert!((direct - report.nmse).abs() < 1e-6, "direct {direct} vs {}", report.nmse);
 }
 
-/// One thread or two, units split or a thread per stage: the same bits.
+/// One thread (four runs a pass over W, then two) or two (units split or a
+/// thread per stage): the same bits.
 #[test]
 fn fit_has_the_same_bits_on_one_thread_or_two() {
+    // Six runs of the state (three of each behaviour), of 450, 250 and 150.
     let mut data = synthetic(900, 3);
     data.samples.extend(synthetic(500, 4).samples);
+    data.samples.extend(synthetic(300, 5).samples);
     for n in [60, 270] {
         let r = Reservoir::generate(ReservoirParams::recna(n, 9)).unwrap();
         let (one, _) = train(&r, &data, &TrainParams { single_thread: true, ..TrainParams::default() }).unwrap();
