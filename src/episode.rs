@@ -513,14 +513,20 @@ impl Episode {
     }
 
     /// One step of each episode of `eps` (each row handed to `row` with the
-    /// episode's index), the same bits as stepping each in turn. Where four
-    /// (or two) are driven by RECNA on one reservoir (other readouts, worlds
-    /// and schedules allowed), their state updates are one pass over W
-    /// ([`Recna::step_quad`], [`Recna::step_pair`]); otherwise they step in
-    /// pairs, or one after the other.
+    /// episode's index), the same bits as stepping each in turn. Where four,
+    /// three or two are driven by RECNA on one reservoir (other readouts,
+    /// worlds and schedules allowed), their state updates are one pass over W
+    /// ([`Recna::step_quad`], [`Recna::step_triple`], [`Recna::step_pair`]);
+    /// otherwise they step in pairs, or one after the other.
     pub fn step_together(eps: &mut [Episode], mut row: impl FnMut(usize, StepRow)) {
         if let [a, b, c, d] = eps {
             if let Some(rows) = Self::step_shared([a, b, c, d], Recna::step_quad) {
+                rows.into_iter().enumerate().for_each(|(k, r)| row(k, r));
+                return;
+            }
+        }
+        if let [a, b, c] = eps {
+            if let Some(rows) = Self::step_shared([a, b, c], Recna::step_triple) {
                 rows.into_iter().enumerate().for_each(|(k, r)| row(k, r));
                 return;
             }

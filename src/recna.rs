@@ -158,9 +158,21 @@ impl Recna {
         Self::step_together(quad, inputs, |r, x, u, out, scratch| r.update_rows_quad(x, u, 0..r.size(), out, scratch))
     }
 
+    /// [`Recna::step_pair`] for three RECNAs on one reservoir: the four-state
+    /// pass over W with the third state twice (the pass is bound by reading
+    /// W, so the spare state costs little; its copy is dropped).
+    pub fn step_triple(triple: [&mut Recna; 3], inputs: [(&SensorFrame, Behavior); 3]) -> [f64; 3] {
+        Self::step_together(triple, inputs, |r, x, u, out, scratch| {
+            let n = r.size();
+            let (spare, scratch) = scratch.split_at_mut(n);
+            let [o0, o1, o2] = out;
+            r.update_rows_quad([x[0], x[1], x[2], x[2]], [u[0], u[1], u[2], u[2]], 0..n, [o0, o1, o2, spare], scratch);
+        })
+    }
+
     /// One step of `S` RECNAs on one reservoir, their states updated together
     /// by `update` (the reservoir, the states, the inputs, the next states,
-    /// `(S + 1) n` values of scratch).
+    /// `(S + 3) n` values of scratch).
     fn step_together<const S: usize>(
         mut group: [&mut Recna; S],
         inputs: [(&SensorFrame, Behavior); S],
@@ -173,8 +185,8 @@ impl Recna {
         let u: [[f32; N_INPUTS]; S] = inputs.map(|(frame, behavior)| input_vector(frame, behavior));
         let n = group[0].reservoir.size();
         let mut scratch = std::mem::take(&mut group[0].scratch);
-        if scratch.len() < (2 * S + 1) * n {
-            scratch.resize((2 * S + 1) * n, 0.0);
+        if scratch.len() < (2 * S + 3) * n {
+            scratch.resize((2 * S + 3) * n, 0.0);
         }
         let (next, rest) = scratch.split_at_mut(S * n);
         {

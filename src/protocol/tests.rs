@@ -213,11 +213,13 @@ fn runs_in_lockstep_are_the_runs_one_by_one() {
         let path = format!("{}/assets/arenas/{name}.json", env!("CARGO_MANIFEST_DIR"));
         Arc::new(Arena::load(std::path::Path::new(&path)).unwrap())
     };
-    // Groups of four: (E1 a, E2 b, E3 a, E1 b) one reservoir, two readouts,
-    // one pass over W; (E1 c, E2 d, E3 c, E2 a): not one reservoir, so two
-    // pairs, the first on one reservoir, the second not (stepped one after
-    // the other); then (E1 c, E3 d), a pair, and E2 c alone.
-    let plan = [
+    // a, b: readouts of one reservoir; c, d: of another. Plan 1 steps four
+    // by four: (E1 a, E2 b, E3 a, E1 b), one reservoir, one pass over W;
+    // (E1 c, E2 d, E3 c, E2 a), not one reservoir: pairs, the first on one
+    // reservoir, the second stepped one after the other; then (E1 c, E3 d,
+    // E2 c), one reservoir, three in a pass. Plan 2: (E1 c, E3 d, E2 a),
+    // not one reservoir: a pair, then one alone.
+    let plan1 = [
         ("e1", &shared, 37, 3),
         ("e2", &shared, 13, 4),
         ("e3", &shared, 37, 8),
@@ -230,20 +232,25 @@ fn runs_in_lockstep_are_the_runs_one_by_one() {
         ("e3", &other, 31, 12),
         ("e2", &other, 29, 13),
     ];
+    let plan2 = [("e1", &other, 29, 14), ("e3", &other, 31, 15), ("e2", &shared, 37, 16)];
     let cfg = ProtocolConfig { steps: 5100, ..Default::default() };
     let make = |&(name, reservoir, k, seed): &(&str, &Reservoir, usize, u64)| {
         let recna = Recna::new(reservoir.clone(), &readout(k));
         (World::new(arena(name), Default::default(), seed).unwrap(), recna, seed)
     };
-    let drivers = plan.iter().map(make).map(|(w, recna, seed)| (w, Driver::Recna(Box::new(recna)), seed)).collect();
-    let together = evaluate_many(drivers, &cfg);
-    assert_eq!(together.len(), plan.len());
-    for (p, run) in plan.iter().zip(&together) {
-        let (world, recna, seed) = make(p);
-        let alone = evaluate(world, recna, &cfg, seed);
-        assert_eq!(run.summary.trajectory_hash, alone.summary.trajectory_hash, "{} seed {}", p.0, p.3);
-        assert_eq!(serde_json::to_string(&run.summary).unwrap(), serde_json::to_string(&alone.summary).unwrap());
-        assert!(run.trajectory == alone.trajectory, "{} seed {}: the trajectories differ", p.0, p.3);
+    let mut together = Vec::new();
+    for plan in [&plan1[..], &plan2[..]] {
+        let drivers = plan.iter().map(make).map(|(w, recna, seed)| (w, Driver::Recna(Box::new(recna)), seed)).collect();
+        let runs = evaluate_many(drivers, &cfg);
+        assert_eq!(runs.len(), plan.len());
+        for (p, run) in plan.iter().zip(&runs) {
+            let (world, recna, seed) = make(p);
+            let alone = evaluate(world, recna, &cfg, seed);
+            assert_eq!(run.summary.trajectory_hash, alone.summary.trajectory_hash, "{} seed {}", p.0, p.3);
+            assert_eq!(serde_json::to_string(&run.summary).unwrap(), serde_json::to_string(&alone.summary).unwrap());
+            assert!(run.trajectory == alone.trajectory, "{} seed {}: the trajectories differ", p.0, p.3);
+        }
+        together.extend(runs);
     }
     // The runs really differ: not all one run.
     assert_ne!(together[0].summary.trajectory_hash, together[1].summary.trajectory_hash);
