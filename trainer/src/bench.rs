@@ -3,7 +3,8 @@
 use anyhow::Result;
 use recna::collect::{collect, CollectConfig};
 use recna::dataset::Dataset;
-use recna::protocol::{evaluate, ProtocolConfig};
+use recna::episode::Driver;
+use recna::protocol::{evaluate, evaluate_many, ProtocolConfig};
 use recna::recna::Recna;
 use recna::reservoir::{Reservoir, ReservoirParams};
 use recna::training::{train, train_reference_f64, TrainParams};
@@ -77,6 +78,21 @@ pub fn run(quick: bool) -> Result<()> {
         let how = if two_threads { "update on both cores, as `recna eval`; target <= 0.5 s" } else { "one core" };
         println!("| eval n_r = 600, 20,000 closed-loop steps | {t:.3} | {how} |");
     }
+    // Four runs of one model in lockstep on one core (noise seeds 1-4), as
+    // `reproduce` and `generalize` run a model's arenas: time per run.
+    let (t, _) = best_of(reps, || {
+        let runs = (1..=4)
+            .map(|seed| {
+                let world = World::new(arena.clone(), Default::default(), seed).expect("arena checked");
+                (world, Driver::Recna(Box::new(Recna::new(res.clone(), &readout))), seed)
+            })
+            .collect();
+        evaluate_many(runs, &ProtocolConfig::default())
+    });
+    println!(
+        "| eval n_r = 600, 20,000 closed-loop steps, four runs in lockstep on one core (per run) | {:.3} | |",
+        t / 4.0
+    );
     let gen_sizes: &[usize] = if quick { &[600] } else { &[600, 1000, 2000] };
     for &n in gen_sizes {
         let (t, res) = best_of(reps, || Reservoir::generate(ReservoirParams::recna(n, 1)));
