@@ -262,6 +262,11 @@ test("a person drives with the arrow keys, records a demonstration, and recna tr
   // The mouse steers too: held down on the arena, the robot turns toward the
   // pointer, 15° a step at most. Paused and stepped with S, so it is exact.
   await page.click("#pause");
+  // A held step (the pause after a behaviour switch) does not turn: step
+  // out of one first (where the page was paused depends on its speed).
+  const holding = () => page.evaluate(() => JSON.parse(window.recna.stats()).holding);
+  for (let i = 0; i < 20 && (await holding()); i++) await page.keyboard.press("s");
+  assert.ok(!(await holding()), "out of the switch's pause");
   const pose = () => page.evaluate(() => {
     const mid = JSON.parse(window.recna.rays())[8]; // the straight-ahead ray
     return { x: mid[0], y: mid[1], h: Math.atan2(mid[3] - mid[1], mid[2] - mid[0]) };

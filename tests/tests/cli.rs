@@ -448,6 +448,50 @@ const SMALL_SUITE: [&str; 11] = [
     "assets/arenas/e2.json",
 ];
 
+/// `--teacher-candidates`: several pairs conditioned for a data seed, each
+/// scored by its own protocol runs in the selection arenas (training range
+/// only), the best recording the demonstrations; the teachers' row is then
+/// the chosen pair's, and the choice does not depend on the thread count.
+#[test]
+fn generalize_chooses_the_teacher_pair_in_training_arenas() {
+    let d = scratch("teacher-choice");
+    let run = |threads: &str, candidates: &str, out: &std::path::Path| {
+        let mut args = SMALL_SUITE.to_vec();
+        // 6,000 steps: long enough for the candidates' scores to differ.
+        args.extend(["--reservoir-seeds", "1", "--steps", "6000", "--methods", "teachers"]);
+        args.extend(["--teacher-candidates", candidates, "--teacher-select-arenas", "1000-1003"]);
+        args.extend(["--out", out.to_str().unwrap()]);
+        let o = std::process::Command::new(common::recna_bin())
+            .current_dir(common::root())
+            .env("RAYON_NUM_THREADS", threads)
+            .args(args)
+            .output()
+            .expect("recna runs");
+        assert!(o.status.success(), "{}", text(&o));
+        (String::from_utf8_lossy(&o.stdout).to_string(), std::fs::read_to_string(out.join("runs.json")).unwrap())
+    };
+    let (said, one) = run("1", "3", &d.join("one"));
+    let (_, two) = run("2", "3", &d.join("two"));
+    assert_eq!(one, two, "the choice does not depend on the thread count");
+    // Three candidates scored: (strict, correct) of 4 selection arenas.
+    let scores: Vec<(u64, (u64, u64))> = said
+        .lines()
+        .filter_map(|l| l.trim().strip_prefix("data seed 1: teacher candidate "))
+        .map(|l| {
+            let (seed, rest) = l.split_once(": ").unwrap();
+            let n: Vec<u64> = rest.split(|c: char| !c.is_ascii_digit()).filter_map(|w| w.parse().ok()).collect();
+            (seed.parse().unwrap(), (n[0], n[1]))
+        })
+        .collect();
+    assert_eq!(scores.iter().map(|s| s.0).collect::<Vec<_>>(), [1, 1001, 2001], "{said}");
+    // The best score, ties to the first, records; its pair drives the
+    // teachers' row, which is that candidate's own pair (one candidate,
+    // data seed = that seed, gives the same runs when the seed is 1).
+    let best = scores.iter().fold(scores[0], |b, s| if s.1 > b.1 { *s } else { b });
+    let (_, plain) = run("1", "1", &d.join("plain"));
+    assert_eq!(one == plain, best.0 == 1, "the chosen pair ({}) drives the teachers' row: {said}", best.0);
+}
+
 /// `recna generalize --methods`: one table row per method and arena, each
 /// method's runs driven by what it names (RECNA, a custom controller, the
 /// teachers), and the same records on one thread or two.

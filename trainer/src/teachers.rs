@@ -54,7 +54,8 @@ pub struct TeachersArgs {
     pub steps: usize,
 }
 
-fn parse_range(s: &str) -> Result<(u64, u64), String> {
+/// `FIRST-LAST` (or one seed) of generator seeds, at most 10,000.
+pub(crate) fn parse_range(s: &str) -> Result<(u64, u64), String> {
     let (a, b) = s.split_once('-').unwrap_or((s, s));
     let p = |v: &str| v.trim().parse::<u64>().map_err(|e| format!("`{v}` is not a seed: {e}"));
     let (a, b) = (p(a)?, p(b)?);

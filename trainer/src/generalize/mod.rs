@@ -169,6 +169,16 @@ pub struct GeneralizeArgs {
     /// Standard deviation of the executed-turn noise of the `dart` method, degrees.
     #[arg(long, default_value_t = 5.0)]
     pub turn_noise: f64,
+    /// Teacher pairs conditioned for each data seed d (collect seeds d,
+    /// d + 1000, d + 2000, ...); the one with the most strict-correct
+    /// protocol runs of its own in the selection arenas records the
+    /// demonstrations and labels DAgger (1: the data seed's pair, no choice).
+    #[arg(long, default_value_t = 1)]
+    pub teacher_candidates: u64,
+    /// Generator seeds of the arenas the teacher pairs are chosen in: from
+    /// the training range (1000-1999), never the validation or test sets.
+    #[arg(long, default_value = "1000-1009", value_parser = crate::teachers::parse_range)]
+    pub teacher_select_arenas: (u64, u64),
     /// `--shard K/N` and `--merge FILES`.
     #[command(flatten)]
     pub sharding: shard::ShardArgs,
@@ -200,8 +210,60 @@ struct Recorded {
     teachers: TeacherPair,
 }
 
-/// Records the demonstrations of `kind` for data seed `seed` in `arena`.
-fn record_demos(arena: &Arc<Arena>, kind: Demos, seed: u64, turn_noise: f64) -> Result<Recorded> {
+/// The collect seed of data seed `seed`: itself, or with several teacher
+/// candidates, the candidate seed (`seed + 1000 k`) whose pair, conditioned
+/// in `arena` and run through the protocol (with its own seed as the noise
+/// seed) in the selection arenas, has the most strict-correct runs (ties: the
+/// most correct, then the first).
+fn chosen_seed(a: &GeneralizeArgs, arena: &Arc<Arena>, seed: u64) -> Result<u64> {
+    if a.teacher_candidates <= 1 {
+        return Ok(seed);
+    }
+    let (first, last) = a.teacher_select_arenas;
+    let select: Vec<Arc<Arena>> = (first..=last)
+        .map(|g| Ok(Arc::new(generate(g, &GeneratorConfig::default()).with_context(|| format!("arena {g}"))?)))
+        .collect::<Result<_>>()?;
+    let protocol = ProtocolConfig { steps: a.steps, ..Default::default() };
+    let mut best = (seed, (0, 0));
+    for k in 0..a.teacher_candidates {
+        let candidate = seed + 1000 * k;
+        let cfg = CollectConfig { seed: candidate, ..Default::default() };
+        let (ee, _) = recna::collect::condition(arena, recna::teacher::Drive::Explore, &cfg)?;
+        let (ts, _) = recna::collect::condition(arena, recna::teacher::Drive::SeekTargets, &cfg)?;
+        let pair = TeacherPair { ee, ts };
+        let runs = select
+            .iter()
+            .map(|g| {
+                Ok((
+                    World::new(g.clone(), Default::default(), candidate)?,
+                    Driver::Teachers(Box::new(pair.clone())),
+                    candidate,
+                ))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let summaries: Vec<RunSummary> = evaluate_many(runs, &protocol).into_iter().map(|r| r.summary).collect();
+        let score = (
+            summaries.iter().filter(|s| s.correct && s.collisions <= 1).count(),
+            summaries.iter().filter(|s| s.correct).count(),
+        );
+        println!(
+            "  data seed {seed}: teacher candidate {candidate}: {} strict, {} correct of {}",
+            score.0,
+            score.1,
+            select.len()
+        );
+        if k == 0 || score > best.1 {
+            best = (candidate, score);
+        }
+    }
+    Ok(best.0)
+}
+
+/// Records the demonstrations of `kind` for data seed `seed` in `arena`
+/// (with the teachers of its collect seed, see [`chosen_seed`]).
+fn record_demos(a: &GeneralizeArgs, arena: &Arc<Arena>, kind: Demos, data_seed: u64) -> Result<Recorded> {
+    let seed = chosen_seed(a, arena, data_seed)?;
+    let turn_noise = a.turn_noise;
     let plain = CollectConfig { seed, ..Default::default() };
     let cfg = match kind {
         Demos::Plain | Demos::Randomized => plain,
@@ -224,7 +286,7 @@ fn record_demos(arena: &Arc<Arena>, kind: Demos, seed: u64, turn_noise: f64) -> 
     }
     // What a CSV round trip gives, as `recna fit` trains on.
     let data = Dataset::from_csv(&Dataset { samples }.to_csv(), "the demonstrations")?;
-    Ok(Recorded { demos: kind, data_seed: seed, data, teachers })
+    Ok(Recorded { demos: kind, data_seed, data, teachers })
 }
 
 /// A job's fitted controller, from which each run gets a fresh driver.
@@ -300,6 +362,12 @@ pub fn run(a: &GeneralizeArgs) -> Result<()> {
     ensure!(!a.sizes.is_empty(), "--sizes: at least one size");
     ensure!(!a.methods.is_empty(), "--methods: at least one method");
     a.dagger.validate()?;
+    ensure!((1..=20).contains(&a.teacher_candidates), "--teacher-candidates: 1 to 20");
+    let (first, last) = a.teacher_select_arenas;
+    ensure!(
+        first >= 1000 && last <= 1999,
+        "--teacher-select-arenas {first}-{last}: choose among the training arenas 1000-1999, never the validation (2000-) or test (3000-) sets"
+    );
     ensure!(
         a.turn_noise.is_finite() && (0.0..=90.0).contains(&a.turn_noise),
         "--turn-noise must be a standard deviation in [0, 90] degrees, not {}",
@@ -383,7 +451,7 @@ fn run_jobs(
     needed.dedup();
     println!("recording demonstrations in {} for data seeds 1..={}", train_arena.name, a.data_seeds);
     let recorded: Vec<Recorded> =
-        needed.into_par_iter().map(|(k, d)| record_demos(train_arena, k, d, a.turn_noise)).collect::<Result<_>>()?;
+        needed.into_par_iter().map(|(k, d)| record_demos(a, train_arena, k, d)).collect::<Result<_>>()?;
     let bar = ProgressBar::new((jobs.len() * arenas.len()) as u64);
     bar.set_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} runs {elapsed}/{duration}").expect("a valid template"),
