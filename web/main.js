@@ -51,6 +51,10 @@ function showError(msg) {
   status.textContent = "error: " + msg;
   window.recnaError = msg;
 }
+// The message lies over the arena: a click on it puts it away (the status
+// line keeps it).
+$("error").title = "click to dismiss";
+$("error").addEventListener("click", () => { $("error").hidden = true; });
 
 async function fetchText(url) {
   const r = await fetch(url);

@@ -256,6 +256,10 @@ test("a person drives with the arrow keys, records a demonstration, and recna tr
   await page.waitForFunction(() => window.recnaError);
   assert.match(await page.locator("#error").textContent(), /notes\.csv/);
   assert.equal((await page.evaluate(() => window.recnaRecordings)).recordings.length, 2, "nothing added");
+  // The message lies over the arena; a click puts it away (else it would
+  // take the pointer below, where the robot may be).
+  await page.click("#error");
+  assert.equal(await page.locator("#error").isHidden(), true, "dismissed by a click");
   for (let i = 0; i < 2; i++) await page.click("#recordings tbody button");
   assert.equal(await page.locator("#recordings tbody tr").count(), 0, "removed");
   assert.equal(await page.locator("#download").isDisabled(), true);
