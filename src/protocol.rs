@@ -197,8 +197,8 @@ pub fn evaluate(world: World, recna: Recna, cfg: &ProtocolConfig, seed: u64) -> 
 
 /// Runs drivers through the protocol in several worlds (each run with its
 /// own noise seed): the same runs as [`evaluate_driver`] on each, faster:
-/// the runs step in lockstep four by four, and where four (or two) are RECNA
-/// on one reservoir (a model in several arenas, or readouts of one
+/// the runs step in lockstep four by four, and where four, three or two are
+/// RECNA on one reservoir (a model in several arenas, or readouts of one
 /// reservoir) their state updates are one pass over W
 /// ([`Episode::step_together`]). Other drivers step one after the other.
 pub fn evaluate_many(runs: Vec<(World, Driver, u64)>, cfg: &ProtocolConfig) -> Vec<Run> {
@@ -228,13 +228,7 @@ pub fn evaluate_many(runs: Vec<(World, Driver, u64)>, cfg: &ProtocolConfig) -> V
 /// Runs any driver (RECNA, the teacher pair, ...) through the protocol from
 /// the world's current pose, and summarises.
 pub fn evaluate_driver(world: World, driver: Driver, cfg: &ProtocolConfig, seed: u64) -> Run {
-    let arena = world.arena().name.clone();
-    let probes = driver.as_recna().map(Recna::probes);
-    let kind = driver.kind();
-    let mut episode = Episode::new(world, driver, cfg.schedule());
-    let trajectory = run_protocol(&mut episode, cfg.steps);
-    let summary = summarise(&trajectory, cfg, &arena, seed, kind, probes);
-    Run { summary, trajectory }
+    evaluate_many(vec![(world, driver, seed)], cfg).pop().expect("one run")
 }
 
 /// Whether some window of `stuck_window` consecutive moving steps (every

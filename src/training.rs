@@ -383,13 +383,8 @@ pub fn train_with_progress(
     params: &TrainParams,
     progress: &(dyn Fn(TrainProgress) + Sync),
 ) -> Result<(Readout, FitReport), TrainError> {
-    let runs = checked_runs(data, params)?;
-    let mut total = Normal::new(reservoir.size() + 1);
-    for normal in run_normals(reservoir, &runs, params, progress) {
-        total.add(&normal);
-    }
-    progress(TrainProgress::Solve);
-    solve_total(total, params)
+    let mut fits = train_ridges(reservoir, data, params, &[params.ridge], progress)?;
+    Ok(fits.pop().expect("one ridge, one fit"))
 }
 
 /// [`train_with_progress`] for several ridge factors at once: one harvest

@@ -244,8 +244,14 @@ fn runs_in_lockstep_are_the_runs_one_by_one() {
         let runs = evaluate_many(drivers, &cfg);
         assert_eq!(runs.len(), plan.len());
         for (p, run) in plan.iter().zip(&runs) {
+            // The reference: the episode stepped alone, row by row.
             let (world, recna, seed) = make(p);
-            let alone = evaluate(world, recna, &cfg, seed);
+            let arena = world.arena().name.clone();
+            let probes = Some(recna.probes());
+            let mut episode = Episode::new(world, Driver::Recna(Box::new(recna)), cfg.schedule());
+            let trajectory = run_protocol(&mut episode, cfg.steps);
+            let summary = summarise(&trajectory, &cfg, &arena, seed, "recna", probes);
+            let alone = Run { summary, trajectory };
             assert_eq!(run.summary.trajectory_hash, alone.summary.trajectory_hash, "{} seed {}", p.0, p.3);
             assert_eq!(serde_json::to_string(&run.summary).unwrap(), serde_json::to_string(&alone.summary).unwrap());
             assert!(run.trajectory == alone.trajectory, "{} seed {}: the trajectories differ", p.0, p.3);

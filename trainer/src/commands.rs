@@ -118,14 +118,7 @@ pub fn train_model(
 ) -> Result<Model> {
     let drawing =
         show_progress.then(|| spinner(format!("drawing the {0}x{0} reservoir and its spectral radius", params.size)));
-    // The data's hash (for the model file) on a second core while the
-    // reservoir is drawn (one core below 1,000 units).
-    let (reservoir, data_hash) = std::thread::scope(|s| {
-        let hash = s.spawn(|| data.hash_hex());
-        let reservoir = Reservoir::generate(params);
-        (reservoir, hash.join().expect("hashing the data does not panic"))
-    });
-    let reservoir = reservoir?;
+    let (reservoir, data_hash) = draw_and_hash(data, params)?;
     if let Some(d) = drawing {
         d.finish_and_clear();
     }
@@ -153,6 +146,17 @@ pub fn train_model(
     Ok(Model::trained(reservoir, readout, &report, train, source, seconds, data_hash))
 }
 
+/// The reservoir of `params`, and the data's hash (for the model file)
+/// computed on a second core while the reservoir is drawn.
+fn draw_and_hash(data: &Dataset, params: ReservoirParams) -> Result<(Reservoir, String)> {
+    let (reservoir, data_hash) = std::thread::scope(|s| {
+        let hash = s.spawn(|| data.hash_hex());
+        let reservoir = Reservoir::generate(params);
+        (reservoir, hash.join().expect("hashing the data does not panic"))
+    });
+    Ok((reservoir?, data_hash))
+}
+
 /// Models of one reservoir for several training settings, each the model
 /// [`train_model`] gives (the same bits; no progress shown): the reservoir
 /// is drawn and the data hashed once, and settings that differ only in the
@@ -165,12 +169,7 @@ pub fn train_models(
     params: ReservoirParams,
     trains: &[TrainParams],
 ) -> Result<Vec<Model>> {
-    let (reservoir, data_hash) = std::thread::scope(|s| {
-        let hash = s.spawn(|| data.hash_hex());
-        let reservoir = Reservoir::generate(params);
-        (reservoir, hash.join().expect("hashing the data does not panic"))
-    });
-    let reservoir = reservoir?;
+    let (reservoir, data_hash) = draw_and_hash(data, params)?;
     let mut models: Vec<Option<Model>> = trains.iter().map(|_| None).collect();
     for i in 0..trains.len() {
         if models[i].is_some() {
