@@ -75,6 +75,12 @@ pub struct TrainingInfo {
     /// alone (`recna train`, the paper's one-shot fit).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dagger: Option<DaggerInfo>,
+    /// Versions 2 and 3, when the teacher pair that recorded the
+    /// demonstrations (and labelled any DAgger rounds) was chosen among
+    /// several (`recna fit --teacher-candidates`); absent when the data seed's
+    /// own pair recorded them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub teacher_choice: Option<TeacherChoiceInfo>,
 }
 
 /// The DAgger rounds a model's data went through (`recna fit`'s
@@ -92,6 +98,46 @@ pub struct DaggerInfo {
     /// empty: the demonstrations' arena.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub arenas: Vec<u64>,
+}
+
+/// How the teacher pair was chosen (`training.teacher_choice`, written by
+/// `recna fit --teacher-candidates K` with K > 1): pairs conditioned with
+/// collect seeds `data_seed + 1000 k`, k < `candidates`, each run through
+/// the paper's protocol in the generated arenas `select_arenas` (first and
+/// last generator seed); the pair of `collect_seed` had the most
+/// strict-correct runs.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TeacherChoiceInfo {
+    /// The data seed asked for.
+    pub data_seed: u64,
+    /// Pairs compared (at least 2).
+    pub candidates: u64,
+    /// First and last generator seed of the arenas they were compared in.
+    pub select_arenas: [u64; 2],
+    /// The chosen pair's collect seed (conditioning and recording).
+    pub collect_seed: u64,
+}
+
+impl TeacherChoiceInfo {
+    /// Why the record cannot be true, if it cannot.
+    fn check(&self) -> Result<(), String> {
+        let [first, last] = self.select_arenas;
+        if self.candidates < 2 {
+            return Err(format!("candidates = {}: a choice needs at least 2 pairs", self.candidates));
+        }
+        if first > last {
+            return Err(format!("select_arenas = [{first}, {last}]: the first seed is above the last"));
+        }
+        let k = self.collect_seed.checked_sub(self.data_seed).filter(|d| d % 1000 == 0).map(|d| d / 1000);
+        match k {
+            Some(k) if k < self.candidates => Ok(()),
+            _ => Err(format!(
+                "collect_seed = {} is not one of the candidates data_seed + 1000 k (data_seed {}, k < {})",
+                self.collect_seed, self.data_seed, self.candidates
+            )),
+        }
+    }
 }
 
 /// What a model was trained on (version 2's `training.data_files` and
@@ -244,6 +290,7 @@ impl Model {
                 data_hash,
                 crate_version: env!("CARGO_PKG_VERSION").into(),
                 dagger: None,
+                teacher_choice: None,
             },
         };
         Model { file, reservoir, readout }
@@ -330,6 +377,15 @@ impl Model {
                     format!("rounds = {} and starts = {} must both be at least 1", d.rounds, d.starts),
                 ));
             }
+        }
+        if let Some(c) = &t.teacher_choice {
+            if mf.version == 1 {
+                return Err(field(
+                    "training.teacher_choice",
+                    "belongs to versions 2 and 3 (the file says version 1)".into(),
+                ));
+            }
+            c.check().map_err(|why| field("training.teacher_choice", why))?;
         }
         if mf.version < VERSION_TAUGHT && mf.behaviors != ["ee", "ts"] {
             return Err(field("behaviors", format!("expected [\"ee\", \"ts\"], found {:?}", mf.behaviors)));

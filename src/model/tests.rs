@@ -121,6 +121,44 @@ fn behaviours_must_fit_the_version() {
     assert!(e.to_string().contains("versions 1 to 3"), "{e}");
 }
 
+/// `training.teacher_choice` records which of several teacher pairs
+/// recorded the data (absent with no choice), round-trips, and is checked:
+/// at least 2 candidates, the chosen collect seed one of them, an ordered
+/// range, versions 2 and 3 only, no unknown fields.
+#[test]
+fn teacher_choice_is_recorded_and_checked() {
+    assert!(!model().to_json().contains("teacher_choice"), "no choice, no record");
+    let mut m = model();
+    m.file.training.teacher_choice =
+        Some(TeacherChoiceInfo { data_seed: 2, candidates: 5, select_arenas: [1000, 1009], collect_seed: 4002 });
+    assert_eq!(Model::from_json(&m.to_json(), "m.json").unwrap().file, m.file);
+    let with = |choice: serde_json::Value| {
+        edited(move |v| v["training"]["teacher_choice"] = choice.clone()).unwrap_err().to_string()
+    };
+    let ok = |collect: u64| serde_json::json!({ "data_seed": 2, "candidates": 5, "select_arenas": [1000, 1009], "collect_seed": collect });
+    assert!(edited(|v| v["training"]["teacher_choice"] = ok(1002)).is_ok());
+    for bad in [5002, 1003, 1, 3] {
+        let e = with(ok(bad));
+        assert!(e.contains("training.teacher_choice") && e.contains(&format!("collect_seed = {bad}")), "{e}");
+    }
+    let mut one = ok(2);
+    one["candidates"] = 1.into();
+    let e = with(one);
+    assert!(e.contains("training.teacher_choice") && e.contains("candidates = 1"), "{e}");
+    let mut backwards = ok(2);
+    backwards["select_arenas"] = serde_json::json!([1009, 1000]);
+    assert!(with(backwards).contains("first seed is above the last"));
+    let mut extra = ok(2);
+    extra["scores"] = serde_json::json!([]);
+    assert!(with(extra).contains("scores"), "unknown fields are refused");
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let v1 = std::fs::read_to_string(root.join("tests/fixtures/recna-100-v1.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&v1).unwrap();
+    v["training"]["teacher_choice"] = ok(2);
+    let e = Model::from_json(&v.to_string(), "v1.json").unwrap_err().to_string();
+    assert!(e.contains("training.teacher_choice") && e.contains("version 1"), "{e}");
+}
+
 /// `training.dagger` records a fit's DAgger rounds (absent for a plain fit),
 /// round-trips, and is checked: at least one round and one start pose,
 /// versions 2 and 3 only, no unknown fields.

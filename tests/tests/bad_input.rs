@@ -116,6 +116,14 @@ fn malformed_data_and_flags() {
     fails_with(&["fit", "--arena", e1, "--dagger-starts", "0", "--out", "m.json"], "--dagger-starts: 1 to 1,000");
     fails_with(&["generalize", "--dagger-rounds", "21", "--out", "g"], "--dagger-rounds: at most 20");
     fails_with(&["generalize", "--teacher-candidates", "0", "--out", "g"], "--teacher-candidates");
+    fails_with(
+        &["fit", "--arena", e1, "--teacher-candidates", "21", "--out", "m.json"],
+        "--teacher-candidates: 1 to 20",
+    );
+    fails_with(
+        &["fit", "--arena", e1, "--teacher-select-arenas", "3000-3009", "--out", "m.json"],
+        "never the validation",
+    );
     fails_with(&["generalize", "--teacher-select-arenas", "2000-2009", "--out", "g"], "never the validation");
     fails_with(&["generalize", "--teacher-select-arenas", "1009-1000", "--out", "g"], "--teacher-select-arenas");
 }

@@ -255,7 +255,8 @@ fn extra_demonstration_arenas_are_appended() {
 
 /// The shipped models do what `docs/results` says of their seed-1 runs: the
 /// 600-unit model is correct in E1, the extension's model in E1 and in E2,
-/// the default pipeline's (DAgger) model in E1, E2 and E3.
+/// the default pipeline's model (DAgger, the chosen teacher pair) in E1 and
+/// E3 (in E2 it is not: README, "Methods").
 #[test]
 fn shipped_models_behave_as_documented() {
     let d = scratch("shipped");
@@ -264,7 +265,6 @@ fn shipped_models_behave_as_documented() {
         ("recna-600-e1e3", "e1"),
         ("recna-600-e1e3", "e2"),
         ("recna-600-dagger", "e1"),
-        ("recna-600-dagger", "e2"),
         ("recna-600-dagger", "e3"),
     ];
     for (model, arena) in runs {
@@ -360,8 +360,9 @@ fn generated_arena_is_written_deterministically_and_evaluates() {
 }
 
 /// `recna fit` is the default pipeline in one command; with no DAgger round
-/// it is the paper's one-shot pipeline, and the model it writes for the
-/// shipped settings drives exactly as the shipped model does.
+/// and the data seed's own teacher pair it is the paper's one-shot pipeline,
+/// and the model it writes for the shipped settings drives exactly as the
+/// shipped model does.
 #[test]
 fn fit_retrains_the_shipped_model() {
     let d = scratch("fit");
@@ -376,6 +377,8 @@ fn fit_retrains_the_shipped_model() {
         "1",
         "--dagger-rounds",
         "0",
+        "--teacher-candidates",
+        "1",
         "--out",
         model.to_str().unwrap(),
     ]);
@@ -402,7 +405,9 @@ fn fit_retrains_the_shipped_model() {
 }
 
 /// `recna fit --dagger-rounds`: each round adds RECNA's own states, labelled
-/// by the teachers, to the data the readout is fitted on.
+/// by the teachers, to the data the readout is fitted on; by default the
+/// teacher pair is the best of 5 in the training arenas, and the file says
+/// which.
 #[test]
 fn fit_with_dagger_rounds_grows_the_data() {
     let d = scratch("dagger");
@@ -417,10 +422,32 @@ fn fit_with_dagger_rounds_grows_the_data() {
     assert_eq!(m["training"]["samples"], 45_000 + 2 * (20_000 - 45));
     // The file says how its data grew (10 start poses: the default).
     assert_eq!(m["training"]["dagger"], serde_json::json!({ "rounds": 2, "starts": 10 }));
+    // ... and which teacher pair recorded and labelled it: five candidates
+    // scored in arenas 1000-1009, each printed; the chosen one recorded.
+    let choice = &m["training"]["teacher_choice"];
+    assert_eq!(choice["data_seed"], 1);
+    assert_eq!(choice["candidates"], 5);
+    assert_eq!(choice["select_arenas"], serde_json::json!([1000, 1009]));
+    let chosen = choice["collect_seed"].as_u64().unwrap();
+    let said = text(&o);
+    let scored: Vec<&str> = said.lines().filter(|l| l.contains("data seed 1: teacher candidate")).collect();
+    assert_eq!(scored.len(), 5, "{said}");
+    assert!(scored.iter().any(|l| l.contains(&format!("candidate {chosen}: ")) && l.ends_with("(chosen)")), "{said}");
+    assert!(said.contains(&format!("recording 2 x 22500 steps (collect seed {chosen})")), "{said}");
     // Beyond the paper: a round in a generated training arena, from three
-    // start poses; a validation or test arena is refused.
+    // start poses, with the data seed's own pair (no choice, no record); a
+    // validation or test arena is refused.
     let args = ["fit", "--arena", "assets/arenas/e1.json", "--reservoir", "40", "--dagger-rounds", "1"];
-    let more = ["--dagger-arenas", "1000", "--dagger-starts", "3", "--out", model.to_str().unwrap()];
+    let more = [
+        "--dagger-arenas",
+        "1000",
+        "--dagger-starts",
+        "3",
+        "--teacher-candidates",
+        "1",
+        "--out",
+        model.to_str().unwrap(),
+    ];
     let o = recna(&[&args[..], &more[..]].concat());
     assert!(o.status.success(), "{}", text(&o));
     let name = recna::arena::generate::generate(1000, &Default::default()).unwrap().name;
@@ -428,6 +455,8 @@ fn fit_with_dagger_rounds_grows_the_data() {
     let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
     assert_eq!(m["training"]["samples"], 45_000 + (20_000 - 45));
     assert_eq!(m["training"]["dagger"], serde_json::json!({ "rounds": 1, "starts": 3, "arenas": [1000] }));
+    assert!(m["training"].get("teacher_choice").is_none(), "{}", m["training"]);
+    assert!(text(&o).contains("(collect seed 1)"), "{}", text(&o));
     let o = recna(&[&args[..], &["--dagger-arenas", "2005", "--out", model.to_str().unwrap()][..]].concat());
     assert!(!o.status.success() && text(&o).contains("2005 is not a training arena"), "{}", text(&o));
 }

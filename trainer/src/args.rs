@@ -76,6 +76,50 @@ impl DaggerArgs {
     }
 }
 
+/// Teacher pairs the default pipeline chooses among for a data seed (`recna
+/// fit`, `recna generalize`), chosen on the validation arenas (2000-2019, 600
+/// runs a row, paired; README, "Methods"): with 5 DAgger rounds of 10 start
+/// poses, the best of 5 pairs gave 63 % [59, 67] correct runs and 57 % strict
+/// against 53 % and 46 % for the data seed's own pair.
+pub const DEFAULT_TEACHER_CANDIDATES: u64 = 5;
+
+/// Which teacher pair records the demonstrations and labels DAgger's rounds
+/// (`recna fit`, `recna generalize`).
+#[derive(clap::Args, Clone, Debug)]
+pub struct TeacherChoiceArgs {
+    /// Teacher pairs conditioned for data seed d (collect seeds d, d + 1000,
+    /// d + 2000, ...); each runs the paper's protocol in the selection arenas,
+    /// and the one with the most strict-correct runs (ties: the most correct,
+    /// then the first) records the demonstrations and labels DAgger. 1: the
+    /// data seed's own pair, no choice (the paper's). The default, 5, was
+    /// chosen on the validation arenas (README, "Methods").
+    #[arg(long, default_value_t = DEFAULT_TEACHER_CANDIDATES)]
+    pub teacher_candidates: u64,
+    /// Generator seeds of the arenas the pairs are chosen in, FIRST-LAST:
+    /// from the training range (1000-1999), never the validation or test sets.
+    #[arg(long, default_value = "1000-1009", value_parser = crate::teachers::parse_range)]
+    pub teacher_select_arenas: (u64, u64),
+}
+
+impl TeacherChoiceArgs {
+    /// Refuses a count of 0 or above 20, and selection arenas outside the
+    /// training range.
+    pub fn validate(&self) -> Result<()> {
+        anyhow::ensure!(
+            (1..=20).contains(&self.teacher_candidates),
+            "--teacher-candidates: 1 to 20, not {}",
+            self.teacher_candidates
+        );
+        let (first, last) = self.teacher_select_arenas;
+        anyhow::ensure!(
+            first >= 1000 && last <= 1999,
+            "--teacher-select-arenas {first}-{last}: choose among the training arenas 1000-1999, never the \
+             validation (2000-) or test (3000-) sets"
+        );
+        Ok(())
+    }
+}
+
 /// `recna collect`.
 #[derive(clap::Args, Clone, Debug)]
 pub struct CollectArgs {
@@ -400,12 +444,17 @@ pub struct FitArgs {
     /// Seed of the reservoir's random draw.
     #[arg(long, default_value_t = ReservoirParams::default().seed)]
     pub seed: u64,
-    /// Seed of the teachers' conditioning and the recording's sensor noise.
+    /// The data seed d: the collect seed (the teachers' conditioning and the
+    /// recording's sensor noise) is d itself with `--teacher-candidates 1`,
+    /// else the chosen one of d, d + 1000, ... (the model file says which).
     #[arg(long, default_value_t = CollectConfig::default().seed)]
     pub data_seed: u64,
     /// `--dagger-rounds`, `--dagger-starts` and `--dagger-arenas`.
     #[command(flatten)]
     pub dagger: DaggerArgs,
+    /// `--teacher-candidates` and `--teacher-select-arenas`.
+    #[command(flatten)]
+    pub teachers: TeacherChoiceArgs,
     /// The model file to write.
     #[arg(long)]
     pub out: PathBuf,

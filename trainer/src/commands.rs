@@ -2,6 +2,7 @@
 
 use crate::args::{ArenaArgs, CollectArgs, DaggerArgs, EvalArgs, ExportArgs, FitArgs, ReservoirArgs, TrainArgs};
 use crate::memory::{count, Need, DATA_CSV_ROW_BYTES, TRAJECTORY_CSV_ROW_BYTES};
+use crate::teachers::choose_teachers;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use recna::arena::generate::{generate, generate_json, GeneratorConfig};
@@ -341,16 +342,32 @@ fn save_trained(model: &Model, out: &Path) -> Result<()> {
     Ok(())
 }
 
-/// `recna fit`: the whole default pipeline in one command: condition the
-/// teachers from naive in the arena, record the two stages there, train.
+/// `recna fit`: the whole default pipeline in one command: choose the
+/// teacher pair (conditioned from naive in the arena; with
+/// `--teacher-candidates 1` the data seed's own), record the two stages
+/// there, train, and run the DAgger rounds.
 pub fn fit(a: &FitArgs) -> Result<()> {
     let params = checked_params(&a.params, a.reservoir, a.seed)?;
     a.dagger.validate()?;
+    a.teachers.validate()?;
     let arena = load_arena(&a.arena)?;
-    let cfg = CollectConfig { seed: a.data_seed, ..Default::default() };
+    let steps = ProtocolConfig::default().steps;
+    if a.teachers.teacher_candidates > 1 {
+        let (first, last) = a.teachers.teacher_select_arenas;
+        println!(
+            "choosing the teacher pair of data seed {} among {} (conditioned in {}, each run through the protocol in \
+             generated arenas {first}-{last})",
+            a.data_seed, a.teachers.teacher_candidates, arena.name
+        );
+    }
+    let choice = choose_teachers(&arena, a.data_seed, &a.teachers, steps)?;
+    for line in choice.lines(a.data_seed) {
+        println!("  {line}");
+    }
+    let cfg = CollectConfig { seed: choice.seed, ..Default::default() };
     println!(
-        "conditioning the teachers in {} ({} steps each) and recording 2 x {} steps (data seed {})",
-        arena.name, cfg.conditioning_steps, cfg.steps_per_stage, a.data_seed
+        "conditioning the teachers in {} ({} steps each) and recording 2 x {} steps (collect seed {})",
+        arena.name, cfg.conditioning_steps, cfg.steps_per_stage, choice.seed
     );
     let c = run_collect(&arena, &cfg)?;
     print_stages(&c);
@@ -364,8 +381,9 @@ pub fn fit(a: &FitArgs) -> Result<()> {
     let source = TrainingSource { data_files: Vec::new(), demo_arenas: vec![a.arena.display().to_string()] };
     let teachers = TeacherPair { ee: c.ee_teacher.clone(), ts: c.ts_teacher.clone() };
     let demos = Demonstrations { data: &data, teachers: &teachers, arena: &arena, source };
-    let (model, _) = train_dagger(&demos, params, &train, &a.dagger, true)
+    let (mut model, _) = train_dagger(&demos, params, &train, &a.dagger, true)
         .with_context(|| format!("training on the demonstrations in {}", a.arena.display()))?;
+    model.file.training.teacher_choice = choice.info(a.data_seed, &a.teachers);
     save_trained(&model, &a.out)
 }
 

@@ -7,6 +7,7 @@
 //! depend only on its place in the suite, so the tables do not depend on the
 //! thread count.
 
+use crate::args::TeacherChoiceArgs;
 use crate::commands::load_arena;
 use crate::stats::{mean_interval, proportion_interval, Interval};
 use crate::table;
@@ -18,7 +19,8 @@ use recna::arena::Arena;
 use recna::collect::{collect, condition, CollectConfig, StageStats};
 use recna::controller::{Behavior, TeacherPair};
 use recna::episode::Driver;
-use recna::protocol::{evaluate_driver, ProtocolConfig, RunSummary};
+use recna::model::TeacherChoiceInfo;
+use recna::protocol::{evaluate_driver, evaluate_many, ProtocolConfig, RunSummary};
 use recna::teacher::{Drive, Teacher};
 use recna::World;
 use serde::Serialize;
@@ -66,6 +68,97 @@ pub(crate) fn parse_range(s: &str) -> Result<(u64, u64), String> {
         return Err(format!("`{s}`: at most 10,000 generated arenas"));
     }
     Ok((a, b))
+}
+
+/// The teacher pair chosen for a data seed ([`choose_teachers`]).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct TeacherChoice {
+    /// The collect seed whose pair records the demonstrations.
+    pub seed: u64,
+    /// Each candidate's collect seed, strict-correct and correct runs, in order.
+    pub scores: Vec<(u64, usize, usize)>,
+    /// Runs each candidate had (the selection arenas).
+    pub runs: usize,
+}
+
+impl TeacherChoice {
+    /// What the model file records of it (`None`: no choice was made).
+    pub fn info(&self, data_seed: u64, a: &TeacherChoiceArgs) -> Option<TeacherChoiceInfo> {
+        (a.teacher_candidates > 1).then_some(TeacherChoiceInfo {
+            data_seed,
+            candidates: a.teacher_candidates,
+            select_arenas: [a.teacher_select_arenas.0, a.teacher_select_arenas.1],
+            collect_seed: self.seed,
+        })
+    }
+
+    /// One line a candidate: its scores, the chosen one marked.
+    pub fn lines(&self, data_seed: u64) -> Vec<String> {
+        self.scores
+            .iter()
+            .map(|&(seed, strict, correct)| {
+                let mark = if seed == self.seed { " (chosen)" } else { "" };
+                format!(
+                    "data seed {data_seed}: teacher candidate {seed}: {strict} strict, {correct} correct of {}{mark}",
+                    self.runs
+                )
+            })
+            .collect()
+    }
+}
+
+/// Chooses the teacher pair of data seed `data_seed`: with
+/// `--teacher-candidates K`, the pairs of collect seeds `data_seed + 1000 k`
+/// (k < K), conditioned in `arena`, each run through the protocol (its own
+/// collect seed as the noise seed, `steps` steps) in the generated selection
+/// arenas; the most strict-correct runs (correct, at most one collision) wins,
+/// ties going to the most correct, then the first. With K = 1 the data
+/// seed's own pair, and nothing is run. The candidates run in parallel; the
+/// choice does not depend on the thread count.
+pub fn choose_teachers(
+    arena: &Arc<Arena>,
+    data_seed: u64,
+    a: &TeacherChoiceArgs,
+    steps: usize,
+) -> Result<TeacherChoice> {
+    a.validate()?;
+    if a.teacher_candidates <= 1 {
+        return Ok(TeacherChoice { seed: data_seed, scores: Vec::new(), runs: 0 });
+    }
+    let (first, last) = a.teacher_select_arenas;
+    let select: Vec<Arc<Arena>> = (first..=last)
+        .map(|g| Ok(Arc::new(generate(g, &GeneratorConfig::default()).with_context(|| format!("arena {g}"))?)))
+        .collect::<Result<_>>()?;
+    let seeds = (0..a.teacher_candidates)
+        .map(|k| {
+            data_seed.checked_add(1000 * k).with_context(|| {
+                format!("--data-seed {data_seed}: candidate {k}'s collect seed (+ 1000 k) is beyond 2^64")
+            })
+        })
+        .collect::<Result<Vec<u64>>>()?;
+    let protocol = ProtocolConfig { steps, ..Default::default() };
+    let scores = seeds
+        .par_iter()
+        .map(|&seed| {
+            let pair = pair_of(arena, seed, false)?;
+            let runs = select
+                .iter()
+                .map(|g| {
+                    Ok((
+                        World::new(g.clone(), Default::default(), seed)?,
+                        Driver::Teachers(Box::new(pair.clone())),
+                        seed,
+                    ))
+                })
+                .collect::<Result<Vec<_>>>()?;
+            let summaries: Vec<RunSummary> = evaluate_many(runs, &protocol).into_iter().map(|r| r.summary).collect();
+            let strict = summaries.iter().filter(|s| s.correct && s.collisions <= 1).count();
+            Ok((seed, strict, summaries.iter().filter(|s| s.correct).count()))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    // The first of the best: `max_by_key` keeps the last of equals, so go backwards.
+    let best = scores.iter().rev().max_by_key(|&&(_, strict, correct)| (strict, correct)).expect("K > 1");
+    Ok(TeacherChoice { seed: best.0, scores: scores.clone(), runs: select.len() })
 }
 
 /// Naive or conditioned.

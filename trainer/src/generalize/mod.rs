@@ -11,6 +11,7 @@ use crate::args::DaggerArgs;
 use crate::args::ReservoirArgs;
 use crate::commands::{load_arena, train_dagger, Demonstrations};
 use crate::shard::{self, Shard};
+use crate::teachers::choose_teachers;
 use anyhow::{ensure, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
@@ -169,16 +170,9 @@ pub struct GeneralizeArgs {
     /// Standard deviation of the executed-turn noise of the `dart` method, degrees.
     #[arg(long, default_value_t = 5.0)]
     pub turn_noise: f64,
-    /// Teacher pairs conditioned for each data seed d (collect seeds d,
-    /// d + 1000, d + 2000, ...); the one with the most strict-correct
-    /// protocol runs of its own in the selection arenas records the
-    /// demonstrations and labels DAgger (1: the data seed's pair, no choice).
-    #[arg(long, default_value_t = 1)]
-    pub teacher_candidates: u64,
-    /// Generator seeds of the arenas the teacher pairs are chosen in: from
-    /// the training range (1000-1999), never the validation or test sets.
-    #[arg(long, default_value = "1000-1009", value_parser = crate::teachers::parse_range)]
-    pub teacher_select_arenas: (u64, u64),
+    /// `--teacher-candidates` and `--teacher-select-arenas` (see `recna fit`).
+    #[command(flatten)]
+    pub teachers: crate::args::TeacherChoiceArgs,
     /// `--shard K/N` and `--merge FILES`.
     #[command(flatten)]
     pub sharding: shard::ShardArgs,
@@ -210,59 +204,14 @@ struct Recorded {
     teachers: TeacherPair,
 }
 
-/// The collect seed of data seed `seed`: itself, or with several teacher
-/// candidates, the candidate seed (`seed + 1000 k`) whose pair, conditioned
-/// in `arena` and run through the protocol (with its own seed as the noise
-/// seed) in the selection arenas, has the most strict-correct runs (ties: the
-/// most correct, then the first).
-fn chosen_seed(a: &GeneralizeArgs, arena: &Arc<Arena>, seed: u64) -> Result<u64> {
-    if a.teacher_candidates <= 1 {
-        return Ok(seed);
-    }
-    let (first, last) = a.teacher_select_arenas;
-    let select: Vec<Arc<Arena>> = (first..=last)
-        .map(|g| Ok(Arc::new(generate(g, &GeneratorConfig::default()).with_context(|| format!("arena {g}"))?)))
-        .collect::<Result<_>>()?;
-    let protocol = ProtocolConfig { steps: a.steps, ..Default::default() };
-    let mut best = (seed, (0, 0));
-    for k in 0..a.teacher_candidates {
-        let candidate = seed + 1000 * k;
-        let cfg = CollectConfig { seed: candidate, ..Default::default() };
-        let (ee, _) = recna::collect::condition(arena, recna::teacher::Drive::Explore, &cfg)?;
-        let (ts, _) = recna::collect::condition(arena, recna::teacher::Drive::SeekTargets, &cfg)?;
-        let pair = TeacherPair { ee, ts };
-        let runs = select
-            .iter()
-            .map(|g| {
-                Ok((
-                    World::new(g.clone(), Default::default(), candidate)?,
-                    Driver::Teachers(Box::new(pair.clone())),
-                    candidate,
-                ))
-            })
-            .collect::<Result<Vec<_>>>()?;
-        let summaries: Vec<RunSummary> = evaluate_many(runs, &protocol).into_iter().map(|r| r.summary).collect();
-        let score = (
-            summaries.iter().filter(|s| s.correct && s.collisions <= 1).count(),
-            summaries.iter().filter(|s| s.correct).count(),
-        );
-        println!(
-            "  data seed {seed}: teacher candidate {candidate}: {} strict, {} correct of {}",
-            score.0,
-            score.1,
-            select.len()
-        );
-        if k == 0 || score > best.1 {
-            best = (candidate, score);
-        }
-    }
-    Ok(best.0)
-}
-
 /// Records the demonstrations of `kind` for data seed `seed` in `arena`
-/// (with the teachers of its collect seed, see [`chosen_seed`]).
+/// (with the teachers of its collect seed, see [`choose_teachers`]).
 fn record_demos(a: &GeneralizeArgs, arena: &Arc<Arena>, kind: Demos, data_seed: u64) -> Result<Recorded> {
-    let seed = chosen_seed(a, arena, data_seed)?;
+    let choice = choose_teachers(arena, data_seed, &a.teachers, a.steps)?;
+    for line in choice.lines(data_seed) {
+        println!("  {line}");
+    }
+    let seed = choice.seed;
     let turn_noise = a.turn_noise;
     let plain = CollectConfig { seed, ..Default::default() };
     let cfg = match kind {
@@ -362,12 +311,7 @@ pub fn run(a: &GeneralizeArgs) -> Result<()> {
     ensure!(!a.sizes.is_empty(), "--sizes: at least one size");
     ensure!(!a.methods.is_empty(), "--methods: at least one method");
     a.dagger.validate()?;
-    ensure!((1..=20).contains(&a.teacher_candidates), "--teacher-candidates: 1 to 20");
-    let (first, last) = a.teacher_select_arenas;
-    ensure!(
-        first >= 1000 && last <= 1999,
-        "--teacher-select-arenas {first}-{last}: choose among the training arenas 1000-1999, never the validation (2000-) or test (3000-) sets"
-    );
+    a.teachers.validate()?;
     ensure!(
         a.turn_noise.is_finite() && (0.0..=90.0).contains(&a.turn_noise),
         "--turn-noise must be a standard deviation in [0, 90] degrees, not {}",

@@ -172,6 +172,16 @@ fn markdown(rows: &[Row], a: &GeneralizeArgs, train: &str) -> String {
         };
         let _ = writeln!(s, "- `{}`: {what}.", m.name());
     }
+    let t = &a.teachers;
+    if t.teacher_candidates > 1 {
+        let (first, last) = t.teacher_select_arenas;
+        let _ = writeln!(
+            s,
+            "\nThe teacher pair of each data seed d (the recording, the labels, the `teachers` row) is the best of {} \
+             (collect seeds d + 1000 k), by strict-correct protocol runs in the training arenas {first}-{last}.",
+            t.teacher_candidates
+        );
+    }
     s
 }
 
