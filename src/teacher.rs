@@ -60,6 +60,16 @@ pub struct TeacherParams {
     /// reading units (0.06 = 18 d.u.): a yellow reading nearer than this
     /// turns the robot towards it.
     pub approach_range: f64,
+    /// Stimulus generalization of the exploring teacher's aversive
+    /// conditioning, in sensor steps: at a US- the trace of a feature seen by
+    /// sensor k also conditions the same feature of every sensor i, scaled by
+    /// exp(-|i - k| / width) (the largest such term applies). 0 (the
+    /// default): each sensor learns alone. The seeking teacher's aversion
+    /// stays per sensor (its yellow features must stay free to become
+    /// appetitive). Measured at 10 and 100, not adopted:
+    /// `docs/wip/teacher-sweep/`.
+    #[serde(default)]
+    pub explore_generalization: f64,
 }
 
 impl Default for TeacherParams {
@@ -75,6 +85,7 @@ impl Default for TeacherParams {
             reflex_steps: 4,
             competition: 20.0,
             approach_range: 0.06,
+            explore_generalization: 0.0,
         }
     }
 }
@@ -111,6 +122,23 @@ pub struct Teacher {
     /// Steps of reflex turning left, and its direction (+1 left, -1 right).
     #[serde(skip)]
     reflex: (u32, f64),
+}
+
+/// The trace as a US sees it with stimulus generalization of `width`
+/// sensor steps: each feature of sensor i takes the largest trace of the same
+/// feature over the sensors k, scaled by exp(-|i - k| / width); with width 0
+/// the trace itself.
+fn generalized(trace: &[f64], width: f64) -> Vec<f64> {
+    if width <= 0.0 {
+        return trace.to_vec();
+    }
+    let mut out = vec![0.0; trace.len()];
+    for (row, out) in trace.chunks(N_SENSORS).zip(out.chunks_mut(N_SENSORS)) {
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = (0..N_SENSORS).map(|k| row[k] * libm::exp(-(i.abs_diff(k) as f64) / width)).fold(0.0, f64::max);
+        }
+    }
+    out
 }
 
 /// How the valence seen by one sensor spreads over the motor map, by
@@ -253,12 +281,16 @@ impl Teacher {
             return;
         }
         let eta = self.params.learning_rate;
+        let width = match self.drive {
+            Drive::Explore => self.params.explore_generalization,
+            Drive::SeekTargets => 0.0,
+        };
         if outcome.collided {
-            Self::condition_aversive(&mut self.aversive, &self.trace, eta);
+            Self::condition_aversive(&mut self.aversive, &generalized(&self.trace, width), eta);
         }
         if outcome.captured {
             match self.drive {
-                Drive::Explore => Self::condition_aversive(&mut self.aversive, &self.trace, eta),
+                Drive::Explore => Self::condition_aversive(&mut self.aversive, &generalized(&self.trace, width), eta),
                 Drive::SeekTargets => {
                     Self::condition_appetitive(&mut self.appetitive, &self.trace, &self.baseline, eta)
                 }
@@ -282,5 +314,61 @@ impl Teacher {
             let c = e - b;
             *wk += if c > 0.0 { eta * c * (1.0 - *wk) } else { eta * c * *wk };
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn touch() -> StepOutcome {
+        StepOutcome { captured: true, ..Default::default() }
+    }
+
+    /// A frame that shows a yellow target to sensor 8 (straight ahead) alone.
+    fn target_ahead() -> SensorFrame {
+        let mut f = SensorFrame { distance: [1.0; N_SENSORS], hit: [Hit::Nothing; N_SENSORS] };
+        f.distance[8] = 0.01;
+        f.hit[8] = Hit::Target;
+        f
+    }
+
+    /// With generalization, one target touch seen straight ahead makes yellow
+    /// aversive to the exploring teacher at every sensor (the far ends at
+    /// exp(-8 / width) of the centre); without, at the sensor that saw it
+    /// alone. Blue, not in the trace, stays neutral.
+    #[test]
+    fn exploring_aversion_generalizes_over_sensors() {
+        for width in [0.0, 10.0, 100.0] {
+            let params = TeacherParams { explore_generalization: width, ..Default::default() };
+            let mut t = Teacher::naive(Drive::Explore, params);
+            for _ in 0..20 {
+                t.act(&target_ahead());
+            }
+            t.observe(&touch());
+            let near_yellow = &t.aversive[N_SENSORS..2 * N_SENSORS];
+            assert!(near_yellow[8] > 0.15, "{near_yellow:?}");
+            if width == 0.0 {
+                assert!(near_yellow.iter().enumerate().all(|(i, &w)| (i == 8) == (w > 0.0)), "{near_yellow:?}");
+            } else {
+                let edge = near_yellow[8] * libm::exp(-8.0 / width);
+                assert!((near_yellow[0] - edge).abs() < 1e-12 && (near_yellow[16] - edge).abs() < 1e-12);
+            }
+            assert!(t.aversive[..N_SENSORS].iter().all(|&w| w == 0.0));
+        }
+    }
+
+    /// The seeking teacher's collisions condition per sensor whatever the
+    /// width: its yellow features stay free to become appetitive.
+    #[test]
+    fn seeking_aversion_stays_per_sensor() {
+        let params = TeacherParams { explore_generalization: 100.0, ..Default::default() };
+        let mut t = Teacher::naive(Drive::SeekTargets, params);
+        for _ in 0..20 {
+            t.act(&target_ahead());
+        }
+        t.observe(&StepOutcome { collided: true, ..Default::default() });
+        let near_yellow = &t.aversive[N_SENSORS..2 * N_SENSORS];
+        assert!(near_yellow[8] > 0.15 && near_yellow.iter().enumerate().all(|(i, &w)| i == 8 || w == 0.0));
     }
 }
