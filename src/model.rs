@@ -104,14 +104,15 @@ pub struct DaggerInfo {
 /// `recna fit --teacher-candidates K` with K > 1): pairs conditioned with
 /// collect seeds `data_seed + 1000 k`, k < `candidates`, each run through
 /// the paper's protocol in the generated arenas `select_arenas` (first and
-/// last generator seed); the pair of `collect_seed` had the most
-/// strict-correct runs.
+/// last generator seed, within the training range 1000-1999); the pair of
+/// `collect_seed` had the most strict-correct runs (ties: the most correct,
+/// then the first).
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TeacherChoiceInfo {
     /// The data seed asked for.
     pub data_seed: u64,
-    /// Pairs compared (at least 2).
+    /// Pairs compared (2 to 20).
     pub candidates: u64,
     /// First and last generator seed of the arenas they were compared in.
     pub select_arenas: [u64; 2],
@@ -123,11 +124,17 @@ impl TeacherChoiceInfo {
     /// Why the record cannot be true, if it cannot.
     fn check(&self) -> Result<(), String> {
         let [first, last] = self.select_arenas;
-        if self.candidates < 2 {
-            return Err(format!("candidates = {}: a choice needs at least 2 pairs", self.candidates));
+        if !(2..=20).contains(&self.candidates) {
+            return Err(format!("candidates = {}: a choice is among 2 to 20 pairs", self.candidates));
         }
         if first > last {
             return Err(format!("select_arenas = [{first}, {last}]: the first seed is above the last"));
+        }
+        if first < 1000 || last > 1999 {
+            return Err(format!(
+                "select_arenas = [{first}, {last}]: pairs are chosen in the training arenas 1000-1999, never the \
+                 validation (2000-) or test (3000-) sets"
+            ));
         }
         let k = self.collect_seed.checked_sub(self.data_seed).filter(|d| d % 1000 == 0).map(|d| d / 1000);
         match k {

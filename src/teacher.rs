@@ -64,7 +64,7 @@ pub struct TeacherParams {
     /// conditioning, in sensor steps: at a US- the trace of a feature seen by
     /// sensor k also conditions the same feature of every sensor i, scaled by
     /// exp(-|i - k| / width) (the largest such term applies). 0 (the
-    /// default): each sensor learns alone. The seeking teacher's aversion
+    /// default; any value not above 0 is the same): each sensor learns alone. The seeking teacher's aversion
     /// stays per sensor (its yellow features must stay free to become
     /// appetitive). Measured at 10 and 100, not adopted:
     /// `docs/wip/teacher-sweep/`.
@@ -126,10 +126,11 @@ pub struct Teacher {
 
 /// The trace as a US sees it with stimulus generalization of `width`
 /// sensor steps: each feature of sensor i takes the largest trace of the same
-/// feature over the sensors k, scaled by exp(-|i - k| / width); with width 0
-/// the trace itself.
+/// feature over the sensors k, scaled by exp(-|i - k| / width); with a width
+/// not above 0 the trace itself.
 fn generalized(trace: &[f64], width: f64) -> Vec<f64> {
-    if width <= 0.0 {
+    // Not above 0 (NaN included): off.
+    if width.is_nan() || width <= 0.0 {
         return trace.to_vec();
     }
     let mut out = vec![0.0; trace.len()];
@@ -370,5 +371,23 @@ mod tests {
         t.observe(&StepOutcome { collided: true, ..Default::default() });
         let near_yellow = &t.aversive[N_SENSORS..2 * N_SENSORS];
         assert!(near_yellow[8] > 0.15 && near_yellow.iter().enumerate().all(|(i, &w)| i == 8 || w == 0.0));
+    }
+
+    /// The largest generalized term applies, not their sum: with two sensors
+    /// tracing yellow, each other sensor takes the larger of the two scaled
+    /// traces.
+    #[test]
+    fn generalization_takes_the_largest_term() {
+        let mut trace = vec![0.0; N_FEATURES];
+        trace[N_SENSORS + 2] = 0.5;
+        trace[N_SENSORS + 10] = 0.8;
+        let g = generalized(&trace, 10.0);
+        let at = |i: usize, k: usize, e: f64| e * libm::exp(-(i.abs_diff(k) as f64) / 10.0);
+        for i in 0..N_SENSORS {
+            assert_eq!(g[N_SENSORS + i], at(i, 2, 0.5).max(at(i, 10, 0.8)), "sensor {i}");
+        }
+        assert_eq!(g[N_SENSORS + 2], 0.5f64.max(at(2, 10, 0.8)));
+        assert!(g[..N_SENSORS].iter().chain(&g[2 * N_SENSORS..]).all(|&v| v == 0.0));
+        assert_eq!(generalized(&trace, f64::NAN), trace, "NaN is off, not a silent zero");
     }
 }

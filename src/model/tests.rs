@@ -123,8 +123,8 @@ fn behaviours_must_fit_the_version() {
 
 /// `training.teacher_choice` records which of several teacher pairs
 /// recorded the data (absent with no choice), round-trips, and is checked:
-/// at least 2 candidates, the chosen collect seed one of them, an ordered
-/// range, versions 2 and 3 only, no unknown fields.
+/// 2 to 20 candidates, the chosen collect seed one of them, an ordered range
+/// of training arenas, versions 2 and 3 only, no unknown fields.
 #[test]
 fn teacher_choice_is_recorded_and_checked() {
     assert!(!model().to_json().contains("teacher_choice"), "no choice, no record");
@@ -145,9 +145,16 @@ fn teacher_choice_is_recorded_and_checked() {
     one["candidates"] = 1.into();
     let e = with(one);
     assert!(e.contains("training.teacher_choice") && e.contains("candidates = 1"), "{e}");
+    let mut many = ok(2);
+    many["candidates"] = 21.into();
+    assert!(with(many).contains("candidates = 21"));
     let mut backwards = ok(2);
     backwards["select_arenas"] = serde_json::json!([1009, 1000]);
     assert!(with(backwards).contains("first seed is above the last"));
+    let mut on_test = ok(2);
+    on_test["select_arenas"] = serde_json::json!([3000, 3019]);
+    let e = with(on_test);
+    assert!(e.contains("training.teacher_choice") && e.contains("never the validation"), "{e}");
     let mut extra = ok(2);
     extra["scores"] = serde_json::json!([]);
     assert!(with(extra).contains("scores"), "unknown fields are refused");

@@ -284,7 +284,18 @@ fn shipped_models_behave_as_documented() {
         let s: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
         assert_eq!(s["correct"], true, "{model} in {arena}: {s}");
+        if (model, arena) == ("recna-600-dagger", "e3") {
+            assert_eq!(s["strict"], true, "{model} in {arena}: {s}");
+        }
     }
+    // What the README says of the DAgger model in E2: not correct (seed 1).
+    let out = d.join("dagger-e2");
+    let args = ["eval", "--model", "assets/models/recna-600-dagger.json", "--arena", "assets/arenas/e2.json"];
+    let o = recna(&[&args[..], &["--seed", "1", "--out", out.to_str().unwrap()]].concat());
+    assert!(o.status.success(), "{}", text(&o));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["correct"], false, "README: the DAgger model misses E2's targets with seed 1: {s}");
 }
 
 /// `recna eval --teacher`: the conditioned teacher pair through the same

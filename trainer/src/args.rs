@@ -87,8 +87,8 @@ pub const DEFAULT_TEACHER_CANDIDATES: u64 = 5;
 /// (`recna fit`, `recna generalize`).
 #[derive(clap::Args, Clone, Debug)]
 pub struct TeacherChoiceArgs {
-    /// Teacher pairs conditioned for data seed d (collect seeds d, d + 1000,
-    /// d + 2000, ...); each runs the paper's protocol in the selection arenas,
+    /// Teacher pairs (1 to 20) conditioned for data seed d (collect seeds d,
+    /// d + 1000, d + 2000, ...); each runs the paper's protocol in the selection arenas,
     /// and the one with the most strict-correct runs (ties: the most correct,
     /// then the first) records the demonstrations and labels DAgger. 1: the
     /// data seed's own pair, no choice (the paper's). The default, 5, was

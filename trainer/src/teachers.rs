@@ -132,7 +132,7 @@ pub fn choose_teachers(
     let seeds = (0..a.teacher_candidates)
         .map(|k| {
             data_seed.checked_add(1000 * k).with_context(|| {
-                format!("--data-seed {data_seed}: candidate {k}'s collect seed (+ 1000 k) is beyond 2^64")
+                format!("data seed {data_seed}: candidate {k}'s collect seed (+ 1000 k) is beyond 2^64")
             })
         })
         .collect::<Result<Vec<u64>>>()?;
@@ -152,13 +152,19 @@ pub fn choose_teachers(
                 })
                 .collect::<Result<Vec<_>>>()?;
             let summaries: Vec<RunSummary> = evaluate_many(runs, &protocol).into_iter().map(|r| r.summary).collect();
-            let strict = summaries.iter().filter(|s| s.correct && s.collisions <= 1).count();
+            let strict = summaries.iter().filter(|s| s.strict).count();
             Ok((seed, strict, summaries.iter().filter(|s| s.correct).count()))
         })
         .collect::<Result<Vec<_>>>()?;
-    // The first of the best: `max_by_key` keeps the last of equals, so go backwards.
-    let best = scores.iter().rev().max_by_key(|&&(_, strict, correct)| (strict, correct)).expect("K > 1");
-    Ok(TeacherChoice { seed: best.0, scores: scores.clone(), runs: select.len() })
+    Ok(TeacherChoice { seed: best(&scores), scores, runs: select.len() })
+}
+
+/// The collect seed of the best score (collect seed, strict-correct runs,
+/// correct runs): the most strict-correct, ties to the most correct, then to
+/// the first.
+fn best(scores: &[(u64, usize, usize)]) -> u64 {
+    // `max_by_key` keeps the last of equals, so go backwards.
+    scores.iter().rev().max_by_key(|&&(_, strict, correct)| (strict, correct)).expect("at least one candidate").0
 }
 
 /// Naive or conditioned.
@@ -427,7 +433,16 @@ fn csv(rows: &[Row]) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::parse_range;
+    use super::{best, parse_range};
+
+    /// Most strict-correct runs first, then most correct, then the first.
+    #[test]
+    fn the_best_candidate_is_the_first_of_the_most_strict_then_correct() {
+        assert_eq!(best(&[(1, 5, 9), (1001, 8, 8), (2001, 6, 10)]), 1001);
+        assert_eq!(best(&[(1, 8, 8), (1001, 8, 9), (2001, 8, 9)]), 1001, "ties on strict go to the most correct");
+        assert_eq!(best(&[(1, 3, 3), (1001, 7, 9), (2001, 7, 9)]), 1001, "full ties go to the first");
+        assert_eq!(best(&[(4, 2, 2)]), 4);
+    }
 
     #[test]
     fn ranges_parse_and_bad_ones_are_refused() {

@@ -204,14 +204,10 @@ struct Recorded {
     teachers: TeacherPair,
 }
 
-/// Records the demonstrations of `kind` for data seed `seed` in `arena`
-/// (with the teachers of its collect seed, see [`choose_teachers`]).
-fn record_demos(a: &GeneralizeArgs, arena: &Arc<Arena>, kind: Demos, data_seed: u64) -> Result<Recorded> {
-    let choice = choose_teachers(arena, data_seed, &a.teachers, a.steps)?;
-    for line in choice.lines(data_seed) {
-        println!("  {line}");
-    }
-    let seed = choice.seed;
+/// Records the demonstrations of `kind` for data seed `data_seed` in `arena`
+/// with the teachers of collect seed `seed` (the data seed's own, or the one
+/// [`choose_teachers`] chose for it).
+fn record_demos(a: &GeneralizeArgs, arena: &Arc<Arena>, kind: Demos, data_seed: u64, seed: u64) -> Result<Recorded> {
     let turn_noise = a.turn_noise;
     let plain = CollectConfig { seed, ..Default::default() };
     let cfg = match kind {
@@ -394,8 +390,30 @@ fn run_jobs(
     needed.sort_by_key(|&(k, d)| (k as u8, d));
     needed.dedup();
     println!("recording demonstrations in {} for data seeds 1..={}", train_arena.name, a.data_seeds);
-    let recorded: Vec<Recorded> =
-        needed.into_par_iter().map(|(k, d)| record_demos(a, train_arena, k, d)).collect::<Result<_>>()?;
+    // One choice of teacher pair a data seed, whatever demonstrations it records.
+    let mut seeds: Vec<u64> = needed.iter().map(|&(_, d)| d).collect();
+    seeds.sort_unstable();
+    seeds.dedup();
+    let chosen: Vec<(u64, u64)> = seeds
+        .par_iter()
+        .map(|&d| {
+            let choice = choose_teachers(train_arena, d, &a.teachers, a.steps)?;
+            Ok((d, choice.seed, choice.lines(d)))
+        })
+        .collect::<Result<Vec<_>>>()?
+        .into_iter()
+        .map(|(d, seed, lines)| {
+            for line in lines {
+                println!("  {line}");
+            }
+            (d, seed)
+        })
+        .collect();
+    let collect_seed = |d: u64| chosen.iter().find(|c| c.0 == d).map_or(d, |c| c.1);
+    let recorded: Vec<Recorded> = needed
+        .into_par_iter()
+        .map(|(k, d)| record_demos(a, train_arena, k, d, collect_seed(d)))
+        .collect::<Result<_>>()?;
     let bar = ProgressBar::new((jobs.len() * arenas.len()) as u64);
     bar.set_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} runs {elapsed}/{duration}").expect("a valid template"),
