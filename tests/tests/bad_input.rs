@@ -2,7 +2,7 @@
 //! no panic, and leaves existing outputs alone.
 
 mod common;
-use common::{recna, scratch};
+use common::{read_json, recna, scratch};
 
 fn fails_with(args: &[&str], needle: &str) {
     fails_with_all(args, &[needle]);
@@ -300,7 +300,7 @@ fn a_taught_behaviour_is_named_or_refused() {
     common::assert_clean_failure(&train(&["--taught-behavior", "ts"]), "a taken name", "taken");
     let o = train(&["--taught-behavior", "circle left"]);
     assert!(o.status.success(), "{}", common::text(&o));
-    let file: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+    let file: serde_json::Value = read_json(&model);
     assert_eq!(file["version"], 3);
     assert_eq!(file["behaviors"], serde_json::json!(["ee", "ts", "circle left"]));
     let e1 = "assets/arenas/e1.json";

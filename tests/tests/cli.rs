@@ -1,7 +1,8 @@
-//! The `recna` command end to end: collect, train, eval, export, reproduce.
+//! The `recna` command end to end: collect, train, fit, eval, export, arena,
+//! reproduce (the generalization suite: `generalize.rs`).
 
 mod common;
-use common::{assert_clean_failure, recna, scratch, text};
+use common::{assert_clean_failure, read_json, recna, scratch, text};
 
 #[test]
 fn collect_train_eval_export_end_to_end() {
@@ -41,7 +42,7 @@ fn collect_train_eval_export_end_to_end() {
     let ms = model.to_str().unwrap();
     let o = recna(&["train", "--data", ds, "--reservoir", "50", "--seed", "2", "--out", ms]);
     assert!(o.status.success(), "{}", text(&o));
-    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+    let m: serde_json::Value = read_json(&model);
     assert_eq!(m["format"], "recna-model");
     assert_eq!(m["readout"][0].as_array().unwrap().len(), 51);
     assert_eq!(m["training"]["samples"], 4000);
@@ -52,7 +53,7 @@ fn collect_train_eval_export_end_to_end() {
     let args = ["train", "--data", ds, "--reservoir", "50", "--seed", "2", "--continuous-state", "--out"];
     let o = recna(&[&args[..], &[cont.to_str().unwrap()]].concat());
     assert!(o.status.success(), "{}", text(&o));
-    let c: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&cont).unwrap()).unwrap();
+    let c: serde_json::Value = read_json(&cont);
     assert_eq!(c["training"]["state_reset_each_stage"], false);
     assert_eq!(c["reservoir"]["checksum"], m["reservoir"]["checksum"]);
     assert_ne!(c["readout"], m["readout"]);
@@ -70,8 +71,7 @@ fn collect_train_eval_export_end_to_end() {
         run.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", text(&o));
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    let s: serde_json::Value = read_json(run.join("summary.json"));
     // --steps 2400 with the default switch every 5,000 steps is a single EE phase.
     assert_eq!(s["phases"].as_array().unwrap().len(), 1);
     assert_eq!(s["trajectory_hash"].as_str().unwrap().len(), 16);
@@ -82,7 +82,7 @@ fn collect_train_eval_export_end_to_end() {
     let full = d.join("full.json");
     let o = recna(&["export-reservoir", "--model", ms, "--out", full.to_str().unwrap()]);
     assert!(o.status.success(), "{}", text(&o));
-    let f: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&full).unwrap()).unwrap();
+    let f: serde_json::Value = read_json(&full);
     assert_eq!(f["w"].as_array().unwrap().len(), 50);
     assert_eq!(f["w"][0].as_array().unwrap().len(), 50);
     assert_eq!(f["w_in"][0].as_array().unwrap().len(), 35);
@@ -122,8 +122,7 @@ fn small_reproduce_end_to_end() {
     assert!(md.contains("paper's behaviour column"), "{md}");
     let csv = std::fs::read_to_string(d.join("table.csv")).unwrap();
     assert!(csv.starts_with("setting,arena,n_r,runs,nmse"));
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(d.join("table.json")).unwrap()).unwrap();
+    let json: serde_json::Value = read_json(d.join("table.json"));
     assert!(md.contains("plain least squares"), "{md}");
     assert!(md.contains("one state through both stages"), "{md}");
     assert!(md.contains("behaviour column ±3 (density 0.5)"), "{md}");
@@ -150,8 +149,7 @@ fn small_reproduce_end_to_end() {
     let o = small_reproduce(&["--merge", &files.join(","), "--out", merged.to_str().unwrap()]);
     assert!(o.status.success(), "{}", text(&o));
     let runs = |dir: &std::path::Path| -> Vec<serde_json::Value> {
-        let json: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(dir.join("table.json")).unwrap()).unwrap();
+        let json: serde_json::Value = read_json(dir.join("table.json"));
         let mut runs = json["runs"].as_array().unwrap().clone();
         runs.iter_mut().for_each(|r| {
             r.as_object_mut().unwrap().remove("train_seconds");
@@ -163,8 +161,7 @@ fn small_reproduce_end_to_end() {
         assert!(std::fs::read(d.join(f)).unwrap() == std::fs::read(merged.join(f)).unwrap(), "{f} differs");
     }
     let model = |dir: &std::path::Path| -> serde_json::Value {
-        let mut m: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(dir.join("model-40.json")).unwrap()).unwrap();
+        let mut m: serde_json::Value = read_json(dir.join("model-40.json"));
         // The time is measured; the data file is each shard's own copy
         // (same data_hash) unless the shards share the results folder.
         let t = m["training"].as_object_mut().unwrap();
@@ -191,7 +188,7 @@ fn small_reproduce_end_to_end() {
     ]);
     assert!(o.status.success(), "{}", text(&o));
     let fitted = |path: &std::path::Path| -> serde_json::Value {
-        let mut m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        let mut m: serde_json::Value = read_json(path);
         let t = m["training"].as_object_mut().unwrap();
         t.remove("seconds");
         t.remove("demo_arenas");
@@ -237,8 +234,7 @@ fn extra_demonstration_arenas_are_appended() {
     assert!(md.contains("behaviour column ±3"), "{md}");
     let data = d.join("data.csv");
     assert_eq!(std::fs::read_to_string(&data).unwrap().lines().count(), 1 + 4 * 1000);
-    let model: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(d.join("model-20.json")).unwrap()).unwrap();
+    let model: serde_json::Value = read_json(d.join("model-20.json"));
     assert_eq!(model["version"], 2);
     assert_eq!(model["training"]["demo_arenas"], serde_json::json!(["E1", "E3-pillars"]));
     assert_eq!(model["training"]["data_files"], serde_json::json!([data.display().to_string()]));
@@ -247,7 +243,7 @@ fn extra_demonstration_arenas_are_appended() {
     let (ds, out) = (data.to_str().unwrap(), d.join("twice.json"));
     let o = recna(&["train", "--data", ds, "--data", ds, "--reservoir", "20", "--out", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", text(&o));
-    let twice: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let twice: serde_json::Value = read_json(&out);
     assert_eq!(twice["training"]["samples"], 8000);
     assert_eq!(twice["training"]["data_files"], serde_json::json!([ds, ds]));
     assert_eq!(twice["training"]["demo_arenas"], serde_json::json!([]));
@@ -260,41 +256,22 @@ fn extra_demonstration_arenas_are_appended() {
 #[test]
 fn shipped_models_behave_as_documented() {
     let d = scratch("shipped");
-    let runs = [
-        ("recna-600", "e1"),
-        ("recna-600-e1e3", "e1"),
-        ("recna-600-e1e3", "e2"),
-        ("recna-600-dagger", "e1"),
-        ("recna-600-dagger", "e3"),
-    ];
-    for (model, arena) in runs {
+    let summary = |model: &str, arena: &str| {
         let out = d.join(format!("{model}-{arena}"));
-        let o = recna(&[
-            "eval",
-            "--model",
-            &format!("assets/models/{model}.json"),
-            "--arena",
-            &format!("assets/arenas/{arena}.json"),
-            "--seed",
-            "1",
-            "--out",
-            out.to_str().unwrap(),
-        ]);
+        let m = format!("assets/models/{model}.json");
+        let a = format!("assets/arenas/{arena}.json");
+        let o = recna(&["eval", "--model", &m, "--arena", &a, "--seed", "1", "--out", out.to_str().unwrap()]);
         assert!(o.status.success(), "{}", text(&o));
-        let s: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+        read_json(out.join("summary.json"))
+    };
+    let runs = [("recna-600", "e1"), ("recna-600-e1e3", "e1"), ("recna-600-e1e3", "e2"), ("recna-600-dagger", "e1")];
+    for (model, arena) in runs {
+        let s = summary(model, arena);
         assert_eq!(s["correct"], true, "{model} in {arena}: {s}");
-        if (model, arena) == ("recna-600-dagger", "e3") {
-            assert_eq!(s["strict"], true, "{model} in {arena}: {s}");
-        }
     }
-    // What the README says of the DAgger model in E2: not correct (seed 1).
-    let out = d.join("dagger-e2");
-    let args = ["eval", "--model", "assets/models/recna-600-dagger.json", "--arena", "assets/arenas/e2.json"];
-    let o = recna(&[&args[..], &["--seed", "1", "--out", out.to_str().unwrap()]].concat());
-    assert!(o.status.success(), "{}", text(&o));
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let s = summary("recna-600-dagger", "e3");
+    assert_eq!(s["strict"], true, "README: the DAgger model is strict in E3 with seed 1: {s}");
+    let s = summary("recna-600-dagger", "e2");
     assert_eq!(s["correct"], false, "README: the DAgger model misses E2's targets with seed 1: {s}");
 }
 
@@ -308,8 +285,7 @@ fn eval_runs_the_teacher_pair_through_the_protocol() {
     let o = recna(&[&args[..], &[run.to_str().unwrap()]].concat());
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("conditioning the teachers in E1"), "{}", text(&o));
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    let s: serde_json::Value = read_json(run.join("summary.json"));
     assert_eq!(s["driver"], "teachers");
     assert_eq!(s["arena"], "E2");
     assert!(s["probe_units"].is_null());
@@ -338,7 +314,7 @@ fn generated_arena_is_written_deterministically_and_evaluates() {
     let o = recna(&["arena", "--seed", "3", "--out", xs]);
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("gen-3: 240 x 180 d.u. room"), "{}", text(&o));
-    let a: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&x).unwrap()).unwrap();
+    let a: serde_json::Value = read_json(&x);
     assert_eq!(a["name"], "gen-3");
     assert_eq!(a["targets"].as_array().unwrap().len(), 2);
     // Same seed, same bytes; another seed, another arena.
@@ -408,8 +384,7 @@ fn fit_retrains_the_shipped_model() {
             dir.to_str().unwrap(),
         ]);
         assert!(o.status.success(), "{}", text(&o));
-        let s: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+        let s: serde_json::Value = read_json(dir.join("summary.json"));
         s["trajectory_hash"].as_str().unwrap().to_string()
     };
     assert_eq!(hash(model.to_str().unwrap(), "fitted"), hash("assets/models/recna-100.json", "shipped"));
@@ -427,7 +402,7 @@ fn fit_with_dagger_rounds_grows_the_data() {
     let o = recna(&[&args[..], &[model.to_str().unwrap()]].concat());
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("DAgger round 2"), "{}", text(&o));
-    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+    let m: serde_json::Value = read_json(&model);
     // 45,000 recorded samples and two protocol runs of 20,000 steps less
     // their 3 x 15 held steps.
     assert_eq!(m["training"]["samples"], 45_000 + 2 * (20_000 - 45));
@@ -463,154 +438,11 @@ fn fit_with_dagger_rounds_grows_the_data() {
     assert!(o.status.success(), "{}", text(&o));
     let name = recna::arena::generate::generate(1000, &Default::default()).unwrap().name;
     assert!(text(&o).contains(&format!("DAgger round 1 (in {name})")), "{}", text(&o));
-    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+    let m: serde_json::Value = read_json(&model);
     assert_eq!(m["training"]["samples"], 45_000 + (20_000 - 45));
     assert_eq!(m["training"]["dagger"], serde_json::json!({ "rounds": 1, "starts": 3, "arenas": [1000] }));
     assert!(m["training"].get("teacher_choice").is_none(), "{}", m["training"]);
     assert!(text(&o).contains("(collect seed 1)"), "{}", text(&o));
     let o = recna(&[&args[..], &["--dagger-arenas", "2005", "--out", model.to_str().unwrap()][..]].concat());
     assert!(!o.status.success() && text(&o).contains("2005 is not a training arena"), "{}", text(&o));
-}
-
-/// A small generalization suite: one validation arena and E2, 60 units,
-/// data seed 1.
-const SMALL_SUITE: [&str; 11] = [
-    "generalize",
-    "--set",
-    "validation",
-    "--arenas",
-    "1",
-    "--sizes",
-    "60",
-    "--data-seeds",
-    "1",
-    "--eval-arenas",
-    "assets/arenas/e2.json",
-];
-
-/// `--teacher-candidates`: several pairs conditioned for a data seed, each
-/// scored by its own protocol runs in the selection arenas (training range
-/// only), the best recording the demonstrations; the teachers' row is then
-/// the chosen pair's, and the choice does not depend on the thread count.
-#[test]
-fn generalize_chooses_the_teacher_pair_in_training_arenas() {
-    let d = scratch("teacher-choice");
-    let run = |threads: &str, candidates: &str, out: &std::path::Path| {
-        let mut args = SMALL_SUITE.to_vec();
-        // 6,000 steps: long enough for the candidates' scores to differ.
-        args.extend(["--reservoir-seeds", "1", "--steps", "6000", "--methods", "teachers"]);
-        args.extend(["--teacher-candidates", candidates, "--teacher-select-arenas", "1000-1003"]);
-        args.extend(["--out", out.to_str().unwrap()]);
-        let o = std::process::Command::new(common::recna_bin())
-            .current_dir(common::root())
-            .env("RAYON_NUM_THREADS", threads)
-            .args(args)
-            .output()
-            .expect("recna runs");
-        assert!(o.status.success(), "{}", text(&o));
-        (String::from_utf8_lossy(&o.stdout).to_string(), std::fs::read_to_string(out.join("runs.json")).unwrap())
-    };
-    let (said, one) = run("1", "3", &d.join("one"));
-    let (_, two) = run("2", "3", &d.join("two"));
-    assert_eq!(one, two, "the choice does not depend on the thread count");
-    // Three candidates scored: (strict, correct) of 4 selection arenas.
-    let scores: Vec<(u64, (u64, u64))> = said
-        .lines()
-        .filter_map(|l| l.trim().strip_prefix("data seed 1: teacher candidate "))
-        .map(|l| {
-            let (seed, rest) = l.split_once(": ").unwrap();
-            let n: Vec<u64> = rest.split(|c: char| !c.is_ascii_digit()).filter_map(|w| w.parse().ok()).collect();
-            (seed.parse().unwrap(), (n[0], n[1]))
-        })
-        .collect();
-    assert_eq!(scores.iter().map(|s| s.0).collect::<Vec<_>>(), [1, 1001, 2001], "{said}");
-    // The best score, ties to the first, records; its pair drives the
-    // teachers' row, which is that candidate's own pair (one candidate,
-    // data seed = that seed, gives the same runs when the seed is 1).
-    let best = scores.iter().fold(scores[0], |b, s| if s.1 > b.1 { *s } else { b });
-    let (_, plain) = run("1", "1", &d.join("plain"));
-    assert_eq!(one == plain, best.0 == 1, "the chosen pair ({}) drives the teachers' row: {said}", best.0);
-}
-
-/// `recna generalize --methods`: one table row per method and arena, each
-/// method's runs driven by what it names (RECNA, a custom controller, the
-/// teachers), and the same records on one thread or two.
-#[test]
-fn generalize_compares_methods_independently_of_threads() {
-    let d = scratch("generalize");
-    let run = |threads: &str, out: &str| {
-        let mut args = SMALL_SUITE.to_vec();
-        args.extend(["--reservoir-seeds", "2", "--steps", "1200"]);
-        args.extend(["--methods", "one-shot,no-recurrence,linear-inputs,teachers", "--out", out]);
-        std::process::Command::new(common::recna_bin())
-            .current_dir(common::root())
-            .env("RAYON_NUM_THREADS", threads)
-            .args(args)
-            .output()
-            .expect("recna runs")
-    };
-    let (one, two) = (d.join("one"), d.join("two"));
-    for (t, out) in [("1", &one), ("2", &two)] {
-        let o = run(t, out.to_str().unwrap());
-        assert!(o.status.success(), "{}", text(&o));
-    }
-    let read = |p: &std::path::Path| std::fs::read_to_string(p.join("runs.json")).unwrap();
-    assert_eq!(read(&one), read(&two), "the records do not depend on the thread count");
-    let json: serde_json::Value = serde_json::from_str(&read(&one)).unwrap();
-    let runs = json["runs"].as_array().unwrap();
-    // 4 methods x 2 seeds x 2 arenas.
-    assert_eq!(runs.len(), 16);
-    for (method, driver) in
-        [("one-shot", "recna"), ("no-recurrence", "recna"), ("linear-inputs", "custom"), ("teachers", "teachers")]
-    {
-        let mine: Vec<_> = runs.iter().filter(|r| r["method"] == method).collect();
-        assert_eq!(mine.len(), 4, "{method}");
-        assert!(mine.iter().all(|r| r["summary"]["driver"] == driver), "{method} is driven by {driver}");
-    }
-    let hash = |m: &str| {
-        runs.iter().find(|r| r["method"] == m && r["reservoir_seed"] == 1).unwrap()["summary"]["trajectory_hash"]
-            .clone()
-    };
-    assert_ne!(hash("one-shot"), hash("no-recurrence"), "W = 0 drives differently");
-    let md = std::fs::read_to_string(one.join("table.md")).unwrap();
-    assert!(md.contains("| no-recurrence | 60 | E2 |") && md.contains("| teachers | – | E2 |"), "{md}");
-    let bad = recna(&["generalize", "--methods", "mlp3", "--out", d.join("x").to_str().unwrap()]);
-    assert_clean_failure(&bad, "an unknown method", "mlp3");
-}
-
-/// `recna generalize --shard K/N` then `--merge`: the same tables, records
-/// and figure as one unsharded run; a missing shard or one from other
-/// settings is refused by name.
-#[test]
-fn generalize_shards_merge_to_the_unsharded_run() {
-    let d = scratch("generalize-shards");
-    let suite_with = |steps: &str, extra: &[&str]| {
-        let mut args = SMALL_SUITE.to_vec();
-        args.extend(["--reservoir-seeds", "3", "--steps", steps, "--methods", "one-shot,teachers"]);
-        args.extend_from_slice(extra);
-        recna(&args)
-    };
-    let suite = |extra: &[&str]| suite_with("600", extra);
-    let (whole, parts, merged) = (d.join("whole"), d.join("parts"), d.join("merged"));
-    let o = suite(&["--out", whole.to_str().unwrap()]);
-    assert!(o.status.success(), "{}", text(&o));
-    for k in ["1/2", "2/2"] {
-        let o = suite(&["--shard", k, "--out", parts.to_str().unwrap()]);
-        assert!(o.status.success(), "{}", text(&o));
-    }
-    assert!(!parts.join("table.md").exists(), "a shard writes only its records");
-    let (s1, s2) = (parts.join("shard-1-of-2.json"), parts.join("shard-2-of-2.json"));
-    let o = suite(&["--merge", s1.to_str().unwrap(), s2.to_str().unwrap(), "--out", merged.to_str().unwrap()]);
-    assert!(o.status.success(), "{}", text(&o));
-    for f in ["table.md", "table.csv", "runs.json", "figures/arena-grid.png"] {
-        let (a, b) = (std::fs::read(whole.join(f)).unwrap(), std::fs::read(merged.join(f)).unwrap());
-        assert!(a == b, "{f} differs between the unsharded and the merged run");
-    }
-    let o = suite(&["--merge", s1.to_str().unwrap(), "--out", d.join("x").to_str().unwrap()]);
-    assert_clean_failure(&o, "a missing shard", "shard 2/2 missing");
-    let both = format!("{},{}", s1.display(), s2.display());
-    let o = suite_with("700", &["--merge", &both, "--out", d.join("y").to_str().unwrap()]);
-    assert_clean_failure(&o, "shards of other settings", "other settings");
-    let o = suite(&["--shard", "3/2", "--out", d.join("z").to_str().unwrap()]);
-    assert_clean_failure(&o, "a bad shard", "3/2");
 }

@@ -45,6 +45,13 @@ pub fn viewer(args: &[&str]) -> Output {
     Command::new(viewer_bin()).current_dir(root()).args(args).output().expect("recna-viewer runs")
 }
 
+/// A JSON file a command wrote (a summary, a table, a model), parsed.
+pub fn read_json(path: impl AsRef<Path>) -> serde_json::Value {
+    let path = path.as_ref();
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
 pub fn text(o: &Output) -> String {
     format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
 }
