@@ -7,7 +7,9 @@ A run is correct when no phase is stuck, no EE phase captures a target and
 every TS phase captures one (`src/protocol.rs`). A failed run is counted once
 under each class one of its phases shows: `stuck` (a 1,000-step window of
 moving steps inside a 10 d.u. box), `ee-touch` (an EE phase that captured),
-`ts-miss` (a TS phase without a capture).
+`ts-miss` (a TS phase without a capture). With --phases, the TS misses are
+also split by phase: the first TS phase (both targets present) and the second
+(by then usually only the target RECNA did not capture last is present).
 
     python3 scripts/failure_modes.py docs/results/methods/runs.json
     python3 scripts/failure_modes.py docs/results/methods/runs.json --arena E2
@@ -21,6 +23,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("runs", help="a runs.json")
     ap.add_argument("--arena", help="only this arena (default: the generated ones)")
+    ap.add_argument("--phases", action="store_true", help="also count TS misses by phase")
     a = ap.parse_args()
     data = json.load(open(a.runs))
     runs = data["runs"] if isinstance(data, dict) else data
@@ -36,21 +39,29 @@ def main():
             c["correct"] += 1
             continue
         classes = set()
+        ts_seen = 0
         for p in s["phases"]:
+            if p["behavior"] == "ts":
+                ts_seen += 1
             if p["stuck"]:
                 classes.add("stuck")
             elif p["behavior"] == "ee" and p["captures"] > 0:
                 classes.add("ee-touch")
             elif p["behavior"] == "ts" and p["captures"] == 0:
                 classes.add("ts-miss")
+                classes.add(f"ts-miss-{ts_seen}")
         for k in classes:
             c[k] += 1
-    print(f"| method | runs | correct | failed: stuck | EE touch | TS miss |")
-    print("|---|---:|---:|---:|---:|---:|")
+    extra = " first TS phase | second TS phase |" if a.phases else ""
+    print(f"| method | runs | correct | failed: stuck | EE touch | TS miss |{extra}")
+    print("|---|---:|---:|---:|---:|---:|" + ("---:|---:|" if a.phases else ""))
     for m, c in by.items():
         n = c["runs"]
         pct = lambda k: f"{100 * c[k] / n:.0f} %"
-        print(f"| {m} | {n} | {pct('correct')} | {pct('stuck')} | {pct('ee-touch')} | {pct('ts-miss')} |")
+        row = f"| {m} | {n} | {pct('correct')} | {pct('stuck')} | {pct('ee-touch')} | {pct('ts-miss')} |"
+        if a.phases:
+            row += f" {pct('ts-miss-1')} | {pct('ts-miss-2')} |"
+        print(row)
 
 
 if __name__ == "__main__":
