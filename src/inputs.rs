@@ -18,13 +18,33 @@ pub fn input_names() -> Vec<String> {
     v
 }
 
+/// The colour input of a sensor that sees a target in the paper's coding
+/// (obstacle −1, nothing 0, target 1): [`input_vector`] with `target_input`
+/// 1 gives the colour codes unchanged.
+pub const PAPER_TARGET_INPUT: f64 = 1.0;
+/// The target input of the default generalization pipeline (`recna fit`,
+/// `recna generalize`): a target reads 4, so that a single ray's sight of a
+/// distant target moves the reservoir as much as a nearby wall does. Chosen
+/// on the validation arenas (README, "Methods"); `recna train` and Table III
+/// keep the paper's 1.
+pub const PIPELINE_TARGET_INPUT: f64 = 4.0;
+
 /// The input vector of one step: distances, colour codes and the value of
-/// the behaviour input (0 for EE, 1 for TS).
-pub fn input_vector(distance: &[f64; N_SENSORS], colour: &[f64; N_SENSORS], behavior: f64) -> [f32; N_INPUTS] {
+/// the behaviour input (0 for EE, 1 for TS). A colour code above 0 (a
+/// target) is multiplied by `target_input`
+/// ([`crate::reservoir::ReservoirParams::target_input`]); obstacles (−1) and
+/// nothing (0) read as they are.
+pub fn input_vector(
+    distance: &[f64; N_SENSORS],
+    colour: &[f64; N_SENSORS],
+    behavior: f64,
+    target_input: f64,
+) -> [f32; N_INPUTS] {
     let mut u = [0.0f32; N_INPUTS];
     for i in 0..N_SENSORS {
         u[i] = distance[i] as f32;
-        u[N_SENSORS + i] = colour[i] as f32;
+        let c = colour[i];
+        u[N_SENSORS + i] = if c > 0.0 { (c * target_input) as f32 } else { c as f32 };
     }
     u[BEHAVIOR_INPUT] = behavior as f32;
     u
@@ -43,9 +63,24 @@ mod tests {
         assert_eq!(names[BEHAVIOR_INPUT], "behavior");
         let d: [f64; N_SENSORS] = std::array::from_fn(|i| i as f64 / 100.0);
         let c: [f64; N_SENSORS] = std::array::from_fn(|i| -(i as f64) / 10.0);
-        let u = input_vector(&d, &c, 1.0);
+        let u = input_vector(&d, &c, 1.0, PAPER_TARGET_INPUT);
         assert_eq!(u[3], 0.03f32);
         assert_eq!(u[N_SENSORS + 3], -0.3f32);
         assert_eq!(u[BEHAVIOR_INPUT], 1.0);
+    }
+
+    #[test]
+    fn target_input_scales_targets_only() {
+        let d = [0.5; N_SENSORS];
+        // Sensor 0 sees an obstacle, 1 nothing, 2 a target.
+        let mut c = [-1.0; N_SENSORS];
+        c[1] = 0.0;
+        c[2] = 1.0;
+        let paper = input_vector(&d, &c, 0.0, PAPER_TARGET_INPUT);
+        let strong = input_vector(&d, &c, 0.0, 4.0);
+        assert_eq!(paper[N_SENSORS..N_SENSORS + 3], [-1.0, 0.0, 1.0]);
+        assert_eq!(strong[N_SENSORS..N_SENSORS + 3], [-1.0, 0.0, 4.0]);
+        assert_eq!(paper[..N_SENSORS], strong[..N_SENSORS]);
+        assert_eq!(paper[N_SENSORS + 3..], strong[N_SENSORS + 3..]);
     }
 }

@@ -41,9 +41,10 @@ impl Clone for TwoThreads {
     }
 }
 
-/// The input vector for a frame and behaviour.
-pub fn input_vector(frame: &SensorFrame, behavior: Behavior) -> [f32; N_INPUTS] {
-    crate::inputs::input_vector(&frame.distance, &frame.colour_codes(), behavior.input())
+/// The input vector for a frame and behaviour, a target read as
+/// `target_input` ([`crate::reservoir::ReservoirParams::target_input`]).
+pub fn input_vector(frame: &SensorFrame, behavior: Behavior, target_input: f64) -> [f32; N_INPUTS] {
+    crate::inputs::input_vector(&frame.distance, &frame.colour_codes(), behavior.input(), target_input)
 }
 
 /// Six distinct units chosen by a seeded draw (the same for a given
@@ -128,7 +129,7 @@ impl Recna {
     }
 
     fn step(&mut self, frame: &SensorFrame, behavior: Behavior) -> f64 {
-        let u = input_vector(frame, behavior);
+        let u = input_vector(frame, behavior, self.reservoir.params.target_input);
         match &mut self.two_threads.0 {
             Some(split) => split.update(&self.reservoir, &mut self.state, &u),
             None => self.reservoir.update(&mut self.state, &u, &mut self.scratch),
@@ -182,7 +183,8 @@ impl Recna {
             group.iter().all(|r| r.shares_reservoir(group[0])),
             "Recna::step_together: the runs have different reservoirs"
         );
-        let u: [[f32; N_INPUTS]; S] = inputs.map(|(frame, behavior)| input_vector(frame, behavior));
+        let target_input = group[0].reservoir.params.target_input;
+        let u: [[f32; N_INPUTS]; S] = inputs.map(|(frame, behavior)| input_vector(frame, behavior, target_input));
         let n = group[0].reservoir.size();
         let mut scratch = std::mem::take(&mut group[0].scratch);
         if scratch.len() < (2 * S + 3) * n {

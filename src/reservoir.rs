@@ -46,6 +46,22 @@ pub struct ReservoirParams {
     pub behavior_density: f64,
     /// Leak rate a in (0, 1] (the paper: 1, no leak).
     pub leak_rate: f64,
+    /// The input a colour sensor gives when it sees a target (obstacles read
+    /// −1 and nothing 0 whatever it is): the paper's code is 1
+    /// ([`crate::inputs::PAPER_TARGET_INPUT`], the default here and in model
+    /// files that do not name it); `recna fit`'s pipeline reads targets at
+    /// 4 (chosen on the validation arenas: README, "Methods").
+    #[serde(default = "paper_target_input", skip_serializing_if = "is_paper_target_input")]
+    pub target_input: f64,
+}
+
+fn paper_target_input() -> f64 {
+    crate::inputs::PAPER_TARGET_INPUT
+}
+
+// A model file with the paper's coding is written as before (no field).
+fn is_paper_target_input(v: &f64) -> bool {
+    v.to_bits() == crate::inputs::PAPER_TARGET_INPUT.to_bits()
 }
 
 /// RECNA's default ([`ReservoirParams::recna`]) at 600 units, seed 1: the
@@ -68,6 +84,7 @@ impl ReservoirParams {
             behavior_scale: 0.2,
             behavior_density: 0.2,
             leak_rate: 1.0,
+            target_input: crate::inputs::PAPER_TARGET_INPUT,
         }
     }
 
@@ -99,6 +116,8 @@ impl ReservoirParams {
         check(bd.is_finite() && (0.0..=1.0).contains(&bd), "behavior_density", bd, "in [0, 1]")?;
         let a = self.leak_rate;
         check(a.is_finite() && a > 0.0 && a <= 1.0, "leak_rate", a, "in (0, 1]")?;
+        let t = self.target_input;
+        check(t.is_finite() && t > 0.0 && t <= 100.0, "target_input", t, "in (0, 100]")?;
         Ok(())
     }
 }
@@ -299,6 +318,11 @@ impl Reservoir {
             self.scale_factor,
         ] {
             h.write_f64(v);
+        }
+        // After the rest, and only when it is not the paper's 1, so that
+        // every file written before the field existed keeps its checksum.
+        if !is_paper_target_input(&p.target_input) {
+            h.write_f64(p.target_input);
         }
         h.hex()
     }

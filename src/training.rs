@@ -197,11 +197,12 @@ pub struct FitReport {
     pub ridge_used: f64,
 }
 
-/// The reservoir input of a recorded sample.
-pub fn input_of(sample: &Sample) -> [f32; N_INPUTS] {
+/// The reservoir input of a recorded sample, a target read as
+/// `target_input` ([`crate::reservoir::ReservoirParams::target_input`]).
+pub fn input_of(sample: &Sample, target_input: f64) -> [f32; N_INPUTS] {
     let behavior = crate::controller::Behavior::from_index(usize::from(sample.behavior))
         .expect("a loaded sample's behaviour is 0, 1 or 2");
-    crate::inputs::input_vector(&sample.distance, &sample.colour, behavior.input())
+    crate::inputs::input_vector(&sample.distance, &sample.colour, behavior.input(), target_input)
 }
 
 /// Accumulated normal equations.
@@ -441,6 +442,7 @@ fn run_normals(
     progress: &(dyn Fn(TrainProgress) + Sync),
 ) -> Vec<Normal> {
     let n1 = reservoir.size() + 1;
+    let target_input = reservoir.params.target_input;
     let two_threads = !params.single_thread && crate::harvest::two_cores_available();
     let total: usize = runs.iter().map(|r| r.len()).sum();
     let done = std::sync::atomic::AtomicUsize::new(0);
@@ -452,7 +454,8 @@ fn run_normals(
     if !two_threads {
         // One core: four runs a pass over W (a DAgger fit has many).
         for group in runs.chunks(4) {
-            let inputs: Vec<Vec<[f32; N_INPUTS]>> = group.iter().map(|r| r.iter().map(input_of).collect()).collect();
+            let inputs: Vec<Vec<[f32; N_INPUTS]>> =
+                group.iter().map(|r| r.iter().map(|s| input_of(s, target_input)).collect()).collect();
             let seqs: Vec<&[[f32; N_INPUTS]]> = inputs.iter().map(|u| u.as_slice()).collect();
             let mut accs: Vec<Accumulator> = group.iter().map(|r| Accumulator::new(n1, r, params.washout)).collect();
             crate::harvest::harvest_four_serial(reservoir, &seqs, |k, t, x| {
@@ -468,7 +471,10 @@ fn run_normals(
     }
     for pair in runs.chunks(2) {
         let (a, b) = (pair[0], pair.get(1).copied().unwrap_or(&[]));
-        let (ua, ub): (Vec<_>, Vec<_>) = (a.iter().map(input_of).collect(), b.iter().map(input_of).collect());
+        let (ua, ub): (Vec<_>, Vec<_>) = (
+            a.iter().map(|s| input_of(s, target_input)).collect(),
+            b.iter().map(|s| input_of(s, target_input)).collect(),
+        );
         let mut acc_a = Accumulator::new(n1, a, params.washout);
         let mut acc_b = Accumulator::new(n1, b, params.washout);
         crate::harvest::harvest_pair(
@@ -532,7 +538,7 @@ pub fn train_reference_f64(
     for run in state_runs(&data.samples, params.reset_each_stage) {
         let mut x = vec![0.0f64; n];
         for (t, s) in run.iter().enumerate() {
-            let u = input_of(s);
+            let u = input_of(s, reservoir.params.target_input);
             let next: Vec<f64> = (0..n)
                 .map(|i| {
                     let mut a = bias[i];

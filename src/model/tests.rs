@@ -37,6 +37,31 @@ fn every_setting_that_shapes_a_run_is_checked() {
 }
 
 #[test]
+fn the_target_input_is_written_only_when_not_the_papers_and_checked() {
+    // The paper's coding: no field, and the checksum of before the field.
+    let paper = model();
+    assert!(!paper.to_json().contains("target_input"));
+    // Another coding: written, read back, covered by the checksum.
+    let reservoir =
+        Reservoir::generate(ReservoirParams { target_input: 4.0, ..ReservoirParams::recna(20, 2) }).unwrap();
+    assert_ne!(reservoir.settings_checksum(), paper.reservoir.settings_checksum());
+    let fit = FitReport { samples: 10, nmse: 0.5, ridge_used: 0.1 };
+    let source = TrainingSource { data_files: vec!["a.csv".into()], demo_arenas: vec![] };
+    let weights: Vec<f64> = (0..21).map(|k| f64::from(k) / 100.0).collect();
+    let m = Model::trained(reservoir, Readout { weights }, &fit, &TrainParams::default(), source, 0.1, "00".into());
+    let json = m.to_json();
+    let back = Model::from_json(&json, "m.json").unwrap();
+    assert_eq!(back.reservoir.params.target_input, 4.0);
+    let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    v["reservoir"]["params"].as_object_mut().unwrap().remove("target_input");
+    let e = Model::from_json(&v.to_string(), "m.json").unwrap_err();
+    assert!(matches!(e, ModelError::Checksum { .. }), "a file cannot drop its target input: {e}");
+    // Out of range: named.
+    let e = edited(|v| v["reservoir"]["params"]["target_input"] = (-1.0).into()).unwrap_err();
+    assert!(e.to_string().contains("target_input"), "{e}");
+}
+
+#[test]
 fn each_version_has_its_own_training_fields() {
     let e = edited(|v| v["training"]["arena"] = "E1".into()).unwrap_err();
     assert!(e.to_string().contains("training.arena"), "{e}");

@@ -1,4 +1,5 @@
 use super::*;
+use crate::inputs::PAPER_TARGET_INPUT;
 use crate::reservoir::ReservoirParams;
 use crate::rng::Rng;
 use crate::robot::N_SENSORS;
@@ -35,7 +36,7 @@ fn rows_of_m(reservoir: &Reservoir, data: &Dataset, reset: bool, washout: usize)
             x = reservoir.zero_state();
             since_reset = 0;
         }
-        reservoir.update(&mut x, &input_of(s), &mut scratch);
+        reservoir.update(&mut x, &input_of(s, PAPER_TARGET_INPUT), &mut scratch);
         since_reset += 1;
         if since_reset > washout {
             let mut m: Vec<f64> = x[..reservoir.size()].iter().map(|&v| f64::from(v)).collect();

@@ -126,6 +126,8 @@ fn malformed_data_and_flags() {
     );
     fails_with(&["generalize", "--teacher-select-arenas", "2000-2009", "--out", "g"], "never the validation");
     fails_with(&["generalize", "--teacher-select-arenas", "1009-1000", "--out", "g"], "--teacher-select-arenas");
+    fails_with(&["fit", "--arena", e1, "--target-input", "NaN", "--out", "m.json"], "`target_input` = NaN");
+    fails_with(&["generalize", "--target-input=0", "--out", "g"], "`target_input` = 0");
 }
 
 /// Collects a small data file into `path`.

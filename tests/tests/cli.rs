@@ -251,8 +251,9 @@ fn extra_demonstration_arenas_are_appended() {
 
 /// The shipped models do what `docs/results` says of their seed-1 runs: the
 /// 600-unit model is correct in E1, the extension's model in E1 and in E2,
-/// the default pipeline's model (DAgger, the chosen teacher pair) in E1 and
-/// E3 (in E2 it is not: README, "Methods").
+/// the default pipeline's model (DAgger, the chosen teacher pair, targets
+/// read at 4) strict in E2 and E3 (in E1 it is pinned in a TS phase: README,
+/// "Methods").
 #[test]
 fn shipped_models_behave_as_documented() {
     let d = scratch("shipped");
@@ -264,15 +265,18 @@ fn shipped_models_behave_as_documented() {
         assert!(o.status.success(), "{}", text(&o));
         read_json(out.join("summary.json"))
     };
-    let runs = [("recna-600", "e1"), ("recna-600-e1e3", "e1"), ("recna-600-e1e3", "e2"), ("recna-600-dagger", "e1")];
+    let runs = [("recna-600", "e1"), ("recna-600-e1e3", "e1"), ("recna-600-e1e3", "e2")];
     for (model, arena) in runs {
         let s = summary(model, arena);
         assert_eq!(s["correct"], true, "{model} in {arena}: {s}");
     }
-    let s = summary("recna-600-dagger", "e3");
-    assert_eq!(s["strict"], true, "README: the DAgger model is strict in E3 with seed 1: {s}");
-    let s = summary("recna-600-dagger", "e2");
-    assert_eq!(s["correct"], false, "README: the DAgger model misses E2's targets with seed 1: {s}");
+    for arena in ["e2", "e3"] {
+        let s = summary("recna-600-dagger", arena);
+        assert_eq!(s["strict"], true, "README: the DAgger model is strict in {arena} with seed 1: {s}");
+    }
+    let s = summary("recna-600-dagger", "e1");
+    assert_eq!(s["correct"], false, "README: the DAgger model is pinned in E1's first TS phase with seed 1: {s}");
+    assert_eq!(s["phases"][1]["stuck"], true, "{s}");
 }
 
 /// `recna eval --teacher`: the conditioned teacher pair through the same
@@ -366,6 +370,8 @@ fn fit_retrains_the_shipped_model() {
         "0",
         "--teacher-candidates",
         "1",
+        "--target-input",
+        "1",
         "--out",
         model.to_str().unwrap(),
     ]);
@@ -408,6 +414,8 @@ fn fit_with_dagger_rounds_grows_the_data() {
     assert_eq!(m["training"]["samples"], 45_000 + 2 * (20_000 - 45));
     // The file says how its data grew (10 start poses: the default).
     assert_eq!(m["training"]["dagger"], serde_json::json!({ "rounds": 2, "starts": 10 }));
+    // The pipeline reads targets at 4 (`recna train`: the paper's 1, no field).
+    assert_eq!(m["reservoir"]["params"]["target_input"], 4.0);
     // ... and which teacher pair recorded and labelled it: five candidates
     // scored in arenas 1000-1009, each printed; the chosen one recorded.
     let choice = &m["training"]["teacher_choice"];
@@ -431,6 +439,8 @@ fn fit_with_dagger_rounds_grows_the_data() {
         "3",
         "--teacher-candidates",
         "1",
+        "--target-input",
+        "2.5",
         "--out",
         model.to_str().unwrap(),
     ];
@@ -442,6 +452,7 @@ fn fit_with_dagger_rounds_grows_the_data() {
     assert_eq!(m["training"]["samples"], 45_000 + (20_000 - 45));
     assert_eq!(m["training"]["dagger"], serde_json::json!({ "rounds": 1, "starts": 3, "arenas": [1000] }));
     assert!(m["training"].get("teacher_choice").is_none(), "{}", m["training"]);
+    assert_eq!(m["reservoir"]["params"]["target_input"], 2.5);
     assert!(text(&o).contains("(collect seed 1)"), "{}", text(&o));
     let o = recna(&[&args[..], &["--dagger-arenas", "2005", "--out", model.to_str().unwrap()][..]].concat());
     assert!(!o.status.success() && text(&o).contains("2005 is not a training arena"), "{}", text(&o));

@@ -330,6 +330,11 @@ pub struct ReservoirArgs {
     /// Leak rate in (0, 1].
     #[arg(long, default_value_t = ReservoirParams::default().leak_rate)]
     pub leak_rate: f64,
+    /// The input of a colour sensor that sees a target (obstacles read -1,
+    /// nothing 0). Default: the paper's 1 for `train` and `reproduce`, 4 for
+    /// `fit` and `generalize` (the default pipeline, chosen on validation).
+    #[arg(long, value_name = "V")]
+    pub target_input: Option<f64>,
     /// Ridge factor of the least-squares solve, relative to the mean diagonal
     /// of MᵀM (1e-8 is the paper's plain least squares, numerically guarded).
     #[arg(long, default_value_t = TrainParams::default().ridge)]
@@ -347,8 +352,20 @@ pub struct ReservoirArgs {
 }
 
 impl ReservoirArgs {
-    /// The reservoir parameters for `size` units drawn from `seed`.
+    /// The reservoir parameters for `size` units drawn from `seed`, targets
+    /// read at `--target-input` or the paper's 1 (`train`, `reproduce`).
     pub fn params(&self, size: usize, seed: u64) -> ReservoirParams {
+        self.params_with(size, seed, recna::inputs::PAPER_TARGET_INPUT)
+    }
+
+    /// [`ReservoirArgs::params`] for the default pipeline (`fit`,
+    /// `generalize`): targets read at `--target-input` or
+    /// [`recna::inputs::PIPELINE_TARGET_INPUT`].
+    pub fn pipeline_params(&self, size: usize, seed: u64) -> ReservoirParams {
+        self.params_with(size, seed, recna::inputs::PIPELINE_TARGET_INPUT)
+    }
+
+    fn params_with(&self, size: usize, seed: u64, default_target_input: f64) -> ReservoirParams {
         let (behavior_scale, behavior_density) = if self.paper_behavior_column {
             (self.input_value, 2.0 * self.input_probability)
         } else {
@@ -363,6 +380,7 @@ impl ReservoirArgs {
             behavior_scale,
             behavior_density,
             leak_rate: self.leak_rate,
+            target_input: self.target_input.unwrap_or(default_target_input),
         }
     }
 

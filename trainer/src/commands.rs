@@ -1,6 +1,6 @@
 //! The single-step commands: collect, train, eval, arena, export-reservoir.
 
-use crate::args::{ArenaArgs, CollectArgs, DaggerArgs, EvalArgs, ExportArgs, FitArgs, ReservoirArgs, TrainArgs};
+use crate::args::{ArenaArgs, CollectArgs, DaggerArgs, EvalArgs, ExportArgs, FitArgs, TrainArgs};
 use crate::memory::{count, Need, DATA_CSV_ROW_BYTES, TRAJECTORY_CSV_ROW_BYTES};
 use crate::teachers::choose_teachers;
 use anyhow::{Context, Result};
@@ -210,7 +210,7 @@ pub fn train_models(
 
 /// `recna train`.
 pub fn train(a: &TrainArgs) -> Result<()> {
-    let params = checked_params(&a.params, a.reservoir, a.seed)?;
+    let params = checked_params(a.params.params(a.reservoir, a.seed), a.reservoir)?;
     let mut dataset = Dataset::default();
     for path in &a.data {
         dataset.samples.extend(Dataset::load(path)?.samples);
@@ -319,10 +319,11 @@ fn print_stages(c: &Collection) {
     );
 }
 
-/// The reservoir settings of `train` and `fit`, checked, and refused before
-/// anything is drawn when the reservoir cannot fit in memory.
-fn checked_params(args: &ReservoirArgs, size: usize, seed: u64) -> Result<ReservoirParams> {
-    let params = args.params(size, seed);
+/// The reservoir settings of `train` and `fit` (`params`, from
+/// [`crate::args::ReservoirArgs::params`] or `pipeline_params`), checked,
+/// and refused before anything is drawn when the reservoir cannot fit in
+/// memory.
+fn checked_params(params: ReservoirParams, size: usize) -> Result<ReservoirParams> {
     params.validate().context("--reservoir and the reservoir flags")?;
     if let Some(bytes) = reservoir_bytes(size) {
         Need::default().add("--reservoir", 1, bytes).check()?;
@@ -347,7 +348,7 @@ fn save_trained(model: &Model, out: &Path) -> Result<()> {
 /// `--teacher-candidates 1` the data seed's own), record the two stages
 /// there, train, and run the DAgger rounds.
 pub fn fit(a: &FitArgs) -> Result<()> {
-    let params = checked_params(&a.params, a.reservoir, a.seed)?;
+    let params = checked_params(a.params.pipeline_params(a.reservoir, a.seed), a.reservoir)?;
     a.dagger.validate()?;
     a.teachers.validate()?;
     let arena = load_arena(&a.arena)?;

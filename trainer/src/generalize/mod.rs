@@ -111,6 +111,12 @@ impl Method {
     fn has_reservoir(self) -> bool {
         !matches!(self, Method::LinearInputs | Method::Mlp1 | Method::Mlp2 | Method::Teachers)
     }
+
+    /// Whether the row is RECNA with the pipeline's reservoir settings (and
+    /// so its target input), not the paper-literal row's.
+    pub(super) fn fits_reservoir_pipeline(self) -> bool {
+        self.has_reservoir() && self != Method::PaperLiteral
+    }
 }
 
 /// The kinds of demonstrations the methods use.
@@ -272,7 +278,7 @@ fn build(
     let train = TrainParams { single_thread: true, ..a.reservoir.train_params() };
     let source = TrainingSource { data_files: Vec::new(), demo_arenas: vec![a.train_arena.display().to_string()] };
     let demos = Demonstrations { data: &rec.data, teachers: &rec.teachers, arena: train_arena, source };
-    let params = a.reservoir.params(size, seed);
+    let params = a.reservoir.pipeline_params(size, seed);
     let recna = |params: ReservoirParams, train: &TrainParams, dagger: &DaggerArgs| -> Result<Trained> {
         Ok(Trained::Recna(Box::new(train_dagger(&demos, params, train, dagger, false)?.0)))
     };
@@ -314,7 +320,7 @@ pub fn run(a: &GeneralizeArgs) -> Result<()> {
         a.turn_noise
     );
     for &size in &a.sizes {
-        a.reservoir.params(size, 1).validate().with_context(|| format!("--sizes {size}"))?;
+        a.reservoir.pipeline_params(size, 1).validate().with_context(|| format!("--sizes {size}"))?;
     }
     // A method or size named twice runs once.
     let mut a = a.clone();

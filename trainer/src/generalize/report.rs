@@ -172,6 +172,14 @@ fn markdown(rows: &[Row], a: &GeneralizeArgs, train: &str) -> String {
         };
         let _ = writeln!(s, "- `{}`: {what}.", m.name());
     }
+    if a.methods.iter().any(|m| m.fits_reservoir_pipeline()) {
+        let v = a.reservoir.pipeline_params(1, 1).target_input;
+        let _ = writeln!(
+            s,
+            "\nRECNA's colour inputs read a target as {v} (`--target-input`; the paper's code is 1), except the \
+             paper-literal row's (1); the comparisons (linear, MLPs) read the paper's codes."
+        );
+    }
     let t = &a.teachers;
     if t.teacher_candidates > 1 {
         let (first, last) = t.teacher_select_arenas;
