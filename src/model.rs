@@ -385,6 +385,14 @@ impl Model {
                 ));
             }
         }
+        if mf.version == 1 && mf.reservoir.params.target_input != crate::inputs::PAPER_TARGET_INPUT {
+            // Version 1's checksum covers the matrices only: it could not
+            // check the field.
+            return Err(field(
+                "reservoir.params.target_input",
+                "belongs to versions 2 and 3 (the file says version 1)".into(),
+            ));
+        }
         if let Some(c) = &t.teacher_choice {
             if mf.version == 1 {
                 return Err(field(

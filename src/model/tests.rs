@@ -89,6 +89,12 @@ fn version_1_files_still_load() {
     // Written again, it becomes version 2 only through `Model::trained`;
     // its own JSON stays version 1 and loads again.
     assert_eq!(Model::from_json(&m.to_json(), "again").unwrap().file, m.file);
+    // Its checksum covers the matrices only, so it may not state a target
+    // input other than the paper's.
+    let mut v: serde_json::Value = serde_json::from_str(&m.to_json()).unwrap();
+    v["reservoir"]["params"]["target_input"] = 4.0.into();
+    let e = Model::from_json(&v.to_string(), "v1.json").unwrap_err();
+    assert!(e.to_string().contains("reservoir.params.target_input"), "{e}");
 }
 
 #[test]

@@ -1,5 +1,4 @@
 use super::*;
-use crate::inputs::PAPER_TARGET_INPUT;
 use crate::reservoir::ReservoirParams;
 use crate::rng::Rng;
 use crate::robot::N_SENSORS;
@@ -36,7 +35,7 @@ fn rows_of_m(reservoir: &Reservoir, data: &Dataset, reset: bool, washout: usize)
             x = reservoir.zero_state();
             since_reset = 0;
         }
-        reservoir.update(&mut x, &input_of(s, PAPER_TARGET_INPUT), &mut scratch);
+        reservoir.update(&mut x, &input_of(s, reservoir.params.target_input), &mut scratch);
         since_reset += 1;
         if since_reset > washout {
             let mut m: Vec<f64> = x[..reservoir.size()].iter().map(|&v| f64::from(v)).collect();
@@ -67,9 +66,26 @@ fn params(ridge: f64, washout: usize, reset_each_stage: bool) -> TrainParams {
 fn readout_matches_an_independent_qr_solve() {
     let r = Reservoir::generate(ReservoirParams::recna(40, 11)).unwrap();
     let data = synthetic(3000, 5);
+    readout_matches_qr(&r, &data);
+}
+
+/// The fit reads targets as its reservoir's `target_input` says (the
+/// reference's states too), and the fit differs from the paper's coding.
+#[test]
+fn the_fit_reads_targets_at_the_reservoirs_target_input() {
+    let data = synthetic(3000, 5);
+    let strong = Reservoir::generate(ReservoirParams { target_input: 4.0, ..ReservoirParams::recna(40, 11) }).unwrap();
+    readout_matches_qr(&strong, &data);
+    let paper = Reservoir::generate(ReservoirParams::recna(40, 11)).unwrap();
+    let (a, _) = train(&strong, &data, &TrainParams::default()).unwrap();
+    let (b, _) = train(&paper, &data, &TrainParams::default()).unwrap();
+    assert_ne!(a.weights, b.weights);
+}
+
+fn readout_matches_qr(r: &Reservoir, data: &Dataset) {
     for (reset, washout) in [(true, 0), (false, 0), (true, 30)] {
-        let (fit, report) = train(&r, &data, &params(0.0, washout, reset)).unwrap();
-        let rows = rows_of_m(&r, &data, reset, washout);
+        let (fit, report) = train(r, data, &params(0.0, washout, reset)).unwrap();
+        let rows = rows_of_m(r, data, reset, washout);
         assert_eq!(report.samples, rows.len());
         let reference = qr_least_squares(&rows);
         let worst = fit.weights.iter().zip(&reference).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);

@@ -88,6 +88,7 @@ fn collect_train_eval_export_end_to_end() {
     assert_eq!(f["w_in"][0].as_array().unwrap().len(), 35);
     assert_eq!(f["bias"].as_array().unwrap().len(), 50);
     assert_eq!(f["readout"][0].as_array().unwrap().len(), 51);
+    assert_eq!(f["target_input"], 1.0, "recna train keeps the paper's colour code");
 }
 
 /// A small `recna reproduce`: [`SMALL_REPRODUCE`] with `extra` flags.

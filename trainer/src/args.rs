@@ -414,6 +414,14 @@ mod tests {
         let d = ReservoirParams::default();
         assert_eq!(a.params(d.size, d.seed), d);
         assert_eq!(a.train_params(), TrainParams::default());
+        // The pipeline (fit, generalize) differs only in the target input.
+        let p = a.pipeline_params(d.size, d.seed);
+        assert_eq!(p, ReservoirParams { target_input: recna::inputs::PIPELINE_TARGET_INPUT, ..d });
+        assert_ne!(p.target_input, d.target_input);
+        // The flag sets both.
+        let a = Cli::parse_from(["x", "--target-input", "2.5"]).params;
+        assert_eq!(a.params(10, 1).target_input, 2.5);
+        assert_eq!(a.pipeline_params(10, 1).target_input, 2.5);
     }
 
     #[derive(Parser)]

@@ -491,6 +491,8 @@ pub fn export(a: &ExportArgs) -> Result<()> {
         "w_in": r.w_in_rows(),
         "bias": r.bias(),
         "readout": [model.readout.weights],
+        // What a colour input reads for a target (obstacles -1, nothing 0).
+        "target_input": r.params.target_input,
     });
     write_atomic(&a.out, serde_json::to_string(&json)?.as_bytes())
         .with_context(|| format!("writing {}", a.out.display()))?;

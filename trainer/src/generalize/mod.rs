@@ -60,7 +60,8 @@ impl ArenaSet {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Method {
-    /// The paper's one-shot fit: RECNA on the recorded stages.
+    /// The paper's one-shot fit: RECNA on the recorded stages (the pipeline's
+    /// reservoir settings, targets read at `--target-input`).
     OneShot,
     /// One-shot, then `--dagger-rounds` rounds of DAgger in the training arena.
     Dagger,

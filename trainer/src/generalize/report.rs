@@ -174,10 +174,17 @@ fn markdown(rows: &[Row], a: &GeneralizeArgs, train: &str) -> String {
     }
     if a.methods.iter().any(|m| m.fits_reservoir_pipeline()) {
         let v = a.reservoir.pipeline_params(1, 1).target_input;
+        let mut also = Vec::new();
+        if a.methods.contains(&Method::PaperLiteral) {
+            also.push("the paper-literal row's read 1");
+        }
+        if a.methods.iter().any(|m| matches!(m, Method::LinearInputs | Method::Mlp1 | Method::Mlp2)) {
+            also.push("the comparisons (linear, MLPs) read the paper's codes");
+        }
+        let also = if also.is_empty() { String::new() } else { format!("; {}", also.join(", ")) };
         let _ = writeln!(
             s,
-            "\nRECNA's colour inputs read a target as {v} (`--target-input`; the paper's code is 1), except the \
-             paper-literal row's (1); the comparisons (linear, MLPs) read the paper's codes."
+            "\nRECNA's colour inputs read a target as {v} (`--target-input`; the paper's code is 1){also}."
         );
     }
     let t = &a.teachers;
