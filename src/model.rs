@@ -385,7 +385,7 @@ impl Model {
                 ));
             }
         }
-        if mf.version == 1 && mf.reservoir.params.target_input != crate::inputs::PAPER_TARGET_INPUT {
+        if mf.version == 1 && !crate::reservoir::is_paper_target_input(&mf.reservoir.params.target_input) {
             // Version 1's checksum covers the matrices only: it could not
             // check the field.
             return Err(field(

@@ -59,8 +59,9 @@ fn paper_target_input() -> f64 {
     crate::inputs::PAPER_TARGET_INPUT
 }
 
-// A model file with the paper's coding is written as before (no field).
-fn is_paper_target_input(v: &f64) -> bool {
+/// Whether `v` is the paper's target input, bit for bit: a model file with it
+/// is written as before the field existed (no field, the same checksum).
+pub(crate) fn is_paper_target_input(v: &f64) -> bool {
     v.to_bits() == crate::inputs::PAPER_TARGET_INPUT.to_bits()
 }
 

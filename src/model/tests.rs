@@ -2,7 +2,11 @@ use super::*;
 use crate::training::{FitReport, Readout, TrainParams};
 
 fn model() -> Model {
-    let reservoir = Reservoir::generate(ReservoirParams::recna(20, 2)).unwrap();
+    model_with(ReservoirParams::recna(20, 2))
+}
+
+fn model_with(params: ReservoirParams) -> Model {
+    let reservoir = Reservoir::generate(params).unwrap();
     let weights: Vec<f64> = (0..21).map(|k| f64::from(k) / 100.0).collect();
     let fit = FitReport { samples: 10, nmse: 0.5, ridge_used: 0.1 };
     let source = TrainingSource { data_files: vec!["a.csv".into(), "b.csv".into()], demo_arenas: vec![] };
@@ -42,13 +46,8 @@ fn the_target_input_is_written_only_when_not_the_papers_and_checked() {
     let paper = model();
     assert!(!paper.to_json().contains("target_input"));
     // Another coding: written, read back, covered by the checksum.
-    let reservoir =
-        Reservoir::generate(ReservoirParams { target_input: 4.0, ..ReservoirParams::recna(20, 2) }).unwrap();
-    assert_ne!(reservoir.settings_checksum(), paper.reservoir.settings_checksum());
-    let fit = FitReport { samples: 10, nmse: 0.5, ridge_used: 0.1 };
-    let source = TrainingSource { data_files: vec!["a.csv".into()], demo_arenas: vec![] };
-    let weights: Vec<f64> = (0..21).map(|k| f64::from(k) / 100.0).collect();
-    let m = Model::trained(reservoir, Readout { weights }, &fit, &TrainParams::default(), source, 0.1, "00".into());
+    let m = model_with(ReservoirParams { target_input: 4.0, ..ReservoirParams::recna(20, 2) });
+    assert_ne!(m.reservoir.settings_checksum(), paper.reservoir.settings_checksum());
     let json = m.to_json();
     let back = Model::from_json(&json, "m.json").unwrap();
     assert_eq!(back.reservoir.params.target_input, 4.0);

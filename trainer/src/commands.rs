@@ -210,7 +210,7 @@ pub fn train_models(
 
 /// `recna train`.
 pub fn train(a: &TrainArgs) -> Result<()> {
-    let params = checked_params(a.params.params(a.reservoir, a.seed), a.reservoir)?;
+    let params = checked_params(a.params.params(a.reservoir, a.seed))?;
     let mut dataset = Dataset::default();
     for path in &a.data {
         dataset.samples.extend(Dataset::load(path)?.samples);
@@ -323,9 +323,9 @@ fn print_stages(c: &Collection) {
 /// [`crate::args::ReservoirArgs::params`] or `pipeline_params`), checked,
 /// and refused before anything is drawn when the reservoir cannot fit in
 /// memory.
-fn checked_params(params: ReservoirParams, size: usize) -> Result<ReservoirParams> {
+fn checked_params(params: ReservoirParams) -> Result<ReservoirParams> {
     params.validate().context("--reservoir and the reservoir flags")?;
-    if let Some(bytes) = reservoir_bytes(size) {
+    if let Some(bytes) = reservoir_bytes(params.size) {
         Need::default().add("--reservoir", 1, bytes).check()?;
     }
     Ok(params)
@@ -348,7 +348,7 @@ fn save_trained(model: &Model, out: &Path) -> Result<()> {
 /// `--teacher-candidates 1` the data seed's own), record the two stages
 /// there, train, and run the DAgger rounds.
 pub fn fit(a: &FitArgs) -> Result<()> {
-    let params = checked_params(a.params.pipeline_params(a.reservoir, a.seed), a.reservoir)?;
+    let params = checked_params(a.params.pipeline_params(a.reservoir, a.seed))?;
     a.dagger.validate()?;
     a.teachers.validate()?;
     let arena = load_arena(&a.arena)?;
