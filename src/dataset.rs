@@ -1,11 +1,15 @@
 //! Recorded demonstrations: one row a step, with the sensors the teacher
 //! saw, the behaviour input, the teacher's turn and where the robot was.
 //!
-//! CSV columns: `step,behavior,d0..d16,c0..c16,turn,x,y,heading,captured,collided`
+//! CSV columns: `step,behavior,d0..d16,c0..c16,turn,x,y,heading,captured,collided,blocked,contact`
 //! where `turn` and `heading` are degrees, `x, y` the pose at which the sensors
-//! were read, and `captured, collided` (0/1) what executing `turn` did.
+//! were read, `captured, collided` (0/1) what executing `turn` did, and
+//! `blocked, contact` the touch sensor then (`robot::Touch`: consecutive
+//! blocked steps, and the contact's side, -1, 0 or 1). Files written before
+//! the touch columns (which end at `collided`) still load, with the touch
+//! sensor at 0.
 
-use crate::robot::N_SENSORS;
+use crate::robot::{Touch, N_SENSORS};
 use crate::Fnv1a;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -35,6 +39,8 @@ pub struct Sample {
     pub captured: bool,
     /// Executing `turn_deg` began a new contact with an obstacle.
     pub collided: bool,
+    /// The touch sensor when the sensors were read.
+    pub touch: Touch,
 }
 
 /// A recorded dataset.
@@ -68,11 +74,16 @@ pub enum DatasetError {
 
 /// The CSV header: the sensor columns are named as the reservoir's inputs.
 pub fn header() -> String {
+    format!("{},blocked,contact", header_before_touch())
+}
+
+/// The header of files written before the touch columns.
+fn header_before_touch() -> String {
     let names = crate::inputs::input_names();
     format!("step,behavior,{},turn,x,y,heading,captured,collided", names[..2 * N_SENSORS].join(","))
 }
 
-const N_COLUMNS: usize = 2 + 2 * N_SENSORS + 6;
+const N_COLUMNS: usize = 2 + 2 * N_SENSORS + 8;
 
 fn column_name(k: usize) -> String {
     match k {
@@ -80,7 +91,7 @@ fn column_name(k: usize) -> String {
         1 => "behavior".into(),
         k if k < 2 + N_SENSORS => format!("d{}", k - 2),
         k if k < 2 + 2 * N_SENSORS => format!("c{}", k - 2 - N_SENSORS),
-        k => ["turn", "x", "y", "heading", "captured", "collided"][k - 2 - 2 * N_SENSORS].into(),
+        k => ["turn", "x", "y", "heading", "captured", "collided", "blocked", "contact"][k - 2 - 2 * N_SENSORS].into(),
     }
 }
 
@@ -106,6 +117,7 @@ impl Sample {
             heading_deg: 0.0,
             captured: false,
             collided: false,
+            touch: Touch::default(),
         }
     }
 }
@@ -189,7 +201,8 @@ impl Dataset {
                 write_fixed6(&mut row, v);
             }
             row.push_str(if s.captured { ",1" } else { ",0" });
-            row.push_str(if s.collided { ",1\n" } else { ",0\n" });
+            row.push_str(if s.collided { ",1" } else { ",0" });
+            let _ = writeln!(row, ",{},{}", s.touch.blocked_steps, s.touch.side);
             sink(&row);
         }
     }
@@ -207,9 +220,11 @@ impl Dataset {
     pub fn from_csv(text: &str, file: &str) -> Result<Dataset, DatasetError> {
         let mut lines = text.lines();
         let expected = header();
-        if lines.next().map(str::trim) != Some(expected.as_str()) {
-            return Err(DatasetError::Header { file: file.into(), expected });
-        }
+        let columns = match lines.next().map(str::trim) {
+            Some(h) if h == expected => N_COLUMNS,
+            Some(h) if h == header_before_touch() => N_COLUMNS - 2,
+            _ => return Err(DatasetError::Header { file: file.into(), expected }),
+        };
         let mut samples = Vec::new();
         for (n, line) in lines.enumerate() {
             let line_no = n + 2;
@@ -217,11 +232,11 @@ impl Dataset {
                 continue;
             }
             let fields: Vec<&str> = line.split(',').collect();
-            if fields.len() != N_COLUMNS {
+            if fields.len() != columns {
                 return Err(DatasetError::FieldCount {
                     file: file.into(),
                     line: line_no,
-                    expected: N_COLUMNS,
+                    expected: columns,
                     found: fields.len(),
                 });
             }
@@ -268,6 +283,26 @@ impl Dataset {
                 colour[i] = c;
             }
             let base = 2 + 2 * N_SENSORS;
+            let touch = if columns == N_COLUMNS {
+                let k = base + 6;
+                let blocked_steps =
+                    fields[k].trim().parse::<u32>().map_err(|e| bad(k, format!("`{}`: {e}", fields[k])))?;
+                let side = match fields[k + 1].trim() {
+                    "0" => 0,
+                    "1" => 1,
+                    "-1" => -1,
+                    other => return Err(bad(k + 1, format!("`{other}` is not -1, 0 or 1"))),
+                };
+                if (blocked_steps == 0) != (side == 0) {
+                    return Err(bad(
+                        k + 1,
+                        format!("side {side} with {blocked_steps} blocked steps (0 exactly when not blocked)"),
+                    ));
+                }
+                Touch { blocked_steps, side }
+            } else {
+                Touch::default()
+            };
             samples.push(Sample {
                 step,
                 behavior,
@@ -279,6 +314,7 @@ impl Dataset {
                 heading_deg: num(base + 3)?,
                 captured: flag(base + 4)?,
                 collided: flag(base + 5)?,
+                touch,
             });
         }
         if samples.is_empty() {
@@ -361,6 +397,11 @@ mod tests {
                 heading_deg: 360.0 * rng.uniform() - 180.0,
                 captured: t % 7 == 0,
                 collided: t % 5 == 0,
+                touch: if t % 4 == 0 {
+                    Touch { blocked_steps: t as u32 + 1, side: [-1, 1][t as usize % 8 / 4] }
+                } else {
+                    Touch::default()
+                },
             })
             .collect();
         let data = Dataset { samples };
@@ -375,18 +416,55 @@ mod tests {
             }
             let _ = writeln!(
                 want,
-                ",{:.6},{:.6},{:.6},{:.6},{},{}",
+                ",{:.6},{:.6},{:.6},{:.6},{},{},{},{}",
                 s.turn_deg,
                 s.x,
                 s.y,
                 s.heading_deg,
                 u8::from(s.captured),
-                u8::from(s.collided)
+                u8::from(s.collided),
+                s.touch.blocked_steps,
+                s.touch.side
             );
         }
         assert_eq!(data.to_csv(), want);
         let mut h = Fnv1a::default();
         h.write(want.as_bytes());
         assert_eq!(data.hash_hex(), h.hex(), "the hash is of the whole text");
+        // The touch sensor survives the round trip (the rest is at 6 decimals).
+        let back = Dataset::from_csv(&want, "t.csv").unwrap();
+        let touches = |d: &Dataset| d.samples.iter().map(|s| s.touch).collect::<Vec<_>>();
+        assert_eq!(touches(&back), touches(&data));
+        assert!(touches(&back).iter().any(|t| t.side == -1) && touches(&back).iter().any(|t| t.side == 1));
+    }
+
+    /// A file from before the touch columns loads with the touch sensor at
+    /// 0; a touch column that is not a count, or a side that does not match
+    /// the count, is refused by line and column.
+    #[test]
+    fn files_before_the_touch_columns_load_and_bad_touch_fields_are_named() {
+        let row = |touch: &str| {
+            let mut r = String::from("3,0");
+            r.push_str(&",0.500000".repeat(N_SENSORS));
+            r.push_str(&",0".repeat(N_SENSORS));
+            r.push_str(",1.000000,2.000000,3.000000,4.000000,0,1");
+            r.push_str(touch);
+            r
+        };
+        let old = format!("{}\n{}\n", header_before_touch(), row(""));
+        let d = Dataset::from_csv(&old, "old.csv").unwrap();
+        assert_eq!(d.samples[0].touch, Touch::default());
+        assert!(d.samples[0].collided);
+        let new = |touch: &str| Dataset::from_csv(&format!("{}\n{}\n", header(), row(touch)), "new.csv");
+        assert_eq!(new(",7,-1").unwrap().samples[0].touch, Touch { blocked_steps: 7, side: -1 });
+        for (touch, field) in
+            [(",x,0", "blocked"), (",-2,0", "blocked"), (",3,2", "contact"), (",3,0", "contact"), (",0,1", "contact")]
+        {
+            let e = new(touch).unwrap_err().to_string();
+            assert!(e.contains("new.csv:2") && e.contains(&format!("field `{field}`")), "{touch}: {e}");
+        }
+        // The old header with the new row's fields (or the reverse) is a count error.
+        let e = Dataset::from_csv(&format!("{}\n{}\n", header_before_touch(), row(",0,0")), "o.csv").unwrap_err();
+        assert!(e.to_string().contains("expected 42 fields, found 44"), "{e}");
     }
 }

@@ -304,6 +304,7 @@ impl StepRow {
             heading_deg: self.pose.heading_rad.to_degrees(),
             captured: self.captured,
             collided: self.collided,
+            touch: self.frame.touch,
         }
     }
 }

@@ -62,18 +62,7 @@ pub fn labelled_rollout(
         if row.held {
             continue;
         }
-        out.push(Sample {
-            step: first_step + row.step as u64,
-            behavior: row.behavior.index() as u8,
-            distance: row.frame.distance,
-            colour: row.frame.colour_codes(),
-            turn_deg: label,
-            x: row.pose.position.x,
-            y: row.pose.position.y,
-            heading_deg: row.pose.heading_rad.to_degrees(),
-            captured: row.captured,
-            collided: row.collided,
-        });
+        out.push(row.sample(first_step + row.step as u64, label));
     }
     Ok(out)
 }

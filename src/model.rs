@@ -81,6 +81,11 @@ pub struct TrainingInfo {
     /// own pair recorded them.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub teacher_choice: Option<TeacherChoiceInfo>,
+    /// Versions 2 and 3, when the solved readout was multiplied by a gain
+    /// other than 1 (`TrainParams::output_gain`; `recna fit` writes 1.5):
+    /// `readout` holds the multiplied weights. Absent: 1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub output_gain: Option<f64>,
 }
 
 /// The DAgger rounds a model's data went through (`recna fit`'s
@@ -199,6 +204,11 @@ pub struct ModelFile {
     pub reservoir: ReservoirInfo,
     /// n_o rows of n_r + 1 weights, the last the bias.
     pub readout: Vec<Vec<f64>>,
+    /// Versions 2 and 3, when the readout also reads the contact input
+    /// ([`crate::training::ContactWeight`]; `recna fit`'s files). Absent: it
+    /// does not.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contact_input: Option<crate::training::ContactWeight>,
     /// How it was trained.
     pub training: TrainingInfo,
 }
@@ -283,6 +293,7 @@ impl Model {
                 checksum: reservoir.settings_checksum(),
             },
             readout: vec![readout.weights.clone()],
+            contact_input: readout.contact,
             training: TrainingInfo {
                 arena: None,
                 data_files: Some(source.data_files),
@@ -298,6 +309,7 @@ impl Model {
                 crate_version: env!("CARGO_PKG_VERSION").into(),
                 dagger: None,
                 teacher_choice: None,
+                output_gain: (!crate::training::is_paper_output_gain(train.output_gain)).then_some(train.output_gain),
             },
         };
         Model { file, reservoir, readout }
@@ -402,6 +414,15 @@ impl Model {
             }
             c.check().map_err(|why| field("training.teacher_choice", why))?;
         }
+        if let Some(g) = t.output_gain {
+            if mf.version == 1 {
+                return Err(field(
+                    "training.output_gain",
+                    "belongs to versions 2 and 3 (the file says version 1)".into(),
+                ));
+            }
+            crate::training::check_output_gain(g).map_err(|why| field("training.output_gain", why))?;
+        }
         if mf.version < VERSION_TAUGHT && mf.behaviors != ["ee", "ts"] {
             return Err(field("behaviors", format!("expected [\"ee\", \"ts\"], found {:?}", mf.behaviors)));
         }
@@ -435,6 +456,17 @@ impl Model {
         if let Some(k) = row.iter().position(|v| !v.is_finite()) {
             return Err(field(&format!("readout[0][{k}]"), "is not a finite number".into()));
         }
+        if let Some(c) = mf.contact_input {
+            if mf.version == 1 {
+                return Err(field("contact_input", "belongs to versions 2 and 3 (the file says version 1)".into()));
+            }
+            if c.after_steps == 0 {
+                return Err(field("contact_input.after_steps", "must be at least 1 (blocked steps in a row)".into()));
+            }
+            if !c.weight.is_finite() {
+                return Err(field("contact_input.weight", "is not a finite number".into()));
+            }
+        }
         if !mf.training.nmse.is_finite() {
             return Err(field("training.nmse", "is not a finite number".into()));
         }
@@ -456,7 +488,7 @@ impl Model {
                 rebuilt,
             });
         }
-        let readout = Readout { weights: row.clone() };
+        let readout = Readout { weights: row.clone(), contact: mf.contact_input };
         Ok(Model { file: mf, reservoir, readout })
     }
 

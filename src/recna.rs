@@ -23,6 +23,10 @@ pub struct Recna {
     reservoir: Reservoir,
     readout: Vec<f32>,
     bias: f32,
+    /// The contact input's K and weight, if the readout reads one.
+    contact: Option<(u32, f32)>,
+    /// The contact input of the frame last stepped on.
+    contact_now: f32,
     state: Vec<f32>,
     scratch: Vec<f32>,
     probes: [usize; N_PROBES],
@@ -65,7 +69,8 @@ pub fn probe_units(size: usize, seed: u64) -> [usize; N_PROBES] {
 
 impl Recna {
     /// RECNA with `reservoir` and its fitted `readout` (n_r weights, then
-    /// the bias: at least n_r + 1 entries; rounded to `f32`), at x(0) = 0.
+    /// the bias: at least n_r + 1 entries; and the contact input's weight,
+    /// if any; rounded to `f32`), at x(0) = 0.
     /// The probed units are drawn from the reservoir's seed
     /// ([`probe_units`]).
     pub fn new(reservoir: Reservoir, readout: &Readout) -> Recna {
@@ -74,6 +79,8 @@ impl Recna {
         Recna {
             readout: readout.weights[..n].iter().map(|&w| w as f32).collect(),
             bias: readout.weights[n] as f32,
+            contact: readout.contact.map(|c| (c.after_steps, c.weight as f32)),
+            contact_now: 0.0,
             state: reservoir.zero_state(),
             scratch: Vec::new(),
             probes,
@@ -105,6 +112,7 @@ impl Recna {
     /// Back to x(0) = 0.
     pub fn reset(&mut self) {
         self.state = self.reservoir.zero_state();
+        self.contact_now = 0.0;
         self.last_output = 0.0;
     }
 
@@ -123,6 +131,12 @@ impl Recna {
         self.probes.map(|i| self.state[i])
     }
 
+    /// The readout's contact input, K (blocked steps in a row) and weight,
+    /// if it reads one.
+    pub fn contact_input(&self) -> Option<(u32, f32)> {
+        self.contact
+    }
+
     /// The raw readout output of the last step (before clamping).
     pub fn last_output(&self) -> f64 {
         self.last_output
@@ -130,6 +144,7 @@ impl Recna {
 
     fn step(&mut self, frame: &SensorFrame, behavior: Behavior) -> f64 {
         let u = input_vector(frame, behavior, self.reservoir.params.target_input);
+        self.read_contact(frame);
         match &mut self.two_threads.0 {
             Some(split) => split.update(&self.reservoir, &mut self.state, &u),
             None => self.reservoir.update(&mut self.state, &u, &mut self.scratch),
@@ -184,6 +199,9 @@ impl Recna {
             "Recna::step_together: the runs have different reservoirs"
         );
         let target_input = group[0].reservoir.params.target_input;
+        for (r, (frame, _)) in group.iter_mut().zip(&inputs) {
+            r.read_contact(frame);
+        }
         let u: [[f32; N_INPUTS]; S] = inputs.map(|(frame, behavior)| input_vector(frame, behavior, target_input));
         let n = group[0].reservoir.size();
         let mut scratch = std::mem::take(&mut group[0].scratch);
@@ -204,8 +222,16 @@ impl Recna {
         group.map(|r| r.output())
     }
 
-    /// The readout on the current state (eq. 4), clamped and scaled to
-    /// degrees; keeps the raw value.
+    /// Takes the contact input of `frame` for the next output.
+    fn read_contact(&mut self, frame: &SensorFrame) {
+        if let Some((after_steps, _)) = self.contact {
+            self.contact_now = frame.touch.contact_input(after_steps);
+        }
+    }
+
+    /// The readout on the current state (eq. 4; with the contact input's
+    /// term where it has one), clamped and scaled to degrees; keeps the raw
+    /// value.
     fn output(&mut self) -> f64 {
         let mut acc = [0.0f32; 8];
         let n = self.reservoir.size();
@@ -214,7 +240,10 @@ impl Recna {
                 acc[k] += w[k] * x[k];
             }
         }
-        let y = ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + self.bias;
+        let mut y = ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + self.bias;
+        if let Some((_, weight)) = self.contact {
+            y += self.contact_now * weight;
+        }
         self.last_output = f64::from(y);
         f64::from(y).clamp(-1.0, 1.0) * TURN_SCALE_DEG
     }

@@ -70,6 +70,34 @@ pub struct SensorFrame {
     pub distance: [f64; N_SENSORS],
     /// What each ray hit.
     pub hit: [Hit; N_SENSORS],
+    /// The touch sensor (not one of the paper's inputs: the reservoir never
+    /// reads it; a readout may, see [`Touch::contact_input`]).
+    pub touch: Touch,
+}
+
+/// The touch sensor: how many steps in a row the robot has been blocked, and
+/// on which side of its heading the contact of the last blocked step was.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Touch {
+    /// Consecutive blocked steps up to this frame (0: the last step moved).
+    pub blocked_steps: u32,
+    /// +1 for a contact on the left (bearing ≥ 0), -1 on the right; 0 when
+    /// `blocked_steps` is 0.
+    pub side: i8,
+}
+
+impl Touch {
+    /// The contact input a readout with `after_steps` reads: the contact's
+    /// side once the robot has been blocked for at least `after_steps` steps
+    /// in a row, else 0 (and always 0 for `after_steps` = 0: no contact
+    /// input).
+    pub fn contact_input(self, after_steps: u32) -> f32 {
+        if after_steps > 0 && self.blocked_steps >= after_steps {
+            f32::from(self.side)
+        } else {
+            0.0
+        }
+    }
 }
 
 impl SensorFrame {

@@ -328,7 +328,8 @@ mod tests {
 
     /// A frame that shows a yellow target to sensor 8 (straight ahead) alone.
     fn target_ahead() -> SensorFrame {
-        let mut f = SensorFrame { distance: [1.0; N_SENSORS], hit: [Hit::Nothing; N_SENSORS] };
+        let mut f =
+            SensorFrame { distance: [1.0; N_SENSORS], hit: [Hit::Nothing; N_SENSORS], touch: Default::default() };
         f.distance[8] = 0.01;
         f.hit[8] = Hit::Target;
         f

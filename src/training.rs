@@ -12,6 +12,27 @@
 //! against an ill-conditioned MᵀM; RECNA's default, 0.02, regularises the
 //! readout (README, "Results": it is what makes 400 and 600 units reliable).
 //!
+//! The output gain (`TrainParams::output_gain`, default 1: the paper's
+//! readout) multiplies the solved weights and bias. Least squares on noisy
+//! readings shrinks the readout towards the mean turn, and a closed loop
+//! that turns too little near a wall or a target meets it; the default
+//! pipeline (`recna fit`, `recna generalize`) uses 1.5, chosen on the
+//! validation arenas (README, "Methods"). The fit's NMSE is the least-squares
+//! one, before the gain.
+//!
+//! The contact input (`TrainParams::contact_after`, default 0: none, the
+//! paper's readout) is beyond the paper: a readout term `w_c c`, where c is
+//! the side of the contact (±1) once the robot has stood blocked for K steps
+//! in a row (`robot::Touch::contact_input`), else 0. The reservoir never
+//! reads it. Blocked against a corner, the robot's readings can leave the
+//! readout's turn at 0 for good (a fixed point of the closed loop), while the
+//! teacher, which feels the contact, labels a full turn away; c gives the
+//! readout that side. Its weight is fitted after the rest of the readout, to
+//! what the readout leaves unexplained (`w_c = Σ c (y - ŷ) / Σ c²`), so the
+//! weights of the states are the ones the fit without it gives, and the gain
+//! does not multiply it. The default pipeline uses K = 30
+//! ([`PIPELINE_CONTACT_AFTER`], chosen on the validation arenas).
+//!
 //! The rows of M are those of both recorded stages, concatenated as in the
 //! paper. By default the state starts from x(0) = 0 at the start of each
 //! stage (each run of one behaviour), as it does at the start of an
@@ -52,15 +73,61 @@ pub struct TrainParams {
     /// already run one training per core).
     #[serde(default, skip)]
     pub single_thread: bool,
+    /// What the solved readout (weights and bias) is multiplied by: 1 is the
+    /// paper's least-squares readout; the default pipeline (`recna fit`,
+    /// `recna generalize`) uses [`PIPELINE_OUTPUT_GAIN`] (see the module
+    /// docs). In (0, 10].
+    #[serde(default = "one")]
+    pub output_gain: f64,
+    /// The contact input's K: blocked steps in a row before the readout
+    /// reads the contact's side (see the module docs); 0, the default: no
+    /// contact input (the paper's readout). The default pipeline uses
+    /// [`PIPELINE_CONTACT_AFTER`].
+    #[serde(default)]
+    pub contact_after: u32,
 }
+
+/// The contact input's K in the default pipeline (`recna fit`, `recna
+/// generalize`), chosen on the validation arenas (README, "Methods").
+pub const PIPELINE_CONTACT_AFTER: u32 = 30;
 
 fn yes() -> bool {
     true
 }
 
+fn one() -> f64 {
+    1.0
+}
+
+/// The output gain of the default pipeline (`recna fit`, `recna
+/// generalize`), chosen on the validation arenas (README, "Methods").
+pub const PIPELINE_OUTPUT_GAIN: f64 = 1.5;
+
+/// Whether `gain` is the paper's readout (exactly 1: a model file then leaves
+/// the gain out).
+pub fn is_paper_output_gain(gain: f64) -> bool {
+    gain.to_bits() == 1.0f64.to_bits()
+}
+
+/// Why `gain` cannot be an output gain, if it cannot.
+pub fn check_output_gain(gain: f64) -> Result<(), String> {
+    if gain.is_finite() && gain > 0.0 && gain <= 10.0 {
+        Ok(())
+    } else {
+        Err(format!("{gain} must be a finite number in (0, 10]"))
+    }
+}
+
 impl Default for TrainParams {
     fn default() -> Self {
-        Self { ridge: 0.02, washout: 0, reset_each_stage: true, single_thread: false }
+        Self {
+            ridge: 0.02,
+            washout: 0,
+            reset_each_stage: true,
+            single_thread: false,
+            output_gain: 1.0,
+            contact_after: 0,
+        }
     }
 }
 
@@ -71,6 +138,9 @@ pub enum TrainError {
     /// The ridge factor is negative or not finite.
     #[error("training parameter `ridge` = {0} must be non-negative and finite")]
     BadRidge(f64),
+    /// The output gain is not in (0, 10].
+    #[error("training parameter `output_gain` = {0} must be a finite number in (0, 10]")]
+    BadOutputGain(f64),
     /// The washout leaves nothing to fit.
     #[error("washout of {washout} leaves no samples out of {samples}")]
     WashoutTooLong {
@@ -103,6 +173,15 @@ pub enum TrainError {
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum DataWarning {
+    /// A contact input is asked for, and no sample stood blocked for that
+    /// long (or the file is from before the touch columns): its weight is 0.
+    #[error(
+        "no sample stands blocked for {after_steps} steps in a row (columns `blocked`, `contact`; a file written before them reads 0): the contact input's weight will be 0"
+    )]
+    NoContact {
+        /// The contact input's K.
+        after_steps: u32,
+    },
     /// Recorded turns beyond the readout's ±`TURN_SCALE_DEG` range, which the
     /// controller can never output (it clamps).
     #[error(
@@ -171,6 +250,10 @@ pub fn data_warnings(data: &Dataset, params: &TrainParams, units: usize) -> Vec<
             warnings.push(DataWarning::OneBehavior { behavior: first.behavior });
         }
     }
+    let k = params.contact_after;
+    if k > 0 && data.samples.iter().all(|s| s.touch.contact_input(k) == 0.0) {
+        warnings.push(DataWarning::NoContact { after_steps: k });
+    }
     let samples: usize =
         state_runs(&data.samples, params.reset_each_stage).iter().map(|r| r.len().saturating_sub(params.washout)).sum();
     if samples < units {
@@ -179,11 +262,33 @@ pub fn data_warnings(data: &Dataset, params: &TrainParams, units: usize) -> Vec<
     warnings
 }
 
-/// The fitted readout: n_r weights and the bias, in that order.
+/// The fitted readout: n_r weights and the bias, in that order, and the
+/// contact input's weight where it has one.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Readout {
     /// n_r weights, then the bias.
     pub weights: Vec<f64>,
+    /// The contact input (see the module docs), if the readout reads one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contact: Option<ContactWeight>,
+}
+
+/// The contact input of a readout: `weight` × the contact's side once the
+/// robot has been blocked for `after_steps` steps in a row.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactWeight {
+    /// K, at least 1.
+    pub after_steps: u32,
+    /// The weight, in readout units (× 15° for degrees).
+    pub weight: f64,
+}
+
+impl Readout {
+    /// A readout of the reservoir alone (no contact input).
+    pub fn of_states(weights: Vec<f64>) -> Readout {
+        Readout { weights, contact: None }
+    }
 }
 
 /// Figures of a fit.
@@ -214,11 +319,37 @@ struct Normal {
     yy: f64,
     y_sum: f64,
     rows: usize,
+    /// The contact input's sums over the rows where it is not 0: Σ c m
+    /// (n1), Σ c y, Σ c².
+    cm: Vec<f64>,
+    cy: f64,
+    cc: f64,
 }
 
 impl Normal {
     fn new(n1: usize) -> Self {
-        Self { n1, gram: vec![0.0; n1 * n1], my: vec![0.0; n1], yy: 0.0, y_sum: 0.0, rows: 0 }
+        Self {
+            n1,
+            gram: vec![0.0; n1 * n1],
+            my: vec![0.0; n1],
+            yy: 0.0,
+            y_sum: 0.0,
+            rows: 0,
+            cm: vec![0.0; n1],
+            cy: 0.0,
+            cc: 0.0,
+        }
+    }
+
+    /// Adds a row `m` (with its 1) whose contact input is `c` (not 0) and
+    /// target `y` to the contact input's sums.
+    fn add_contact(&mut self, c: f32, m: &[f32], y: f64) {
+        let c = f64::from(c);
+        for (a, &v) in self.cm.iter_mut().zip(m) {
+            *a += c * f64::from(v);
+        }
+        self.cy += c * y;
+        self.cc += c * c;
     }
 
     /// Adds `rows` rows of `block` (row-major, `n1` columns) with targets `y`.
@@ -251,6 +382,21 @@ impl Normal {
         self.yy += other.yy;
         self.y_sum += other.y_sum;
         self.rows += other.rows;
+        for (a, b) in self.cm.iter_mut().zip(&other.cm) {
+            *a += b;
+        }
+        self.cy += other.cy;
+        self.cc += other.cc;
+    }
+
+    /// The contact input's weight for the readout `w`: the least-squares
+    /// fit of c to what `w` leaves, 0 where c never is not 0.
+    fn contact_weight(&self, w: &[f64]) -> f64 {
+        if self.cc > 0.0 {
+            (self.cy - self.cm.iter().zip(w).map(|(a, b)| a * b).sum::<f64>()) / self.cc
+        } else {
+            0.0
+        }
     }
 
     /// Copies the lower triangle of MᵀM onto the upper one.
@@ -275,7 +421,8 @@ impl Normal {
             if let Some(ch) = nalgebra::linalg::Cholesky::new(a) {
                 let w = ch.solve(&nalgebra::DVector::from_column_slice(&self.my));
                 let weights: Vec<f64> = w.iter().copied().collect();
-                return Ok((Readout { weights: weights.clone() }, self.report(&weights, lambda)));
+                let report = self.report(&weights, lambda);
+                return Ok((Readout::of_states(weights), report));
             }
             lambda = if lambda == 0.0 { 1e-12 * mean_diag.max(1e-300) } else { lambda * 10.0 };
         }
@@ -320,17 +467,19 @@ struct Accumulator<'a> {
     tmp: Vec<f32>,
     samples: &'a [Sample],
     washout: usize,
+    contact_after: u32,
 }
 
 impl<'a> Accumulator<'a> {
-    fn new(n1: usize, samples: &'a [Sample], washout: usize) -> Self {
+    fn new(n1: usize, samples: &'a [Sample], params: &TrainParams) -> Self {
         Self {
             normal: Normal::new(n1),
             block: Vec::with_capacity(BLOCK_ROWS * n1),
             ys: Vec::with_capacity(BLOCK_ROWS),
             tmp: Vec::new(),
             samples,
-            washout,
+            washout: params.washout,
+            contact_after: params.contact_after,
         }
     }
 
@@ -339,9 +488,15 @@ impl<'a> Accumulator<'a> {
         if t < self.washout {
             return;
         }
+        let start = self.block.len();
         self.block.extend_from_slice(x);
         self.block.push(1.0);
-        self.ys.push(self.samples[t].turn_deg / TURN_SCALE_DEG);
+        let y = self.samples[t].turn_deg / TURN_SCALE_DEG;
+        let c = self.samples[t].touch.contact_input(self.contact_after);
+        if c != 0.0 {
+            self.normal.add_contact(c, &self.block[start..], y);
+        }
+        self.ys.push(y);
         if self.ys.len() == BLOCK_ROWS {
             self.flush();
         }
@@ -416,7 +571,7 @@ pub fn train_ridges(
         .iter()
         .map(|&ridge| {
             progress(TrainProgress::Solve);
-            solved(&total, ridge)
+            solved(&total, &TrainParams { ridge, ..*params })
         })
         .collect()
 }
@@ -457,7 +612,7 @@ fn run_normals(
             let inputs: Vec<Vec<[f32; N_INPUTS]>> =
                 group.iter().map(|r| r.iter().map(|s| input_of(s, target_input)).collect()).collect();
             let seqs: Vec<&[[f32; N_INPUTS]]> = inputs.iter().map(|u| u.as_slice()).collect();
-            let mut accs: Vec<Accumulator> = group.iter().map(|r| Accumulator::new(n1, r, params.washout)).collect();
+            let mut accs: Vec<Accumulator> = group.iter().map(|r| Accumulator::new(n1, r, params)).collect();
             crate::harvest::harvest_four_serial(reservoir, &seqs, |k, t, x| {
                 accs[k].visit(t, x);
                 if t % BLOCK_ROWS == BLOCK_ROWS - 1 {
@@ -475,8 +630,8 @@ fn run_normals(
             a.iter().map(|s| input_of(s, target_input)).collect(),
             b.iter().map(|s| input_of(s, target_input)).collect(),
         );
-        let mut acc_a = Accumulator::new(n1, a, params.washout);
-        let mut acc_b = Accumulator::new(n1, b, params.washout);
+        let mut acc_a = Accumulator::new(n1, a, params);
+        let mut acc_b = Accumulator::new(n1, b, params);
         crate::harvest::harvest_pair(
             reservoir,
             &ua,
@@ -508,14 +663,30 @@ fn run_normals(
 fn solve_total(mut total: Normal, params: &TrainParams) -> Result<(Readout, FitReport), TrainError> {
     total.mirror();
     total.check_variance()?;
-    solved(&total, params.ridge)
+    solved(&total, params)
 }
 
-/// Solves mirrored, checked normal equations with `ridge`.
-fn solved(total: &Normal, ridge: f64) -> Result<(Readout, FitReport), TrainError> {
-    let (readout, report) = total.solve(ridge)?;
+/// Solves mirrored, checked normal equations with `params.ridge`, fits the
+/// contact input's weight (where `params` has one) to what that readout
+/// leaves, then multiplies the readout of the states by the gain (the report
+/// is the least-squares fit's, without the contact input).
+fn solved(total: &Normal, params: &TrainParams) -> Result<(Readout, FitReport), TrainError> {
+    let gain = params.output_gain;
+    if check_output_gain(gain).is_err() {
+        return Err(TrainError::BadOutputGain(gain));
+    }
+    let (mut readout, report) = total.solve(params.ridge)?;
     if !report.nmse.is_finite() {
         return Err(TrainError::NotFinite { nmse: report.nmse });
+    }
+    if params.contact_after > 0 {
+        let weight = total.contact_weight(&readout.weights);
+        readout.contact = Some(ContactWeight { after_steps: params.contact_after, weight });
+    }
+    if !is_paper_output_gain(gain) {
+        for w in &mut readout.weights {
+            *w *= gain;
+        }
     }
     Ok((readout, report))
 }

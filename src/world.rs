@@ -9,7 +9,7 @@
 use crate::arena::{Arena, ArenaError, Pose};
 use crate::geometry::Vec2;
 use crate::rng::Rng;
-use crate::robot::{cast, sensor_bearing_deg, Hit, RobotConfig, SensorFrame, N_SENSORS};
+use crate::robot::{cast, sensor_bearing_deg, Hit, RobotConfig, SensorFrame, Touch, N_SENSORS};
 use std::sync::Arc;
 
 /// What one step did.
@@ -36,6 +36,7 @@ pub struct World {
     pose: Pose,
     targets_present: Vec<bool>,
     in_contact: bool,
+    touch: Touch,
     steps: u64,
     captures: u64,
     collisions: u64,
@@ -65,6 +66,7 @@ impl World {
             config,
             targets_present: vec![true; n],
             in_contact: false,
+            touch: Touch::default(),
             steps: 0,
             captures: 0,
             collisions: 0,
@@ -76,6 +78,7 @@ impl World {
     pub fn with_pose(mut self, pose: Pose) -> Result<World, ArenaError> {
         self.arena.check_clearance_at(pose.position, self.config.radius_du)?;
         self.pose = pose;
+        self.touch = Touch::default();
         Ok(self)
     }
 
@@ -130,7 +133,7 @@ impl World {
 
     /// Noiseless readings at the current pose.
     pub fn sense_exact(&self) -> SensorFrame {
-        let mut frame = SensorFrame { distance: [1.0; N_SENSORS], hit: [Hit::Nothing; N_SENSORS] };
+        let mut frame = SensorFrame { distance: [1.0; N_SENSORS], hit: [Hit::Nothing; N_SENSORS], touch: self.touch };
         for i in 0..N_SENSORS {
             let (o, d) = self.sensor_ray(i);
             let (r, h) = cast(&self.arena, &self.targets_present, o, d, &self.config);
@@ -162,12 +165,18 @@ impl World {
         if self.clearance(ahead) < self.config.radius_du {
             out.blocked = true;
             out.collided = !self.in_contact;
-            out.contact_bearing_rad = Some(self.bearing_to(self.closest_obstacle_point(ahead)));
+            let bearing = self.bearing_to(self.closest_obstacle_point(ahead));
+            out.contact_bearing_rad = Some(bearing);
+            self.touch = Touch {
+                blocked_steps: self.touch.blocked_steps.saturating_add(1),
+                side: if bearing >= 0.0 { 1 } else { -1 },
+            };
             if out.collided {
                 self.collisions += 1;
             }
             self.in_contact = true;
         } else {
+            self.touch = Touch::default();
             self.pose.position = ahead;
             // A contact lasts until the body is more than one step clear, so
             // grazing along a wall is one collision, not one per step.

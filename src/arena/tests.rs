@@ -228,7 +228,8 @@ fn grid_matches_brute_force_in_random_arenas() {
 /// the spatial index existed: the index must not change a single bit. (The
 /// hashes were recorded again when the models were retrained with the
 /// Arnoldi spectral radius and with the fixed-order Gram kernel, each time
-/// with the index unchanged.)
+/// with the index unchanged; the collection's is of its CSV without the
+/// touch columns added since.)
 #[test]
 fn shipped_trajectories_are_unchanged_by_the_index() {
     use crate::protocol::{evaluate, ProtocolConfig};
@@ -253,8 +254,13 @@ fn shipped_trajectories_are_unchanged_by_the_index() {
         ..Default::default()
     };
     let csv = crate::collect::collect(&std::sync::Arc::new(shipped("e2")), &cfg).unwrap().dataset.to_csv();
+    // Recorded before the CSV had its two touch columns: hashed without them.
     let mut h = crate::Fnv1a::default();
-    h.write(csv.as_bytes());
+    for line in csv.lines() {
+        let (cut, _) = line.rmatch_indices(',').nth(1).expect("the touch columns");
+        h.write(&line.as_bytes()[..cut]);
+        h.write(b"\n");
+    }
     assert_eq!(h.hex(), "75d511db27a6ab0b");
 }
 

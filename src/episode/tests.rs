@@ -27,7 +27,7 @@ impl Controller for Constant {
 fn small_recna() -> Recna {
     let reservoir = Reservoir::generate(ReservoirParams::recna(40, 5)).unwrap();
     let weights: Vec<f64> = (0..=40).map(|i| ((i * 13 % 7) as f64 - 3.0) / 40.0).collect();
-    Recna::new(reservoir, &Readout { weights })
+    Recna::new(reservoir, &Readout::of_states(weights))
 }
 
 fn teachers() -> TeacherPair {

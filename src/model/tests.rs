@@ -10,7 +10,7 @@ fn model_with(params: ReservoirParams) -> Model {
     let weights: Vec<f64> = (0..21).map(|k| f64::from(k) / 100.0).collect();
     let fit = FitReport { samples: 10, nmse: 0.5, ridge_used: 0.1 };
     let source = TrainingSource { data_files: vec!["a.csv".into(), "b.csv".into()], demo_arenas: vec![] };
-    Model::trained(reservoir, Readout { weights }, &fit, &TrainParams::default(), source, 0.1, "00".into())
+    Model::trained(reservoir, Readout::of_states(weights), &fit, &TrainParams::default(), source, 0.1, "00".into())
 }
 
 fn edited(edit: impl Fn(&mut serde_json::Value)) -> Result<Model, ModelError> {
@@ -61,6 +61,32 @@ fn the_target_input_is_written_only_when_not_the_papers_and_checked() {
 }
 
 #[test]
+fn the_output_gain_is_written_only_when_not_the_papers_and_checked() {
+    assert!(!model().to_json().contains("output_gain"), "the paper's readout leaves it out");
+    let reservoir = Reservoir::generate(ReservoirParams::recna(20, 2)).unwrap();
+    let fit = FitReport { samples: 10, nmse: 0.5, ridge_used: 0.1 };
+    let train = TrainParams { output_gain: 1.5, ..TrainParams::default() };
+    let weights: Vec<f64> = (0..21).map(|k| f64::from(k) / 100.0).collect();
+    let m = Model::trained(
+        reservoir,
+        Readout::of_states(weights),
+        &fit,
+        &train,
+        TrainingSource::default(),
+        0.1,
+        "00".into(),
+    );
+    let back = Model::from_json(&m.to_json(), "m.json").unwrap();
+    assert_eq!(back.file.training.output_gain, Some(1.5));
+    for bad in [0.0, -1.0, 11.0] {
+        let e = edited(|v| v["training"]["output_gain"] = bad.into()).unwrap_err();
+        assert!(e.to_string().contains("training.output_gain"), "{bad}: {e}");
+    }
+    let e = edited(|v| v["training"]["output_gain"] = "1.5".into()).unwrap_err();
+    assert!(e.to_string().contains("output_gain"), "a string: {e}");
+}
+
+#[test]
 fn each_version_has_its_own_training_fields() {
     let e = edited(|v| v["training"]["arena"] = "E1".into()).unwrap_err();
     assert!(e.to_string().contains("training.arena"), "{e}");
@@ -94,6 +120,16 @@ fn version_1_files_still_load() {
     v["reservoir"]["params"]["target_input"] = 4.0.into();
     let e = Model::from_json(&v.to_string(), "v1.json").unwrap_err();
     assert!(e.to_string().contains("reservoir.params.target_input"), "{e}");
+    // Nor an output gain (a field of version 2's fits).
+    let mut v: serde_json::Value = serde_json::from_str(&m.to_json()).unwrap();
+    v["training"]["output_gain"] = 1.5.into();
+    let e = Model::from_json(&v.to_string(), "v1.json").unwrap_err();
+    assert!(e.to_string().contains("training.output_gain"), "{e}");
+    // Nor a contact input.
+    let mut v: serde_json::Value = serde_json::from_str(&m.to_json()).unwrap();
+    v["contact_input"] = serde_json::json!({ "after_steps": 30, "weight": -0.5 });
+    let e = Model::from_json(&v.to_string(), "v1.json").unwrap_err();
+    assert!(e.to_string().contains("contact_input"), "{e}");
 }
 
 #[test]
@@ -225,4 +261,56 @@ fn dagger_rounds_are_recorded_and_checked() {
     v["training"]["dagger"] = serde_json::json!({ "rounds": 1, "starts": 1 });
     let e = Model::from_json(&v.to_string(), "v1.json").unwrap_err().to_string();
     assert!(e.contains("training.dagger") && e.contains("version 1"), "{e}");
+}
+
+/// A readout with a contact input writes it, reads it back and runs it: the
+/// turn moves by weight × side once the robot has been blocked K steps in a
+/// row, and not before; a K of 0, a weight that is not a number or an
+/// unknown field are refused by name (a version 1 file with one:
+/// `version_1_files_still_load`).
+#[test]
+fn the_contact_input_round_trips_runs_and_is_checked() {
+    use crate::controller::{Behavior, Controller};
+    use crate::recna::Recna;
+    use crate::robot::{Hit, SensorFrame, Touch, N_SENSORS};
+    use crate::training::ContactWeight;
+    assert!(!model().to_json().contains("contact_input"), "the paper's readout leaves it out");
+    let m = model();
+    let contact = ContactWeight { after_steps: 3, weight: -0.25 };
+    let readout = Readout { weights: m.readout.weights.clone(), contact: Some(contact) };
+    let fit = FitReport { samples: 10, nmse: 0.5, ridge_used: 0.1 };
+    let with = Model::trained(
+        m.reservoir.clone(),
+        readout,
+        &fit,
+        &TrainParams::default(),
+        TrainingSource::default(),
+        0.1,
+        "00".into(),
+    );
+    let back = Model::from_json(&with.to_json(), "m.json").unwrap();
+    assert_eq!(back.readout.contact, Some(contact));
+    assert_eq!(back.file.contact_input, Some(contact));
+    let frame = |blocked_steps: u32| SensorFrame {
+        distance: [0.5; N_SENSORS],
+        hit: [Hit::Nothing; N_SENSORS],
+        touch: Touch { blocked_steps, side: if blocked_steps > 0 { 1 } else { 0 } },
+    };
+    for blocked in [0, 2, 3, 40] {
+        let (mut plain, mut touched) =
+            (Recna::new(m.reservoir.clone(), &m.readout), Recna::new(back.reservoir.clone(), &back.readout));
+        let (a, b) = (plain.act(&frame(blocked), Behavior::Ee), touched.act(&frame(blocked), Behavior::Ee));
+        let shift = if blocked >= 3 { -0.25f32 } else { 0.0 };
+        assert_eq!(touched.last_output() as f32, plain.last_output() as f32 + shift, "blocked {blocked}");
+        assert!((b - a - f64::from(shift) * 15.0).abs() < 1e-5, "blocked {blocked}: {a} {b}");
+    }
+    let edited_contact = |edit: &dyn Fn(&mut serde_json::Value)| {
+        let mut v: serde_json::Value = serde_json::from_str(&with.to_json()).unwrap();
+        edit(&mut v);
+        Model::from_json(&v.to_string(), "m.json").map(|_| ()).unwrap_err().to_string()
+    };
+    assert!(edited_contact(&|v| v["contact_input"]["after_steps"] = 0.into()).contains("contact_input.after_steps"));
+    assert!(edited_contact(&|v| v["contact_input"]["weight"] = "x".into()).contains("contact_input"));
+    let e = edited_contact(&|v| v["contact_input"]["k"] = 1.into());
+    assert!(e.contains("contact_input") && e.contains("unknown field"), "{e}");
 }

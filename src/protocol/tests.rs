@@ -89,7 +89,8 @@ fn model_round_trips_and_evaluation_is_deterministic() {
     let reservoir = Reservoir::generate(ReservoirParams::recna(30, 3)).unwrap();
     let weights: Vec<f64> = (0..31).map(|k| ((k * 37) % 11) as f64 / 100.0 - 0.05).collect();
     let fit = FitReport { samples: 10, nmse: 0.5, ridge_used: 0.0 };
-    let model = Model::new(reservoir, Readout { weights }, &fit, &TrainParams::default(), "E1", 0.1, "00".into());
+    let model =
+        Model::new(reservoir, Readout::of_states(weights), &fit, &TrainParams::default(), "E1", 0.1, "00".into());
     let back = Model::from_json(&model.to_json(), "m.json").unwrap();
     assert_eq!(back.file, model.file);
     assert_eq!(back.reservoir.checksum(), model.reservoir.checksum());
@@ -120,7 +121,7 @@ fn two_threaded_update_gives_the_same_run() {
     let cfg = ProtocolConfig { steps: 5100, ..Default::default() };
     let run = |two: bool| {
         let world = World::new(e1(), Default::default(), 3).unwrap();
-        let mut recna = Recna::new(reservoir.clone(), &Readout { weights: weights.clone() });
+        let mut recna = Recna::new(reservoir.clone(), &Readout::of_states(weights.clone()));
         if two {
             recna.use_two_threads();
         }
@@ -207,7 +208,7 @@ fn runs_in_lockstep_are_the_runs_one_by_one() {
     let other = Reservoir::generate(ReservoirParams::recna(300, 5)).unwrap();
     let readout = |k: usize| {
         let weights = (0..=300).map(|i| ((i * k % 11) as f64 - 5.0) / 50.0).collect();
-        Readout { weights }
+        Readout::of_states(weights)
     };
     let arena = |name: &str| {
         let path = format!("{}/assets/arenas/{name}.json", env!("CARGO_MANIFEST_DIR"));

@@ -106,8 +106,9 @@ pub fn finish_fit(parts: Vec<PartialFit>, params: &TrainParams) -> Result<(Reado
 
 impl PartialFit {
     /// The share as numbers, for a message between workers: n1, runs, the
-    /// count of its runs, then per run its index, rows, yᵀy, Σy, Mᵀy (n1)
-    /// and the lower triangle of MᵀM (n1 (n1 + 1) / 2, row by row).
+    /// count of its runs, then per run its index, rows, yᵀy, Σy, Mᵀy (n1),
+    /// the lower triangle of MᵀM (n1 (n1 + 1) / 2, row by row), and the
+    /// contact input's Σ c y, Σ c² and Σ c m (n1).
     pub fn to_f64s(&self) -> Vec<f64> {
         let n1 = self.n1;
         let mut out = vec![n1 as f64, self.runs as f64, self.normals.len() as f64];
@@ -117,6 +118,8 @@ impl PartialFit {
             for i in 0..n1 {
                 out.extend_from_slice(&n.gram[i * n1..i * n1 + i + 1]);
             }
+            out.extend([n.cy, n.cc]);
+            out.extend_from_slice(&n.cm);
         }
         out
     }
@@ -137,7 +140,7 @@ impl PartialFit {
         if !(2..=MAX_SHARE_N1).contains(&n1) || shared > runs {
             return Err(bad(&format!("n1 = {n1} (2 to {MAX_SHARE_N1}), {shared} of {runs} runs")));
         }
-        let each = 4 + n1 + n1 * (n1 + 1) / 2;
+        let each = 6 + 2 * n1 + n1 * (n1 + 1) / 2;
         let expected = shared.checked_mul(each).and_then(|n| n.checked_add(3));
         if expected != Some(v.len()) {
             let expected = expected.map_or("more than fit in memory".to_string(), |n| n.to_string());
@@ -155,6 +158,8 @@ impl PartialFit {
                 n.gram[i * n1..i * n1 + i + 1].copy_from_slice(&chunk[k..k + i + 1]);
                 k += i + 1;
             }
+            (n.cy, n.cc) = (chunk[k], chunk[k + 1]);
+            n.cm.copy_from_slice(&chunk[k + 2..k + 2 + n1]);
             normals.push((run, n));
         }
         Ok(PartialFit { n1, runs, normals })

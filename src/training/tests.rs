@@ -59,7 +59,7 @@ fn qr_least_squares(rows: &[(Vec<f64>, f64)]) -> Vec<f64> {
 }
 
 fn params(ridge: f64, washout: usize, reset_each_stage: bool) -> TrainParams {
-    TrainParams { ridge, washout, reset_each_stage, single_thread: false }
+    TrainParams { ridge, washout, reset_each_stage, single_thread: false, output_gain: 1.0, contact_after: 0 }
 }
 
 #[test]
@@ -187,6 +187,11 @@ fn doubtful_data_gives_warnings() {
             DataWarning::FewSamples { samples: 300, units: 400, washout: 0 },
         ]
     );
+    // A contact input with no sample blocked that long.
+    let contact = TrainParams { contact_after: 41, ..params };
+    let stretches = with_blocked_stretches(synthetic(500, 4));
+    assert_eq!(data_warnings(&stretches, &contact, 20), vec![DataWarning::NoContact { after_steps: 41 }]);
+    assert_eq!(data_warnings(&stretches, &TrainParams { contact_after: 40, ..params }, 20), vec![]);
 }
 
 #[test]
@@ -242,6 +247,7 @@ fn a_taught_third_behaviour_gets_its_own_turn() {
                     1.0 => crate::robot::Hit::Target,
                     _ => crate::robot::Hit::Nothing,
                 }),
+                touch: s.touch,
             };
             mean += crate::controller::Controller::act(&mut run, &frame, behavior) / 400.0;
         }
@@ -256,7 +262,53 @@ fn five_runs() -> Dataset {
         let part = synthetic(2 * n, 10 + k as u64);
         samples.extend(part.samples.into_iter().filter(|s| s.behavior == (k % 2) as u8));
     }
-    Dataset { samples }
+    with_blocked_stretches(Dataset { samples })
+}
+
+/// `data` with blocked stretches of 40 steps every 400 (the touch sensor's
+/// count rising 1..=40, the side alternating between stretches), in which
+/// the turn is 12° away from the contact.
+fn with_blocked_stretches(mut data: Dataset) -> Dataset {
+    for (t, s) in data.samples.iter_mut().enumerate() {
+        if t % 400 < 40 {
+            let side = if t / 400 % 2 == 0 { 1 } else { -1 };
+            s.touch = crate::robot::Touch { blocked_steps: (t % 400) as u32 + 1, side };
+            s.turn_deg = -12.0 * f64::from(side);
+        }
+    }
+    data
+}
+
+/// The contact input's weight is the least-squares fit of c to what the
+/// readout of the states leaves (checked on the explicit rows of M); the
+/// states' weights and the report are the fit's without it, bit for bit;
+/// the gain leaves it alone; K = 0 gives none.
+#[test]
+fn the_contact_weight_fits_what_the_states_leave() {
+    let data = with_blocked_stretches(synthetic(2000, 8));
+    let r = Reservoir::generate(ReservoirParams::recna(30, 3)).unwrap();
+    let base = params(0.02, 0, true);
+    let (plain, plain_report) = train(&r, &data, &base).unwrap();
+    assert_eq!(plain.contact, None);
+    let with = TrainParams { contact_after: 10, ..base };
+    let (readout, report) = train(&r, &data, &with).unwrap();
+    assert_eq!((&readout.weights, report), (&plain.weights, plain_report));
+    let c = readout.contact.expect("a contact input");
+    assert_eq!(c.after_steps, 10);
+    let (mut num, mut den) = (0.0, 0.0);
+    for ((m, y), s) in rows_of_m(&r, &data, true, 0).iter().zip(&data.samples) {
+        let v = f64::from(s.touch.contact_input(10));
+        if v != 0.0 {
+            let fitted: f64 = m.iter().zip(&readout.weights).map(|(a, b)| a * b).sum();
+            (num, den) = (num + v * (y - fitted), den + v * v);
+        }
+    }
+    assert_eq!(den, 31.0 * 5.0, "31 steps of each of 5 stretches are blocked for 10 or more");
+    assert!((c.weight - num / den).abs() < 1e-9, "{} against {}", c.weight, num / den);
+    assert!(c.weight < -0.3, "turns away from the contact: {}", c.weight);
+    let (gained, _) = train(&r, &data, &TrainParams { output_gain: 2.0, ..with }).unwrap();
+    assert_eq!(gained.contact, readout.contact);
+    assert_eq!(gained.weights[7].to_bits(), (readout.weights[7] * 2.0).to_bits());
 }
 
 /// Shares of a fit, harvested apart and finished together (in any order,
@@ -267,8 +319,10 @@ fn partial_fits_finish_with_the_bits_of_train() {
     // 300 units: each pair of runs is split over two threads.
     for (units, data) in [(40, five_runs()), (300, five_runs()), (40, synthetic(900, 3))] {
         let r = Reservoir::generate(ReservoirParams::recna(units, 2)).unwrap();
-        for p in [params(0.02, 0, true), params(1e-8, 7, true), params(0.02, 3, false)] {
+        let contact = TrainParams { contact_after: 5, ..params(0.02, 0, true) };
+        for p in [params(0.02, 0, true), params(1e-8, 7, true), params(0.02, 3, false), contact] {
             let want = train(&r, &data, &p).unwrap();
+            assert_eq!(want.0.contact.is_some(), p.contact_after > 0);
             for parts in [1, 2, 3] {
                 let mut shares: Vec<PartialFit> =
                     (0..parts).map(|k| partial_fit(&r, &data, &p, k, parts, &never).unwrap()).collect();
@@ -345,4 +399,30 @@ fn one_harvest_for_several_ridges_gives_each_ridges_fit() {
     }
     assert!(train_ridges(&reservoir, &data, &params(0.02, 0, true), &[0.02, -1.0], &|_| {}).is_err());
     assert!(train_ridges(&reservoir, &data, &params(0.02, 0, true), &[], &|_| {}).unwrap().is_empty());
+}
+
+/// The output gain multiplies the solved readout, bias included, and
+/// nothing else: the same least-squares fit and report; the shares' path
+/// (the web page's) applies it too; a gain outside (0, 10] is refused by name.
+#[test]
+fn the_output_gain_multiplies_the_solved_readout() {
+    let data = synthetic(800, 9);
+    let reservoir = Reservoir::generate(ReservoirParams::recna(30, 4)).unwrap();
+    let base = params(0.02, 0, true);
+    let (plain, plain_report) = train(&reservoir, &data, &base).unwrap();
+    let gained = TrainParams { output_gain: 1.5, ..base };
+    let (readout, report) = train(&reservoir, &data, &gained).unwrap();
+    assert_eq!(readout.weights.len(), plain.weights.len());
+    for (g, p) in readout.weights.iter().zip(&plain.weights) {
+        assert_eq!(g.to_bits(), (p * 1.5).to_bits());
+    }
+    assert_ne!(readout.weights[30], plain.weights[30], "the bias too");
+    assert_eq!(report, plain_report);
+    let share = partial_fit(&reservoir, &data, &gained, 0, 1, &|_| {}).unwrap();
+    let (shared, _) = finish_fit(vec![share], &gained).unwrap();
+    assert_eq!(shared, readout);
+    for bad in [0.0, -1.0, 10.5, f64::NAN, f64::INFINITY] {
+        let e = train(&reservoir, &data, &TrainParams { output_gain: bad, ..base }).unwrap_err();
+        assert!(e.to_string().contains("output_gain"), "{bad}: {e}");
+    }
 }

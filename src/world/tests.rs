@@ -162,3 +162,33 @@ fn same_seed_same_noise_bits() {
         b.step(3.0);
     }
 }
+
+/// The touch sensor counts the blocked steps in a row and gives the side of
+/// the contact; a step that moves, or a new pose, clears it.
+#[test]
+fn the_touch_sensor_counts_blocked_steps_and_names_the_side() {
+    use crate::robot::Touch;
+    // 3.2 d.u. from the wall at x = 100 (body radius 3, steps of 0.28).
+    let at = |heading_deg: f64| Pose { position: Vec2::new(96.8, 50.0), heading_rad: heading_deg.to_radians() };
+    for (heading, side) in [(10.0, -1), (-10.0, 1)] {
+        // Facing left of the wall's normal, the wall is on the right.
+        let mut w = World::new(square(), noiseless(), 1).unwrap().with_pose(at(heading)).unwrap();
+        assert_eq!(w.sense_exact().touch, Touch::default());
+        for k in 1..=3 {
+            assert!(w.step(0.0).blocked);
+            assert_eq!(w.sense_exact().touch, Touch { blocked_steps: k, side }, "heading {heading}");
+        }
+        let t = w.sense().touch;
+        assert_eq!((t.contact_input(3), t.contact_input(4), t.contact_input(0)), (f32::from(side), 0.0, 0.0));
+        // Turning away until a step moves clears it.
+        let turn = -15.0 * f64::from(side);
+        while w.step(turn).blocked {}
+        assert_eq!(w.sense_exact().touch, Touch::default());
+        // So does a new pose.
+        let mut w = World::new(square(), noiseless(), 1).unwrap().with_pose(at(heading)).unwrap();
+        assert!(w.step(0.0).blocked && w.step(0.0).blocked);
+        assert_eq!(w.sense_exact().touch.blocked_steps, 2);
+        let w = w.with_pose(at(heading)).unwrap();
+        assert_eq!(w.sense_exact().touch, Touch::default());
+    }
+}

@@ -57,6 +57,21 @@ fn collect_train_eval_export_end_to_end() {
     assert_eq!(c["training"]["state_reset_each_stage"], false);
     assert_eq!(c["reservoir"]["checksum"], m["reservoir"]["checksum"]);
     assert_ne!(c["readout"], m["readout"]);
+    // The CSV carries the touch sensor, so `recna train` can fit the contact
+    // input too (beyond the paper; off unless asked): the same readout of
+    // the states, and its weight, which `export-reservoir` writes.
+    assert!(csv.lines().next().unwrap().ends_with(",collided,blocked,contact"), "{}", csv.lines().next().unwrap());
+    let touched = d.join("touched.json");
+    let args = ["train", "--data", ds, "--reservoir", "50", "--seed", "2", "--contact-after", "2", "--out"];
+    let o = recna(&[&args[..], &[touched.to_str().unwrap()]].concat());
+    assert!(o.status.success(), "{}", text(&o));
+    let t: serde_json::Value = read_json(&touched);
+    assert_eq!(t["readout"], m["readout"]);
+    assert_eq!(t["contact_input"]["after_steps"], 2);
+    let export = d.join("touched-full.json");
+    let o = recna(&["export-reservoir", "--model", touched.to_str().unwrap(), "--out", export.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(read_json(&export)["contact_input"], t["contact_input"]);
 
     let run = d.join("run");
     let o = recna(&[
@@ -89,6 +104,10 @@ fn collect_train_eval_export_end_to_end() {
     assert_eq!(f["bias"].as_array().unwrap().len(), 50);
     assert_eq!(f["readout"][0].as_array().unwrap().len(), 51);
     assert_eq!(f["target_input"], 1.0, "recna train keeps the paper's colour code");
+    let m: serde_json::Value = read_json(ms);
+    assert!(m["training"].get("output_gain").is_none(), "recna train keeps the paper's readout: {}", m["training"]);
+    assert!(m.get("contact_input").is_none(), "and reads no contact input");
+    assert!(f.get("contact_input").is_none());
 }
 
 /// A small `recna reproduce`: [`SMALL_REPRODUCE`] with `extra` flags.
@@ -373,6 +392,10 @@ fn fit_retrains_the_shipped_model() {
         "1",
         "--target-input",
         "1",
+        "--output-gain",
+        "1",
+        "--contact-after",
+        "0",
         "--out",
         model.to_str().unwrap(),
     ]);
@@ -417,6 +440,12 @@ fn fit_with_dagger_rounds_grows_the_data() {
     assert_eq!(m["training"]["dagger"], serde_json::json!({ "rounds": 2, "starts": 10 }));
     // The pipeline reads targets at 4 (`recna train`: the paper's 1, no field).
     assert_eq!(m["reservoir"]["params"]["target_input"], 4.0);
+    // ... and multiplies the solved readout by 1.5 (`recna train`: 1, no field).
+    assert_eq!(m["training"]["output_gain"], 1.5);
+    // ... and reads the contact input after 30 blocked steps, with a finite
+    // weight fitted (`recna train`: none).
+    assert_eq!(m["contact_input"]["after_steps"], 30);
+    assert!(m["contact_input"]["weight"].as_f64().is_some_and(f64::is_finite), "{}", m["contact_input"]);
     // ... and which teacher pair recorded and labelled it: five candidates
     // scored in arenas 1000-1009, each printed; the chosen one recorded.
     let choice = &m["training"]["teacher_choice"];
@@ -442,6 +471,10 @@ fn fit_with_dagger_rounds_grows_the_data() {
         "1",
         "--target-input",
         "2.5",
+        "--output-gain",
+        "2",
+        "--contact-after",
+        "5",
         "--out",
         model.to_str().unwrap(),
     ];
@@ -454,6 +487,8 @@ fn fit_with_dagger_rounds_grows_the_data() {
     assert_eq!(m["training"]["dagger"], serde_json::json!({ "rounds": 1, "starts": 3, "arenas": [1000] }));
     assert!(m["training"].get("teacher_choice").is_none(), "{}", m["training"]);
     assert_eq!(m["reservoir"]["params"]["target_input"], 2.5);
+    assert_eq!(m["training"]["output_gain"], 2.0);
+    assert_eq!(m["contact_input"]["after_steps"], 5);
     assert!(text(&o).contains("(collect seed 1)"), "{}", text(&o));
     let o = recna(&[&args[..], &["--dagger-arenas", "2005", "--out", model.to_str().unwrap()][..]].concat());
     assert!(!o.status.success() && text(&o).contains("2005 is not a training arena"), "{}", text(&o));

@@ -309,6 +309,12 @@ impl ArenaArgs {
     }
 }
 
+/// `--output-gain`: a number in (0, 10].
+fn parse_output_gain(s: &str) -> Result<f64, String> {
+    let g: f64 = s.parse().map_err(|e| format!("{e}"))?;
+    recna::training::check_output_gain(g).map(|()| g).map_err(|why| format!("output_gain = {why}"))
+}
+
 /// Reservoir and training options shared by `train` and `reproduce`.
 #[derive(clap::Args, Clone, Debug)]
 pub struct ReservoirArgs {
@@ -339,6 +345,18 @@ pub struct ReservoirArgs {
     /// of MᵀM (1e-8 is the paper's plain least squares, numerically guarded).
     #[arg(long, default_value_t = TrainParams::default().ridge)]
     pub ridge: f64,
+    /// What the solved readout is multiplied by, in (0, 10]. Default: the
+    /// paper's 1 for `train` and `reproduce`, 1.5 for `fit` and `generalize`
+    /// (the default pipeline, chosen on validation).
+    #[arg(long, value_name = "G", value_parser = parse_output_gain)]
+    pub output_gain: Option<f64>,
+    /// The readout's contact input (beyond the paper): the side of the
+    /// contact once the robot has stood blocked for K steps in a row, its
+    /// weight fitted after the rest; 0: none. Default: the paper's 0 for
+    /// `train` and `reproduce`, 30 for `fit` and `generalize` (the default
+    /// pipeline, chosen on validation).
+    #[arg(long, value_name = "K")]
+    pub contact_after: Option<u32>,
     /// Samples left out of the fit at the start of each run of the state.
     #[arg(long, default_value_t = TrainParams::default().washout)]
     pub washout: usize,
@@ -384,13 +402,33 @@ impl ReservoirArgs {
         }
     }
 
-    /// The training settings.
+    /// The training settings, the readout's gain `--output-gain` and contact
+    /// input `--contact-after` or the paper's (`train`, `reproduce`: a gain
+    /// of 1, no contact input).
     pub fn train_params(&self) -> TrainParams {
+        self.train_params_with(TrainParams::default())
+    }
+
+    /// [`ReservoirArgs::train_params`] for the default pipeline (`fit`,
+    /// `generalize`): the flags or [`recna::training::PIPELINE_OUTPUT_GAIN`]
+    /// and [`recna::training::PIPELINE_CONTACT_AFTER`].
+    pub fn pipeline_train_params(&self) -> TrainParams {
+        use recna::training::{PIPELINE_CONTACT_AFTER, PIPELINE_OUTPUT_GAIN};
+        self.train_params_with(TrainParams {
+            output_gain: PIPELINE_OUTPUT_GAIN,
+            contact_after: PIPELINE_CONTACT_AFTER,
+            ..TrainParams::default()
+        })
+    }
+
+    fn train_params_with(&self, defaults: TrainParams) -> TrainParams {
         TrainParams {
             ridge: self.ridge,
             washout: self.washout,
             reset_each_stage: !self.continuous_state,
-            ..TrainParams::default()
+            output_gain: self.output_gain.unwrap_or(defaults.output_gain),
+            contact_after: self.contact_after.unwrap_or(defaults.contact_after),
+            ..defaults
         }
     }
 }
@@ -418,10 +456,26 @@ mod tests {
         let p = a.pipeline_params(d.size, d.seed);
         assert_eq!(p, ReservoirParams { target_input: recna::inputs::PIPELINE_TARGET_INPUT, ..d });
         assert_ne!(p.target_input, d.target_input);
-        // The flag sets both.
-        let a = Cli::parse_from(["x", "--target-input", "2.5"]).params;
+        // ... and the readout's gain.
+        let t = a.pipeline_train_params();
+        assert_eq!(
+            t,
+            TrainParams {
+                output_gain: recna::training::PIPELINE_OUTPUT_GAIN,
+                contact_after: recna::training::PIPELINE_CONTACT_AFTER,
+                ..TrainParams::default()
+            }
+        );
+        assert_ne!(t.output_gain, 1.0);
+        assert_ne!(t.contact_after, 0);
+        assert_eq!(a.train_params(), TrainParams::default(), "train and reproduce keep the paper's readout");
+        // The flags set both.
+        let a = Cli::parse_from(["x", "--target-input", "2.5", "--output-gain", "2", "--contact-after", "0"]).params;
         assert_eq!(a.params(10, 1).target_input, 2.5);
         assert_eq!(a.pipeline_params(10, 1).target_input, 2.5);
+        assert_eq!(a.train_params().output_gain, 2.0);
+        assert_eq!(a.pipeline_train_params().output_gain, 2.0);
+        assert_eq!(a.pipeline_train_params().contact_after, 0);
     }
 
     #[derive(Parser)]

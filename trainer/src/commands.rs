@@ -375,7 +375,7 @@ pub fn fit(a: &FitArgs) -> Result<()> {
     // Train on exactly what a CSV round trip gives (readings at 6 decimals),
     // as `recna collect` + `recna train` and `recna reproduce` do.
     let data = Dataset::from_csv(&c.dataset.to_csv(), "the demonstrations")?;
-    let train = a.params.train_params();
+    let train = a.params.pipeline_train_params();
     for w in data_warnings(&data, &train, a.reservoir) {
         eprintln!("warning: {}: {w}", a.arena.display());
     }
@@ -486,7 +486,7 @@ pub fn arena(a: &ArenaArgs) -> Result<()> {
 pub fn export(a: &ExportArgs) -> Result<()> {
     let model = Model::load(&a.model)?;
     let r = &model.reservoir;
-    let json = serde_json::json!({
+    let mut json = serde_json::json!({
         "w": r.w_rows(),
         "w_in": r.w_in_rows(),
         "bias": r.bias(),
@@ -494,6 +494,10 @@ pub fn export(a: &ExportArgs) -> Result<()> {
         // What a colour input reads for a target (obstacles -1, nothing 0).
         "target_input": r.params.target_input,
     });
+    if let Some(c) = model.readout.contact {
+        // The readout's term for the touch sensor (not a reservoir input).
+        json["contact_input"] = serde_json::to_value(c)?;
+    }
     write_atomic(&a.out, serde_json::to_string(&json)?.as_bytes())
         .with_context(|| format!("writing {}", a.out.display()))?;
     println!("wrote {} (n_r = {})", a.out.display(), r.size());

@@ -391,8 +391,15 @@ fn state_map_panel(scene: &mut Scene, rect: PixelRect, points: &[([f64; 2], Beha
 
 fn header_labels(app: &App, scene: &mut Scene) {
     let w = app.world();
+    // A readout with a contact input says how long the robot has stood
+    // blocked, against the K it waits for.
+    let blocked = app.frame().touch.blocked_steps;
+    let contact = match app.recna().contact_input() {
+        Some((k, _)) if blocked > 0 => format!("   blocked {blocked} (contact input from {k})"),
+        _ => String::new(),
+    };
     let line1 = format!(
-        "step {}   behaviour {}{}   captures {}   collisions {}",
+        "step {}   behaviour {}{}   captures {}   collisions {}{contact}",
         app.steps(),
         app.behavior_name(app.behavior()),
         if app.holding() { " (switch pause)" } else { "" },

@@ -276,7 +276,7 @@ fn build(
     rec: &Recorded,
     train_arena: &Arc<Arena>,
 ) -> Result<Trained> {
-    let train = TrainParams { single_thread: true, ..a.reservoir.train_params() };
+    let train = TrainParams { single_thread: true, ..a.reservoir.pipeline_train_params() };
     let source = TrainingSource { data_files: Vec::new(), demo_arenas: vec![a.train_arena.display().to_string()] };
     let demos = Demonstrations { data: &rec.data, teachers: &rec.teachers, arena: train_arena, source };
     let params = a.reservoir.pipeline_params(size, seed);
@@ -289,7 +289,11 @@ fn build(
         Method::Dagger => recna(params, &train, &a.dagger),
         Method::PaperLiteral => {
             let paper = ReservoirParams::paper(size, seed);
-            recna(paper, &TrainParams { ridge: 1e-8, reset_each_stage: false, ..train }, none)
+            recna(
+                paper,
+                &TrainParams { ridge: 1e-8, reset_each_stage: false, output_gain: 1.0, contact_after: 0, ..train },
+                none,
+            )
         }
         Method::NoRecurrence => recna(ReservoirParams { spectral_radius: 0.0, ..params }, &train, none),
         Method::LinearInputs => Ok(Trained::Linear(LinearPolicy::fit(&rec.data, train.ridge)?)),

@@ -174,17 +174,26 @@ fn markdown(rows: &[Row], a: &GeneralizeArgs, train: &str) -> String {
     }
     if a.methods.iter().any(|m| m.fits_reservoir_pipeline()) {
         let v = a.reservoir.pipeline_params(1, 1).target_input;
+        let t = a.reservoir.pipeline_train_params();
+        let (g, k) = (t.output_gain, t.contact_after);
         let mut also = Vec::new();
         if a.methods.contains(&Method::PaperLiteral) {
-            also.push("the paper-literal row's read 1");
+            also.push("the paper-literal row's read 1, with a gain of 1 and no contact input");
         }
         if a.methods.iter().any(|m| matches!(m, Method::LinearInputs | Method::Mlp1 | Method::Mlp2)) {
             also.push("the comparisons (linear, MLPs) read the paper's codes");
         }
         let also = if also.is_empty() { String::new() } else { format!("; {}", also.join(", ")) };
+        let contact = if k == 0 {
+            "no contact input (`--contact-after 0`, the paper's readout)".to_string()
+        } else {
+            format!("a contact input after {k} blocked steps (`--contact-after`; the paper has none)")
+        };
         let _ = writeln!(
             s,
-            "\nRECNA's colour inputs read a target as {v} (`--target-input`; the paper's code is 1){also}."
+            "\nRECNA's colour inputs read a target as {v} (`--target-input`; the paper's code is 1), its solved \
+             readout of the states is multiplied by {g} (`--output-gain`; the paper's least squares is 1), and it \
+             reads {contact}{also}."
         );
     }
     let t = &a.teachers;

@@ -229,3 +229,30 @@ fn the_state_map_separates_the_behaviours() {
     assert_eq!(dots, crate::state_map::WINDOW, "one dot a state");
     assert!(s.labels.iter().any(|l| l.text.starts_with("state map")));
 }
+
+/// The header says how long the robot has stood blocked when the model's
+/// readout has a contact input, and says nothing of it otherwise.
+#[test]
+fn the_header_shows_the_blocked_count_for_a_contact_input() {
+    let header = |contact: Option<recna::training::ContactWeight>| {
+        let mut model = Model::load(&root().join("assets/models/recna-100.json")).unwrap();
+        model.readout.contact = contact;
+        let e1 = Arc::new(recna::Arena::load(&root().join("assets/arenas/e1.json")).unwrap());
+        let mut a = App::with_teachers(model, e1, teachers(), 1).unwrap();
+        // Driven straight ahead by hand until it stands against a wall.
+        a.person = true;
+        let mut steps = 0;
+        while a.frame().touch.blocked_steps < 5 {
+            a.step();
+            steps += 1;
+            assert!(steps < 5_000, "never blocked");
+        }
+        let labels = build(&a, (960, 540)).labels;
+        labels.into_iter().find(|l| l.text.starts_with("step ")).expect("the header").text
+    };
+    let contact = recna::training::ContactWeight { after_steps: 30, weight: -0.5 };
+    let with = header(Some(contact));
+    assert!(with.ends_with("   blocked 5 (contact input from 30)"), "{with}");
+    let without = header(None);
+    assert!(!without.contains("blocked"), "{without}");
+}
