@@ -272,8 +272,8 @@ fn extra_demonstration_arenas_are_appended() {
 /// The shipped models do what `docs/results` says of their seed-1 runs: the
 /// 600-unit model is correct in E1, the extension's model in E1 and in E2,
 /// the default pipeline's model (DAgger, the chosen teacher pair, targets
-/// read at 4) strict in E2 and E3 (in E1 it is pinned in a TS phase: README,
-/// "Methods").
+/// read at 4, the contact input and the gain) strict in E2 and E3, and
+/// correct in E1 with 2 collisions (README, "Methods").
 #[test]
 fn shipped_models_behave_as_documented() {
     let d = scratch("shipped");
@@ -295,8 +295,8 @@ fn shipped_models_behave_as_documented() {
         assert_eq!(s["strict"], true, "README: the DAgger model is strict in {arena} with seed 1: {s}");
     }
     let s = summary("recna-600-dagger", "e1");
-    assert_eq!(s["correct"], false, "README: the DAgger model is pinned in E1's first TS phase with seed 1: {s}");
-    assert_eq!(s["phases"][1]["stuck"], true, "{s}");
+    assert_eq!(s["correct"], true, "README: the DAgger model is correct in E1 with seed 1: {s}");
+    assert_eq!(s["collisions"], 2, "README: with 2 collisions: {s}");
 }
 
 /// `recna eval --teacher`: the conditioned teacher pair through the same
