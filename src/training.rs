@@ -87,10 +87,6 @@ pub struct TrainParams {
     pub contact_after: u32,
 }
 
-/// The contact input's K in the default pipeline (`recna fit`, `recna
-/// generalize`), chosen on the validation arenas (README, "Methods").
-pub const PIPELINE_CONTACT_AFTER: u32 = 30;
-
 fn yes() -> bool {
     true
 }
@@ -102,6 +98,10 @@ fn one() -> f64 {
 /// The output gain of the default pipeline (`recna fit`, `recna
 /// generalize`), chosen on the validation arenas (README, "Methods").
 pub const PIPELINE_OUTPUT_GAIN: f64 = 1.5;
+
+/// The contact input's K in the default pipeline (`recna fit`, `recna
+/// generalize`), chosen on the validation arenas (README, "Methods").
+pub const PIPELINE_CONTACT_AFTER: u32 = 30;
 
 /// Whether `gain` is the paper's readout (exactly 1: a model file then leaves
 /// the gain out).
@@ -390,7 +390,7 @@ impl Normal {
     }
 
     /// The contact input's weight for the readout `w`: the least-squares
-    /// fit of c to what `w` leaves, 0 where c never is not 0.
+    /// fit of c to what `w` leaves (0 where c is 0 on every row).
     fn contact_weight(&self, w: &[f64]) -> f64 {
         if self.cc > 0.0 {
             (self.cy - self.cm.iter().zip(w).map(|(a, b)| a * b).sum::<f64>()) / self.cc
