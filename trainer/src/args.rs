@@ -352,9 +352,9 @@ pub struct ReservoirArgs {
     pub output_gain: Option<f64>,
     /// The readout's contact input (beyond the paper): the side of the
     /// contact once the robot has stood blocked for K steps in a row, its
-    /// weight fitted after the rest; 0: none. Default: the paper's 0 for
-    /// `train` and `reproduce`, 30 for `fit` and `generalize` (the default
-    /// pipeline, chosen on validation).
+    /// weight fitted after the rest; 0: none (the paper's readout). Default:
+    /// 0 for `train` and `reproduce`, 30 for `fit` and `generalize` (the
+    /// default pipeline, chosen on validation).
     #[arg(long, value_name = "K")]
     pub contact_after: Option<u32>,
     /// Samples left out of the fit at the start of each run of the state.
@@ -456,7 +456,7 @@ mod tests {
         let p = a.pipeline_params(d.size, d.seed);
         assert_eq!(p, ReservoirParams { target_input: recna::inputs::PIPELINE_TARGET_INPUT, ..d });
         assert_ne!(p.target_input, d.target_input);
-        // ... and the readout's gain.
+        // ... and the readout's gain and contact input.
         let t = a.pipeline_train_params();
         assert_eq!(
             t,
@@ -469,7 +469,7 @@ mod tests {
         assert_ne!(t.output_gain, 1.0);
         assert_ne!(t.contact_after, 0);
         assert_eq!(a.train_params(), TrainParams::default(), "train and reproduce keep the paper's readout");
-        // The flags set both.
+        // The flags set them for either.
         let a = Cli::parse_from(["x", "--target-input", "2.5", "--output-gain", "2", "--contact-after", "0"]).params;
         assert_eq!(a.params(10, 1).target_input, 2.5);
         assert_eq!(a.pipeline_params(10, 1).target_input, 2.5);
