@@ -72,6 +72,19 @@ fn collect_train_eval_export_end_to_end() {
     let o = recna(&["export-reservoir", "--model", touched.to_str().unwrap(), "--out", export.to_str().unwrap()]);
     assert!(o.status.success(), "{}", text(&o));
     assert_eq!(read_json(&export)["contact_input"], t["contact_input"]);
+    // A file from before the touch columns trains the same readout; asked
+    // for a contact input, it warns that the input's weight is 0.
+    let old = d.join("before-touch.csv");
+    let cut: String = csv.lines().map(|l| format!("{}\n", l.rsplitn(3, ',').nth(2).unwrap())).collect();
+    std::fs::write(&old, cut).unwrap();
+    let from_old = d.join("from-old.json");
+    let args = ["train", "--data", old.to_str().unwrap(), "--reservoir", "50", "--seed", "2", "--contact-after", "30"];
+    let o = recna(&[&args[..], &["--out", from_old.to_str().unwrap()]].concat());
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("warning") && text(&o).contains("contact input's weight will be 0"), "{}", text(&o));
+    let f: serde_json::Value = read_json(&from_old);
+    assert_eq!(f["readout"], m["readout"]);
+    assert_eq!(f["contact_input"]["weight"], 0.0);
 
     let run = d.join("run");
     let o = recna(&[
