@@ -276,7 +276,15 @@ test("a person drives with the arrow keys, records a demonstration, and recna tr
     return { x: mid[0], y: mid[1], h: Math.atan2(mid[3] - mid[1], mid[2] - mid[0]) };
   });
   const p0 = await pose();
-  const aim = [p0.x + 50 * Math.cos(p0.h - 2.5), p0.y + 50 * Math.sin(p0.h - 2.5)]; // 143° to the right
+  // A point 143° to the right, or to the left where that lies outside the
+  // arena (where the robot stands, and so that, depends on the page's speed
+  // above; a press outside the canvas would steer nothing).
+  const { lo, hi } = await page.evaluate(() => JSON.parse(window.recna.arena_view()));
+  const pointAt = (side) => [p0.x + 50 * Math.cos(p0.h + 2.5 * side), p0.y + 50 * Math.sin(p0.h + 2.5 * side)];
+  const inside = ([x, y]) => x > lo[0] && x < hi[0] && y > lo[1] && y < hi[1];
+  const side = inside(pointAt(-1)) ? -1 : 1;
+  const aim = pointAt(side);
+  assert.ok(inside(aim), `a point 143° to one side inside the arena: ${aim} from ${JSON.stringify(p0)}`);
   const px = await page.evaluate(([x, y]) => {
     const { lo, hi, viewport: v } = JSON.parse(window.recna.arena_view());
     const c = document.getElementById("view");
@@ -297,7 +305,10 @@ test("a person drives with the arrow keys, records a demonstration, and recna tr
   const wrap = (a) => Math.atan2(Math.sin(a), Math.cos(a));
   const deg = (a) => (wrap(a) * 180) / Math.PI;
   const mouseTurns = headings.map((h, i) => deg(h - (i ? headings[i - 1] : p0.h)));
-  assert.ok(mouseTurns.slice(0, 9).every((d) => Math.abs(d + 15) < 1e-6), `full right turns toward the pointer: ${mouseTurns}`);
+  assert.ok(
+    mouseTurns.slice(0, 9).every((d) => Math.abs(d - 15 * side) < 1e-6),
+    `full ${side < 0 ? "right" : "left"} turns toward the pointer: ${mouseTurns}`,
+  );
   const last = headings[11];
   const p1 = await pose();
   const off = deg(Math.atan2(aim[1] - p1.y, aim[0] - p1.x) - last);
