@@ -285,6 +285,9 @@ test("a person drives with the arrow keys, records a demonstration, and recna tr
   const side = inside(pointAt(-1)) ? -1 : 1;
   const aim = pointAt(side);
   assert.ok(inside(aim), `a point 143° to one side inside the arena: ${aim} from ${JSON.stringify(p0)}`);
+  // The panels above may have scrolled the page (by 553 px in one run, the
+  // press then landing above the window): bring the whole canvas into view.
+  await page.evaluate(() => document.getElementById("view").scrollIntoView({ block: "start" }));
   const px = await page.evaluate(([x, y]) => {
     const { lo, hi, viewport: v } = JSON.parse(window.recna.arena_view());
     const c = document.getElementById("view");
