@@ -63,13 +63,21 @@ pub struct TeacherParams {
     /// Stimulus generalization of the exploring teacher's aversive
     /// conditioning, in sensor steps: at a US- the trace of a feature seen by
     /// sensor k also conditions the same feature of every sensor i, scaled by
-    /// exp(-|i - k| / width) (the largest such term applies). 0 (the
-    /// default; any value not above 0 is the same): each sensor learns alone. The seeking teacher's aversion
-    /// stays per sensor (its yellow features must stay free to become
-    /// appetitive). Measured at 10 and 100, not adopted:
-    /// `docs/wip/teacher-sweep/`.
+    /// exp(-|i - k| / width) (the largest such term applies). Any value not
+    /// above 0: each sensor learns alone (the teachers before 2026-12-21).
+    /// The default, 10, was chosen on the validation arenas
+    /// (`docs/teacher.md`). The seeking teacher's aversion stays per sensor
+    /// (its yellow features must stay free to become appetitive).
     #[serde(default)]
     pub explore_generalization: f64,
+    /// How much the aversion blocking a direction takes from that
+    /// direction's attraction in the motor map: the draw of direction j is
+    /// scaled by max(0, 1 - gate block_j). 0: attraction and aversion simply
+    /// add (the teachers before 2026-12-21), so a target seen past an
+    /// obstacle's corner pulled the robot across it. The default, 3, was
+    /// chosen on the validation arenas (`docs/teacher.md`).
+    #[serde(default)]
+    pub attraction_gate: f64,
 }
 
 impl Default for TeacherParams {
@@ -85,7 +93,8 @@ impl Default for TeacherParams {
             reflex_steps: 4,
             competition: 20.0,
             approach_range: 0.06,
-            explore_generalization: 0.0,
+            explore_generalization: 10.0,
+            attraction_gate: 3.0,
         }
     }
 }
@@ -229,9 +238,10 @@ impl Teacher {
     }
 
     /// The motor map: each sensor direction gets the net valence of what is
-    /// seen there (attraction minus aversion), spread to its neighbours and
-    /// biased to straight ahead; a winner-take-all picks the direction to
-    /// steer to, and the turn is a fixed fraction of its bearing.
+    /// seen there (attraction, gated by the aversion that blocks it, minus
+    /// aversion spread to its neighbours) biased to straight ahead; a
+    /// winner-take-all picks the direction to steer to, and the turn is a
+    /// fixed fraction of its bearing.
     fn motor_map_turn(&self) -> f64 {
         // Opponent valences: each feature's net association decides whether
         // it attracts or repels.
@@ -258,6 +268,8 @@ impl Teacher {
                     draw += attraction[k];
                 }
             }
+            // What is blocked draws less: the gate (0: none).
+            let draw = draw * (1.0 - self.params.attraction_gate * block).max(0.0);
             let b = sensor_bearing_deg(j);
             *slot = draw - block - self.params.forward_bias * b.abs() / 90.0;
         }
@@ -333,6 +345,30 @@ mod tests {
         f.distance[8] = 0.01;
         f.hit[8] = Hit::Target;
         f
+    }
+
+    /// The gate: a target seen 45° to the left just past an obstacle's near
+    /// reading (a corner) draws a seeking teacher that has learned both
+    /// associations to the left without the gate, across the corner; with
+    /// it, the blocked direction draws nothing and the robot turns away.
+    #[test]
+    fn the_gate_keeps_attraction_out_of_blocked_directions() {
+        let mut frame =
+            SensorFrame { distance: [1.0; N_SENSORS], hit: [Hit::Nothing; N_SENSORS], touch: Default::default() };
+        (frame.distance[12], frame.hit[12]) = (0.2, Hit::Target);
+        (frame.distance[11], frame.hit[11]) = (0.02, Hit::Obstacle);
+        let turn = |gate: f64, frame: &SensorFrame| {
+            let mut t =
+                Teacher::naive(Drive::SeekTargets, TeacherParams { attraction_gate: gate, ..Default::default() });
+            t.appetitive[2 * N_SENSORS + 12] = 1.0;
+            t.aversive[11] = 1.0;
+            t.frozen().act(frame)
+        };
+        assert!(turn(0.0, &frame) > 1.0, "{}", turn(0.0, &frame));
+        assert!(turn(3.0, &frame) < -1.0, "{}", turn(3.0, &frame));
+        // Where nothing blocks it, the gate changes nothing.
+        frame.hit[11] = Hit::Nothing;
+        assert_eq!(turn(0.0, &frame), turn(3.0, &frame));
     }
 
     /// With generalization, one target touch seen straight ahead makes yellow

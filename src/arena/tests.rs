@@ -227,18 +227,20 @@ fn grid_matches_brute_force_in_random_arenas() {
 /// Trajectory hashes of shipped models (and of a collection) recorded before
 /// the spatial index existed: the index must not change a single bit. (The
 /// hashes were recorded again when the models were retrained with the
-/// Arnoldi spectral radius and with the fixed-order Gram kernel, each time
-/// with the index unchanged; the collection's is of its CSV without the
-/// touch columns added since.)
+/// Arnoldi spectral radius, with the fixed-order Gram kernel and with the
+/// teachers of 2026-12-21, each time with the index unchanged; the
+/// collection's is still the one recorded before the index: of its CSV
+/// without the touch columns added since, by the teachers before the gate
+/// and the generalization.)
 #[test]
 fn shipped_trajectories_are_unchanged_by_the_index() {
     use crate::protocol::{evaluate, ProtocolConfig};
     let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let pinned = [
-        ("recna-100", "e1", "38431402aca019a1"),
-        ("recna-100", "e2", "ec26775cc311e530"),
-        ("recna-100", "e3", "498290ca055ef016"),
-        ("recna-600-e1e3", "e2", "fcb5713aa30b01b2"),
+        ("recna-100", "e1", "f82c7c9e9523da32"),
+        ("recna-100", "e2", "d6e355354593aa65"),
+        ("recna-100", "e3", "541ef2eebf92cda6"),
+        ("recna-600-e1e3", "e2", "b4c348d95623db09"),
     ];
     for (m, a, hash) in pinned {
         let model = crate::model::Model::load(&root.join(format!("assets/models/{m}.json"))).unwrap();
@@ -251,6 +253,11 @@ fn shipped_trajectories_are_unchanged_by_the_index() {
         steps_per_stage: 3000,
         conditioning_steps: 5000,
         seed: 7,
+        teacher: crate::teacher::TeacherParams {
+            attraction_gate: 0.0,
+            explore_generalization: 0.0,
+            ..Default::default()
+        },
         ..Default::default()
     };
     let csv = crate::collect::collect(&std::sync::Arc::new(shipped("e2")), &cfg).unwrap().dataset.to_csv();

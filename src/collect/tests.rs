@@ -6,13 +6,12 @@ fn arena(name: &str) -> Arc<Arena> {
     Arc::new(Arena::load(&path).unwrap())
 }
 
-/// The teachers' quality bars over the 22,500 recorded steps in E1, for the
-/// seed the project ships data for (other seeds: docs/teacher.md).
+/// The teachers' quality bars (issue 10's stage bars) over the 22,500
+/// recorded steps of each stage in E1, for every data seed 1-10.
 #[test]
-#[allow(clippy::single_element_loop)]
 fn teachers_meet_the_quality_bars_in_e1() {
     let e1 = arena("e1");
-    for seed in [1u64] {
+    for seed in 1..=10u64 {
         let c = collect(&e1, &CollectConfig { seed, ..Default::default() }).unwrap();
         let (ee, ts) = (c.ee_stats, c.ts_stats);
         eprintln!("seed {seed}: EE {ee:?} TS {ts:?}");

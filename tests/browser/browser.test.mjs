@@ -364,7 +364,7 @@ test("a generated arena in the page is recna arena's, byte for byte, and a link 
   const [dm] = await Promise.all([page2.waitForEvent("download"), page2.click("#download-model")]);
   const model = join(tmp, "model.json");
   await dm.saveAs(model);
-  assert.ok(readFileSync(model).equals(readFileSync(join(root, "assets", "models", "recna-600.json"))), "the model file, byte for byte");
+  assert.ok(readFileSync(model).equals(readFileSync(join(root, "assets", "models", "recna-600-dagger.json"))), "the default model file, byte for byte");
   await page2.setInputFiles("#upload-model", join(root, "assets", "models", "recna-100.json"));
   await page2.waitForFunction(() => window.recnaStats.units === 100, null, { timeout: 30000 });
   const [dm2] = await Promise.all([page2.waitForEvent("download"), page2.click("#download-model")]);

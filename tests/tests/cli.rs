@@ -9,23 +9,12 @@ fn collect_train_eval_export_end_to_end() {
     let d = scratch("e2e");
     let data = d.join("data.csv");
     let ds = data.to_str().unwrap();
-    // A small collection of seed 3 into `out`.
-    let collect_to = |out: &str| {
-        recna(&[
-            "collect",
-            "--arena",
-            "assets/arenas/e1.json",
-            "--seed",
-            "3",
-            "--steps",
-            "2000",
-            "--conditioning-steps",
-            "5000",
-            "--out",
-            out,
-        ])
+    // A small collection of seed 3 into `out`, with `extra` flags.
+    let collect_to = |out: &str, extra: &[&str]| {
+        let args = ["collect", "--arena", "assets/arenas/e1.json", "--seed", "3", "--steps", "2000"];
+        recna(&[&args[..], &["--conditioning-steps", "5000"], extra, &["--out", out]].concat())
     };
-    let o = collect_to(ds);
+    let o = collect_to(ds, &[]);
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("stage 1 (EE"), "{}", text(&o));
     let csv = std::fs::read_to_string(&data).unwrap();
@@ -34,9 +23,16 @@ fn collect_train_eval_export_end_to_end() {
 
     // Same seed, same bytes.
     let again = d.join("again.csv");
-    let o = collect_to(again.to_str().unwrap());
+    let o = collect_to(again.to_str().unwrap(), &[]);
     assert!(o.status.success());
     assert_eq!(std::fs::read(&data).unwrap(), std::fs::read(&again).unwrap());
+    // The teachers before the gate and the generalization (the flags at 0)
+    // record something else.
+    let before = d.join("before.csv");
+    let bs = before.to_str().unwrap();
+    let o = collect_to(bs, &["--attraction-gate", "0", "--explore-generalization", "0"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert_ne!(std::fs::read(&data).unwrap(), std::fs::read(&before).unwrap());
 
     let model = d.join("model.json");
     let ms = model.to_str().unwrap();
@@ -282,11 +278,10 @@ fn extra_demonstration_arenas_are_appended() {
     assert_eq!(twice["training"]["demo_arenas"], serde_json::json!([]));
 }
 
-/// The shipped models do what `docs/results` says of their seed-1 runs: the
-/// 600-unit model is correct in E1, the extension's model in E1 and in E2,
-/// the default pipeline's model (DAgger, the chosen teacher pair, targets
-/// read at 4, the contact input and the gain) strict in E2 and E3, and
-/// correct in E1 with 2 collisions (README, "Methods").
+/// The shipped models do what the README says of their seed-1 runs: the
+/// default pipeline's model (DAgger, the chosen teacher pair, targets read at
+/// 4, the contact input and the gain) is strict in E1, E2 and E3; the
+/// paper's one-shot 600-unit model is stuck in E1's first EE phase.
 #[test]
 fn shipped_models_behave_as_documented() {
     let d = scratch("shipped");
@@ -298,18 +293,20 @@ fn shipped_models_behave_as_documented() {
         assert!(o.status.success(), "{}", text(&o));
         read_json(out.join("summary.json"))
     };
-    let runs = [("recna-600", "e1"), ("recna-600-e1e3", "e1"), ("recna-600-e1e3", "e2")];
-    for (model, arena) in runs {
-        let s = summary(model, arena);
-        assert_eq!(s["correct"], true, "{model} in {arena}: {s}");
-    }
-    for arena in ["e2", "e3"] {
+    // README ("Methods"): the default pipeline's model, with seed 1, is
+    // correct with at most one collision in all three arenas.
+    for arena in ["e1", "e2", "e3"] {
         let s = summary("recna-600-dagger", arena);
         assert_eq!(s["strict"], true, "README: the DAgger model is strict in {arena} with seed 1: {s}");
     }
-    let s = summary("recna-600-dagger", "e1");
-    assert_eq!(s["correct"], true, "README: the DAgger model is correct in E1 with seed 1: {s}");
-    assert_eq!(s["collisions"], 2, "README: with 2 collisions: {s}");
+    // README (Results): the paper's one-shot fit of data seed 1 with the
+    // teachers of 2026-12-21 gets stuck against a wall in the first EE phase
+    // in E1, and captures in both TS phases.
+    let s = summary("recna-600", "e1");
+    assert_eq!(s["correct"], false, "{s}");
+    let phases = s["phases"].as_array().unwrap();
+    assert_eq!((phases[0]["behavior"].as_str(), phases[0]["stuck"].as_bool()), (Some("ee"), Some(true)), "{s}");
+    assert!(phases.iter().filter(|p| p["behavior"] == "ts").all(|p| p["captures"].as_u64() >= Some(1)), "{s}");
 }
 
 /// `recna eval --teacher`: the conditioned teacher pair through the same

@@ -269,6 +269,7 @@ fn heatmap_draws_every_sampled_unit_and_shows_the_switch() {
     };
     // Columns 0-139 are steps 700-839 (EE); the last 100 are TS after the pause.
     let (ee, ts) = (saturated(0..140), saturated(200..300));
+    eprintln!("saturated units: EE {ee:.3}, TS {ts:.3}");
     assert!(ts > ee + 0.1, "saturated units: EE {ee:.3}, TS {ts:.3}");
     check_golden("e1-heatmap", &px);
 }

@@ -7,6 +7,7 @@ use recna::arena::generate::GeneratorConfig;
 use recna::collect::CollectConfig;
 use recna::protocol::ProtocolConfig;
 use recna::reservoir::ReservoirParams;
+use recna::teacher::TeacherParams;
 use recna::training::TrainParams;
 use std::path::PathBuf;
 
@@ -120,6 +121,43 @@ impl TeacherChoiceArgs {
     }
 }
 
+/// The teachers' two settings chosen on validation (`docs/teacher.md`), as
+/// flags, so that a suite can measure the teachers with either off.
+#[derive(clap::Args, Clone, Copy, Debug)]
+pub struct TeacherParamArgs {
+    /// How much the aversion blocking a direction takes from its attraction
+    /// in the teachers' motor map (0: none, the teachers before 2026-12-21).
+    #[arg(long, default_value_t = TeacherParams::default().attraction_gate)]
+    pub attraction_gate: f64,
+    /// Width, in sensor steps, of the stimulus generalization of the EE
+    /// teacher's aversive conditioning (0: each sensor learns alone, the
+    /// teachers before 2026-12-21).
+    #[arg(long, default_value_t = TeacherParams::default().explore_generalization)]
+    pub explore_generalization: f64,
+}
+
+impl TeacherParamArgs {
+    /// The teachers' parameters with these two; a bad value is an error
+    /// naming its flag.
+    pub fn params(&self) -> Result<TeacherParams> {
+        anyhow::ensure!(
+            self.attraction_gate.is_finite() && (0.0..=100.0).contains(&self.attraction_gate),
+            "--attraction-gate must be in [0, 100], not {}",
+            self.attraction_gate
+        );
+        anyhow::ensure!(
+            self.explore_generalization.is_finite() && (0.0..=1000.0).contains(&self.explore_generalization),
+            "--explore-generalization must be a width in [0, 1000] sensor steps, not {}",
+            self.explore_generalization
+        );
+        Ok(TeacherParams {
+            attraction_gate: self.attraction_gate,
+            explore_generalization: self.explore_generalization,
+            ..Default::default()
+        })
+    }
+}
+
 /// `recna collect`.
 #[derive(clap::Args, Clone, Debug)]
 pub struct CollectArgs {
@@ -148,6 +186,8 @@ pub struct CollectArgs {
     /// Also write the conditioning curves (collisions and captures per 1,000 steps) as JSON.
     #[arg(long)]
     pub curves: Option<PathBuf>,
+    #[command(flatten)]
+    pub teacher: TeacherParamArgs,
 }
 
 /// `recna train`.

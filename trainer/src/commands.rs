@@ -77,6 +77,7 @@ pub fn collect(a: &CollectArgs) -> Result<()> {
         seed: a.seed,
         start_poses: a.start_poses,
         turn_noise_deg: a.turn_noise,
+        teacher: a.teacher.params()?,
         ..Default::default()
     };
     let c = run_collect(&arena, &cfg)?;

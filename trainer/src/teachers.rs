@@ -7,7 +7,7 @@
 //! depend only on its place in the suite, so the tables do not depend on the
 //! thread count.
 
-use crate::args::TeacherChoiceArgs;
+use crate::args::{TeacherChoiceArgs, TeacherParamArgs};
 use crate::commands::load_arena;
 use crate::stats::{mean_interval, proportion_interval, Interval};
 use crate::table;
@@ -21,7 +21,7 @@ use recna::controller::{Behavior, TeacherPair};
 use recna::episode::Driver;
 use recna::model::TeacherChoiceInfo;
 use recna::protocol::{evaluate_driver, evaluate_many, ProtocolConfig, RunSummary};
-use recna::teacher::{Drive, Teacher};
+use recna::teacher::{Drive, Teacher, TeacherParams};
 use recna::World;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -54,6 +54,8 @@ pub struct TeachersArgs {
     /// Steps of each protocol run.
     #[arg(long, default_value_t = ProtocolConfig::default().steps)]
     pub steps: usize,
+    #[command(flatten)]
+    pub teacher: TeacherParamArgs,
 }
 
 /// `FIRST-LAST` (or one seed) of generator seeds, at most 10,000.
@@ -140,7 +142,7 @@ pub fn choose_teachers(
     let scores = seeds
         .par_iter()
         .map(|&seed| {
-            let pair = pair_of(arena, seed, false)?;
+            let pair = pair_of(arena, seed, TeacherParams::default(), false)?;
             let runs = select
                 .iter()
                 .map(|g| {
@@ -201,15 +203,15 @@ struct Row {
     ts_phases_with_capture: (usize, usize),
 }
 
-fn pair_of(arena: &Arc<Arena>, seed: u64, naive: bool) -> Result<TeacherPair> {
+fn pair_of(arena: &Arc<Arena>, seed: u64, teacher: TeacherParams, naive: bool) -> Result<TeacherPair> {
     if naive {
-        let p = CollectConfig::default().teacher;
+        let p = teacher;
         return Ok(TeacherPair {
             ee: Teacher::naive(Drive::Explore, p).frozen(),
             ts: Teacher::naive(Drive::SeekTargets, p).frozen(),
         });
     }
-    let cfg = CollectConfig { seed, ..Default::default() };
+    let cfg = CollectConfig { seed, teacher, ..Default::default() };
     Ok(TeacherPair { ee: condition(arena, Drive::Explore, &cfg)?.0, ts: condition(arena, Drive::SeekTargets, &cfg)?.0 })
 }
 
@@ -245,6 +247,7 @@ pub fn run(a: &TeachersArgs) -> Result<()> {
     ensure!(a.seeds > 0, "--seeds must be at least 1");
     ensure!(a.steps > 0, "--steps must be at least 1");
     ensure!(a.seeds <= 10_000, "--seeds: at most 10,000");
+    let teacher = a.teacher.params()?;
     let cond = load_arena(&a.condition_arena)?;
     let mut arenas: Vec<Arc<Arena>> = a.arenas.iter().map(|p| load_arena(p)).collect::<Result<_>>()?;
     if let Some((first, last)) = a.generated {
@@ -262,12 +265,12 @@ pub fn run(a: &TeachersArgs) -> Result<()> {
         .par_iter()
         .map(|&seed| -> Result<Vec<(usize, Record)>> {
             let mut out = Vec::new();
-            let naive = pair_of(&cond, seed, true)?;
+            let naive = pair_of(&cond, seed, teacher, true)?;
             let world = World::new(cond.clone(), Default::default(), seed)?;
             let summary = evaluate_driver(world, Driver::Teachers(Box::new(naive)), &protocol, seed).summary;
             out.push((usize::MAX, Record { pair: Pair::Naive, seed, summary }));
             bar.inc(1);
-            let pair = pair_of(&cond, seed, false)?;
+            let pair = pair_of(&cond, seed, teacher, false)?;
             for (k, arena) in arenas.iter().enumerate() {
                 let world = World::new(arena.clone(), Default::default(), seed)?;
                 let driver = Driver::Teachers(Box::new(pair.clone()));
@@ -294,7 +297,7 @@ pub fn run(a: &TeachersArgs) -> Result<()> {
     let stages: Vec<Stages> = seeds
         .par_iter()
         .map(|&seed| -> Result<Stages> {
-            let c = collect(&cond, &CollectConfig { seed, ..Default::default() })?;
+            let c = collect(&cond, &CollectConfig { seed, teacher, ..Default::default() })?;
             Ok(Stages { seed, ee: c.ee_stats, ts: c.ts_stats })
         })
         .collect::<Result<_>>()?;
@@ -340,8 +343,8 @@ fn markdown(rows: &[Row], a: &TeachersArgs, cond: &str) -> String {
     let mut s = table::markdown(&headers, "llrrrrrrr", &cells);
     let _ = writeln!(
         s,
-        "\nThe pair conditioned from naive in {cond} with noise seed s (s = 1..={}), then run through the protocol ({} steps, a switch every 5,000) with noise seed s in each arena; the naive pair (weights zero, no learning) in {cond}. Means with Student's t 95 % intervals; correct with Wilson's.",
-        a.seeds, a.steps
+        "\nThe pair conditioned from naive in {cond} with noise seed s (s = 1..={}), then run through the protocol ({} steps, a switch every 5,000) with noise seed s in each arena; the naive pair (weights zero, no learning) in {cond}. Means with Student's t 95 % intervals; correct with Wilson's. The teachers' attraction gate {} and the EE teacher's stimulus generalization {} (`--attraction-gate`, `--explore-generalization`).",
+        a.seeds, a.steps, a.teacher.attraction_gate, a.teacher.explore_generalization
     );
     s
 }

@@ -30,8 +30,9 @@ struct Cli {
 
 #[derive(clap::Args, Clone)]
 struct RunArgs {
-    /// Trained model (from `recna train` or `recna reproduce`).
-    #[arg(long, default_value = "assets/models/recna-600.json")]
+    /// Trained model (from `recna fit`, `recna train` or `recna reproduce`; the
+    /// default is the default pipeline's shipped model).
+    #[arg(long, default_value = "assets/models/recna-600-dagger.json")]
     model: PathBuf,
     /// Arena the robot runs in.
     #[arg(long, default_value = "assets/arenas/e1.json")]

@@ -12,7 +12,7 @@ mod plan;
 mod report;
 mod run;
 
-use crate::args::ReservoirArgs;
+use crate::args::{ReservoirArgs, TeacherParamArgs};
 use crate::commands::load_arena;
 use crate::shard::{self, Shard};
 use anyhow::{Context, Result};
@@ -73,6 +73,9 @@ pub struct ReproduceArgs {
     /// RECNA's reservoir and training settings.
     #[command(flatten)]
     pub reservoir: ReservoirArgs,
+    /// The teachers' gate and generalization.
+    #[command(flatten)]
+    pub teacher: TeacherParamArgs,
 }
 
 /// Runs `recna reproduce`.
@@ -87,6 +90,7 @@ pub fn run(a: &ReproduceArgs) -> Result<()> {
         conditioning_steps: a.conditioning_steps,
         seed: a.data_seed,
         start_poses: a.start_poses,
+        teacher: a.teacher.params()?,
         ..Default::default()
     };
     println!("collecting teacher data in {} (seed {})", train_arena.name, a.data_seed);
