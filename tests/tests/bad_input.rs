@@ -115,6 +115,7 @@ fn malformed_data_and_flags() {
     fails_with(&["generalize", "--turn-noise=-1", "--out", "g"], "--turn-noise");
     fails_with(&["collect", "--arena", e1, "--attraction-gate=-1", "--out", "d.csv"], "--attraction-gate");
     fails_with(&["teachers", "--explore-generalization", "inf", "--out", "t"], "--explore-generalization");
+    fails_with(&["reproduce", "--approach-range", "2", "--out", "t"], "--approach-range");
     fails_with(&["fit", "--arena", e1, "--dagger-starts", "0", "--out", "m.json"], "--dagger-starts: 1 to 1,000");
     fails_with(&["generalize", "--dagger-rounds", "21", "--out", "g"], "--dagger-rounds: at most 20");
     fails_with(&["generalize", "--teacher-candidates", "0", "--out", "g"], "--teacher-candidates");

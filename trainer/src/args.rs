@@ -121,8 +121,9 @@ impl TeacherChoiceArgs {
     }
 }
 
-/// The teachers' two settings chosen on validation (`docs/teacher.md`), as
-/// flags, so that a suite can measure the teachers with either off.
+/// The teachers' two settings chosen on validation (`docs/teacher.md`) and
+/// the range of the approach reflex, as flags, so that a suite can measure
+/// the teachers with any of them off.
 #[derive(clap::Args, Clone, Copy, Debug)]
 pub struct TeacherParamArgs {
     /// How much the aversion blocking a direction takes from its attraction
@@ -134,6 +135,10 @@ pub struct TeacherParamArgs {
     /// teachers before 2026-12-21).
     #[arg(long, default_value_t = TeacherParams::default().explore_generalization)]
     pub explore_generalization: f64,
+    /// Range of the TS teacher's innate approach reflex, in reading units
+    /// (0.06 = 18 d.u.; 0: no approach reflex, only contact reflexes).
+    #[arg(long, default_value_t = TeacherParams::default().approach_range)]
+    pub approach_range: f64,
 }
 
 impl TeacherParamArgs {
@@ -150,9 +155,15 @@ impl TeacherParamArgs {
             "--explore-generalization must be a width in [0, 1000] sensor steps, not {}",
             self.explore_generalization
         );
+        anyhow::ensure!(
+            self.approach_range.is_finite() && (0.0..=1.0).contains(&self.approach_range),
+            "--approach-range must be a reading in [0, 1], not {}",
+            self.approach_range
+        );
         Ok(TeacherParams {
             attraction_gate: self.attraction_gate,
             explore_generalization: self.explore_generalization,
+            approach_range: self.approach_range,
             ..Default::default()
         })
     }

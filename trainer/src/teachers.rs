@@ -343,8 +343,8 @@ fn markdown(rows: &[Row], a: &TeachersArgs, cond: &str) -> String {
     let mut s = table::markdown(&headers, "llrrrrrrr", &cells);
     let _ = writeln!(
         s,
-        "\nThe pair conditioned from naive in {cond} with noise seed s (s = 1..={}), then run through the protocol ({} steps, a switch every 5,000) with noise seed s in each arena; the naive pair (weights zero, no learning) in {cond}. Means with Student's t 95 % intervals; correct with Wilson's. The teachers' attraction gate {} and the EE teacher's stimulus generalization {} (`--attraction-gate`, `--explore-generalization`).",
-        a.seeds, a.steps, a.teacher.attraction_gate, a.teacher.explore_generalization
+        "\nThe pair conditioned from naive in {cond} with noise seed s (s = 1..={}), then run through the protocol ({} steps, a switch every 5,000) with noise seed s in each arena; the naive pair (weights zero, no learning) in {cond}. Means with Student's t 95 % intervals; correct with Wilson's. The teachers' attraction gate {}, the EE teacher's stimulus generalization {} and the TS teacher's approach range {} (`--attraction-gate`, `--explore-generalization`, `--approach-range`).",
+        a.seeds, a.steps, a.teacher.attraction_gate, a.teacher.explore_generalization, a.teacher.approach_range
     );
     s
 }
