@@ -1,15 +1,18 @@
 //! INASY teachers: reactive controllers that learn by classical conditioning
 //! (after SINAR/INASY and Verschure's Distributed Adaptive Control).
 //!
-//! The robot starts naive. Its only innate behaviour is a reflex: when the
-//! body is blocked by an obstacle it turns away from the contact at full
-//! rate. Collisions are an innate aversive signal (US-), captures an innate
-//! appetitive one (US+). Conditioned stimuli are features of the distance
-//! and colour readings; at each US moment the features in an eligibility
-//! trace (what was seen over the last few steps) are associated with that
-//! US by a saturating Hebbian rule. Aversion (turn away from the side where
-//! aversive stimuli are seen) and attraction (turn towards appetitive ones)
-//! then compete additively to set the turn. The model and its equations are
+//! The robot starts naive, with every association at zero. Its innate
+//! behaviour is two reflexes: when the body is blocked by an obstacle it
+//! turns away from the contact at full rate, and the seeking teacher turns
+//! towards a yellow reading within 18 d.u. Collisions are an innate aversive
+//! signal (US-), captures an innate appetitive one (US+). Conditioned
+//! stimuli are features of the distance and colour readings; at each US
+//! moment the features in an eligibility trace (what was seen over the last
+//! few steps) are associated with that US by a saturating Hebbian rule (the
+//! exploring teacher's aversion generalized over the sensors). Aversion
+//! (turn away from the side where aversive stimuli are seen) and attraction
+//! (turn towards appetitive ones) then compete to set the turn, attraction
+//! gated by the aversion in its direction. The model and its equations are
 //! in `docs/teacher.md`.
 
 use crate::robot::{sensor_bearing_deg, Hit, SensorFrame, N_SENSORS};

@@ -205,10 +205,9 @@ struct Row {
 
 fn pair_of(arena: &Arc<Arena>, seed: u64, teacher: TeacherParams, naive: bool) -> Result<TeacherPair> {
     if naive {
-        let p = teacher;
         return Ok(TeacherPair {
-            ee: Teacher::naive(Drive::Explore, p).frozen(),
-            ts: Teacher::naive(Drive::SeekTargets, p).frozen(),
+            ee: Teacher::naive(Drive::Explore, teacher).frozen(),
+            ts: Teacher::naive(Drive::SeekTargets, teacher).frozen(),
         });
     }
     let cfg = CollectConfig { seed, teacher, ..Default::default() };

@@ -73,7 +73,7 @@ pub struct ReproduceArgs {
     /// RECNA's reservoir and training settings.
     #[command(flatten)]
     pub reservoir: ReservoirArgs,
-    /// The teachers' gate and generalization.
+    /// The teachers' gate, generalization and approach range.
     #[command(flatten)]
     pub teacher: TeacherParamArgs,
 }
