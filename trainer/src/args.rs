@@ -142,7 +142,7 @@ pub struct TeacherParamArgs {
 }
 
 impl TeacherParamArgs {
-    /// The teachers' parameters with these two; a bad value is an error
+    /// The teachers' parameters with these three; a bad value is an error
     /// naming its flag.
     pub fn params(&self) -> Result<TeacherParams> {
         anyhow::ensure!(
