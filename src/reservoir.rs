@@ -174,6 +174,33 @@ macro_rules! simd_dispatch {
     };
 }
 
+/// [`LANES`] floats on a 64-byte boundary (one cache line, one AVX-512
+/// register).
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+struct Line([f32; LANES]);
+
+/// A shared, read-only matrix of padded rows stored in [`Line`]s, so that
+/// every row (a multiple of [`LANES`] floats) starts on a cache line and no
+/// SIMD load of it straddles two. As a plain `Arc<[f32]>` its start was
+/// wherever the allocator put it (16 bytes past a 64-byte boundary, say),
+/// and the harvest ran up to 1.6 times slower or faster from one process to
+/// the next.
+#[derive(Clone, Debug)]
+struct Lines(std::sync::Arc<[Line]>);
+
+impl std::ops::Deref for Lines {
+    type Target = [f32];
+
+    fn deref(&self) -> &[f32] {
+        let lines: &[Line] = &self.0;
+        // SAFETY: a `Line` is `LANES` f32s and nothing else (`repr(C)`, size
+        // 64 = 16 × 4, so no padding), so `lines` is `LANES * lines.len()`
+        // initialised, suitably aligned f32s, borrowed for as long as `self`.
+        unsafe { std::slice::from_raw_parts(lines.as_ptr().cast::<f32>(), lines.len() * LANES) }
+    }
+}
+
 /// A generated reservoir.
 #[derive(Clone, Debug)]
 pub struct Reservoir {
@@ -183,10 +210,10 @@ pub struct Reservoir {
     pub scale_factor: f64,
     /// Row stride of the padded matrices (size rounded up to 16).
     stride: usize,
-    /// W, row-major, `size` rows of `stride` (zero padding); shared by the
-    /// clones (never written after the draw), so that runs of one model in
-    /// lockstep read one copy from the cache.
-    w: std::sync::Arc<[f32]>,
+    /// W, row-major, `size` rows of `stride` (zero padding), each row on a
+    /// cache line; shared by the clones (never written after the draw), so
+    /// that runs of one model in lockstep read one copy from the cache.
+    w: Lines,
     /// W_in, row-major, `size` rows of `N_INPUTS`.
     w_in: Vec<f32>,
     /// W_in column-major (`N_INPUTS` columns of `size`), for the update.
@@ -210,7 +237,8 @@ fn ternary(rng: &mut Rng, v: f64, p: f64) -> f64 {
 fn draw(params: &ReservoirParams) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let n = params.size;
     let mut rng = Rng::stream(params.seed, crate::rng::streams::RESERVOIR);
-    let w: Vec<f64> = (0..n * n).map(|_| rng.normal()).collect();
+    let mut w = vec![0.0; n * n];
+    rng.fill_normal(&mut w);
     let mut w_in = Vec::with_capacity(n * N_INPUTS);
     for _ in 0..n {
         for k in 0..N_INPUTS {
@@ -268,12 +296,16 @@ impl Reservoir {
     fn assemble(params: ReservoirParams, scale_factor: f64, w: Vec<f64>, w_in: Vec<f64>, bias: Vec<f64>) -> Reservoir {
         let n = params.size;
         let stride = n.div_ceil(LANES) * LANES;
-        let mut wp = vec![0.0f32; n * stride];
-        for i in 0..n {
-            for j in 0..n {
-                wp[i * stride + j] = (w[i * n + j] * scale_factor) as f32;
-            }
-        }
+        let lines_a_row = stride / LANES;
+        // Line k holds columns 16 (k mod lines_a_row) .. + 16 of row
+        // k / lines_a_row, zero past column n - 1 (collected in place: a
+        // mapped range has a known length).
+        let w_lines = (0..n * lines_a_row)
+            .map(|k| {
+                let (i, j0) = (k / lines_a_row, (k % lines_a_row) * LANES);
+                Line(std::array::from_fn(|d| if j0 + d < n { (w[i * n + j0 + d] * scale_factor) as f32 } else { 0.0 }))
+            })
+            .collect();
         let w_in: Vec<f32> = w_in.iter().map(|&v| v as f32).collect();
         let w_in_cols =
             (0..N_INPUTS).flat_map(|k| (0..n).map(move |i| (i, k))).map(|(i, k)| w_in[i * N_INPUTS + k]).collect();
@@ -281,7 +313,7 @@ impl Reservoir {
             params,
             scale_factor,
             stride,
-            w: wp.into(),
+            w: Lines(w_lines),
             w_in,
             w_in_cols,
             bias: bias.iter().map(|&v| v as f32).collect(),

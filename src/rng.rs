@@ -77,7 +77,36 @@ impl Rng {
         self.spare_normal = Some(r * libm::sin(theta));
         r * libm::cos(theta)
     }
+
+    /// Fills `out` with the next `out.len()` [`normal`](Self::normal) draws
+    /// and leaves the generator where those calls one by one would: the same
+    /// bits. A long fill is drawn in two halves on two cores, the second
+    /// from the stream's position after the first (ChaCha seeks in O(1);
+    /// each pair of normals takes two 64-bit words).
+    pub fn fill_normal(&mut self, out: &mut [f64]) {
+        // An even split point keeps each half's pairs whole.
+        let half = (out.len() / 2) & !1;
+        if half < PARALLEL_NORMALS_FROM || self.spare_normal.is_some() || !crate::two_threads::two_cores_available() {
+            out.iter_mut().for_each(|x| *x = self.normal());
+            return;
+        }
+        let (first, second) = out.split_at_mut(half);
+        let mut rest = self.clone();
+        // `half` normals are half / 2 pairs of two u64 (four u32 words each).
+        rest.inner.set_word_pos(self.inner.get_word_pos() + 2 * half as u128);
+        std::thread::scope(|s| {
+            s.spawn(|| second.iter_mut().for_each(|x| *x = rest.normal()));
+            first.iter_mut().for_each(|x| *x = self.normal());
+        });
+        // The first half ended on a whole pair (no spare); the second's
+        // state, spare included, is the state after the whole fill.
+        *self = rest;
+    }
 }
+
+/// Draws from which [`Rng::fill_normal`] uses two cores (half of a 400-unit
+/// W: below it a thread's start costs more than it saves).
+const PARALLEL_NORMALS_FROM: usize = 80_000;
 
 #[cfg(test)]
 mod tests {
@@ -94,6 +123,31 @@ mod tests {
         let mut c = Rng::seed_from_u64(1);
         let first = c.next_u64();
         assert_eq!(first, Rng::seed_from_u64(1).next_u64());
+    }
+
+    #[test]
+    fn fill_normal_draws_what_normal_draws_and_ends_in_the_same_state() {
+        // Both sides of the two-core threshold, odd and even lengths, a fill
+        // that starts with a spare normal kept (skip 1) and one that starts
+        // after a lone u64 (skip 2: mid-way through a ChaCha block).
+        let long = 2 * PARALLEL_NORMALS_FROM;
+        for (len, skip) in [(7, 0), (long, 0), (long + 3, 0), (long + 1, 1), (long + 1, 2)] {
+            let mut one = Rng::stream(11, 5);
+            let mut fill = Rng::stream(11, 5);
+            if skip == 1 {
+                assert_eq!(one.normal().to_bits(), fill.normal().to_bits());
+            } else if skip == 2 {
+                assert_eq!(one.next_u64(), fill.next_u64());
+            }
+            let by_one: Vec<u64> = (0..len).map(|_| one.normal().to_bits()).collect();
+            let mut filled = vec![0.0; len];
+            fill.fill_normal(&mut filled);
+            assert!(filled.iter().map(|x| x.to_bits()).eq(by_one), "len {len}, skip {skip}");
+            for _ in 0..5 {
+                assert_eq!(one.normal().to_bits(), fill.normal().to_bits(), "after len {len}");
+                assert_eq!(one.next_u64(), fill.next_u64(), "after len {len}");
+            }
+        }
     }
 
     #[test]

@@ -225,3 +225,24 @@ fn four_state_update_gives_the_bits_of_four_single_updates() {
         }
     }
 }
+
+#[test]
+fn w_rows_start_on_cache_lines_in_every_clone() {
+    for n in [1, 17, 600] {
+        let r = Reservoir::generate(ReservoirParams::recna(n, 3)).unwrap();
+        let c = r.clone();
+        for res in [&r, &c] {
+            assert_eq!(res.w.as_ptr() as usize % 64, 0, "n = {n}");
+            assert_eq!(res.w.len(), n * res.stride);
+            assert_eq!(res.stride % LANES, 0);
+        }
+        // The clone shares the one copy.
+        assert_eq!(r.w.as_ptr(), c.w.as_ptr());
+        // The padded rows hold W and zeros.
+        let rows = r.w_rows();
+        for (padded, row) in r.w.chunks_exact(r.stride).zip(&rows) {
+            assert_eq!(&padded[..n], &row[..]);
+            assert!(padded[n..].iter().all(|&v| v == 0.0));
+        }
+    }
+}

@@ -120,7 +120,12 @@ pub(super) fn add_lower_gram(block: &[f32], rows: usize, n1: usize, gram: &mut [
 /// The portable kernel: the tiles' sums lane by lane (what targets without
 /// a kernel of their own run).
 fn gram_portable(packed: &[f32], rows: usize, n1: usize, gram: &mut [f64]) {
-    const MR: usize = 4;
+    gram_portable_tiles::<4>(packed, rows, n1, gram)
+}
+
+/// [`gram_portable`] in tiles of `MR` rows of G (the tests also run the
+/// tilings of the wasm kernel, 2 rows, and of AVX-512, 8, here).
+fn gram_portable_tiles<const MR: usize>(packed: &[f32], rows: usize, n1: usize, gram: &mut [f64]) {
     for (i0, q0) in tiles::<MR, 1>(n1) {
         let mut acc = [[[0.0f32; PANEL]; 1]; MR];
         let (a_at, [b_at]) = tile_starts::<MR, 1>(i0, q0, rows, packed.len());
@@ -153,12 +158,14 @@ fn gram_avx512(packed: &[f32], rows: usize, n1: usize, gram: &mut [f64]) {
     for (i0, q0) in tiles::<MR, NQ>(n1) {
         let (a_at, b_at) = tile_starts::<MR, NQ>(i0, q0, rows, packed.len());
         let mut acc = [[_mm512_setzero_ps(); NQ]; MR];
+        let p = packed.as_ptr();
         for r in 0..rows {
             // SAFETY: in bounds, asserted by `tile_starts`; unaligned loads.
-            let b = b_at.map(|at| unsafe { _mm512_loadu_ps(packed.as_ptr().add(at + r * PANEL)) });
-            let a = &packed[a_at + r * PANEL..a_at + r * PANEL + MR];
-            for (acc_m, &a_m) in acc.iter_mut().zip(a) {
-                let a_m = _mm512_set1_ps(a_m);
+            // Raw reads, no slice: a bounds check's exit inside this loop
+            // made LLVM store all 16 accumulators to the stack every row.
+            let b = b_at.map(|at| unsafe { _mm512_loadu_ps(p.add(at + r * PANEL)) });
+            for (m, acc_m) in acc.iter_mut().enumerate() {
+                let a_m = _mm512_set1_ps(unsafe { *p.add(a_at + r * PANEL + m) });
                 for (s, b_q) in acc_m.iter_mut().zip(b) {
                     *s = _mm512_add_ps(*s, _mm512_mul_ps(a_m, b_q));
                 }
@@ -183,12 +190,13 @@ fn gram_avx2(packed: &[f32], rows: usize, n1: usize, gram: &mut [f64]) {
     for (i0, q0) in tiles::<MR, 1>(n1) {
         let (a_at, [b_at]) = tile_starts::<MR, 1>(i0, q0, rows, packed.len());
         let mut acc = [[_mm256_setzero_ps(); 2]; MR];
+        let p = packed.as_ptr();
         for r in 0..rows {
-            // SAFETY: in bounds, asserted by `tile_starts`; unaligned loads.
-            let b = [0, 8].map(|h| unsafe { _mm256_loadu_ps(packed.as_ptr().add(b_at + r * PANEL + h)) });
-            let a = &packed[a_at + r * PANEL..a_at + r * PANEL + MR];
-            for (acc_m, &a_m) in acc.iter_mut().zip(a) {
-                let a_m = _mm256_set1_ps(a_m);
+            // SAFETY: in bounds, asserted by `tile_starts`; unaligned loads
+            // (raw reads, as in `gram_avx512`).
+            let b = [0, 8].map(|h| unsafe { _mm256_loadu_ps(p.add(b_at + r * PANEL + h)) });
+            for (m, acc_m) in acc.iter_mut().enumerate() {
+                let a_m = _mm256_set1_ps(unsafe { *p.add(a_at + r * PANEL + m) });
                 for (s, b_h) in acc_m.iter_mut().zip(b) {
                     *s = _mm256_add_ps(*s, _mm256_mul_ps(a_m, b_h));
                 }
@@ -205,21 +213,27 @@ fn gram_avx2(packed: &[f32], rows: usize, n1: usize, gram: &mut [f64]) {
     }
 }
 
-/// The wasm kernel: four `f32x4` a panel, 4 rows of G.
+/// Rows of G a wasm tile holds: 2 rows × 4 `f32x4` = 8 accumulators, which
+/// with the panel's 4 vectors and the broadcast fit the 16 SIMD registers a
+/// browser's x86-64 code generator has (4 rows needed 21, and spilled).
+#[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+const SIMD128_ROWS: usize = 2;
+
+/// The wasm kernel: four `f32x4` a panel.
 #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
 fn gram_simd128(packed: &[f32], rows: usize, n1: usize, gram: &mut [f64]) {
     use std::arch::wasm32::*;
-    const MR: usize = 4;
+    const MR: usize = SIMD128_ROWS;
     for (i0, q0) in tiles::<MR, 1>(n1) {
         let (a_at, [b_at]) = tile_starts::<MR, 1>(i0, q0, rows, packed.len());
         let mut acc = [[f32x4_splat(0.0); 4]; MR];
+        let p = packed.as_ptr();
         for r in 0..rows {
-            // SAFETY: in bounds, asserted by `tile_starts`; wasm loads need no alignment.
-            let b =
-                [0, 4, 8, 12].map(|q| unsafe { v128_load(packed.as_ptr().add(b_at + r * PANEL + q) as *const v128) });
-            let a = &packed[a_at + r * PANEL..a_at + r * PANEL + MR];
-            for (acc_m, &a_m) in acc.iter_mut().zip(a) {
-                let a_m = f32x4_splat(a_m);
+            // SAFETY: in bounds, asserted by `tile_starts`; wasm loads need no
+            // alignment (raw reads, as in `gram_avx512`).
+            let b = [0, 4, 8, 12].map(|q| unsafe { v128_load(p.add(b_at + r * PANEL + q) as *const v128) });
+            for (m, acc_m) in acc.iter_mut().enumerate() {
+                let a_m = f32x4_splat(unsafe { *p.add(a_at + r * PANEL + m) });
                 for (s, b_q) in acc_m.iter_mut().zip(b) {
                     *s = f32x4_add(*s, f32x4_mul(a_m, b_q));
                 }
@@ -264,7 +278,11 @@ mod tests {
 
     /// Every kernel this CPU can run, by name.
     fn kernels() -> Vec<(&'static str, Kernel)> {
-        let mut k: Vec<(&'static str, Kernel)> = vec![("portable", gram_portable)];
+        let mut k: Vec<(&'static str, Kernel)> = vec![
+            ("portable", gram_portable),
+            ("portable, 2-row tiles", gram_portable_tiles::<2>),
+            ("portable, 8-row tiles", gram_portable_tiles::<8>),
+        ];
         #[cfg(target_arch = "x86_64")]
         {
             if std::arch::is_x86_feature_detected!("avx512f") {

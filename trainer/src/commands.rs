@@ -20,7 +20,7 @@ use recna::reservoir::{Reservoir, ReservoirParams};
 use recna::teacher::Drive;
 use recna::training::{data_warnings, train_with_progress, TrainParams, TrainProgress};
 use recna::World;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -124,6 +124,19 @@ pub fn train_model(
     if let Some(d) = drawing {
         d.finish_and_clear();
     }
+    fit_model(reservoir, data_hash, data, source, train, show_progress)
+}
+
+/// [`train_model`] once the reservoir is drawn and the data hashed.
+fn fit_model(
+    reservoir: Reservoir,
+    data_hash: String,
+    data: &Dataset,
+    source: TrainingSource,
+    train: &TrainParams,
+    show_progress: bool,
+) -> Result<Model> {
+    let params = reservoir.params;
     let bar = if show_progress { ProgressBar::new(count(data.samples.len())) } else { ProgressBar::hidden() };
     bar.set_style(ProgressStyle::with_template("{msg} {bar:40} {pos}/{len} samples {elapsed}").expect("template"));
     bar.set_message("harvesting states");
@@ -212,10 +225,22 @@ pub fn train_models(
 /// `recna train`.
 pub fn train(a: &TrainArgs) -> Result<()> {
     let params = checked_params(a.params.params(a.reservoir, a.seed))?;
-    let mut dataset = Dataset::default();
-    for path in &a.data {
-        dataset.samples.extend(Dataset::load(path)?.samples);
+    // A file that cannot be opened is reported at once, before any drawing.
+    if a.data.iter().any(|p| std::fs::File::open(p).is_err()) {
+        load_and_hash(&a.data)?;
     }
+    // The reservoir needs nothing from the data: it is drawn on one core
+    // while the other reads and hashes the files.
+    let drawing =
+        spinner(format!("reading the data; drawing the {0}x{0} reservoir and its spectral radius", params.size));
+    let (reservoir, loaded) = std::thread::scope(|s| {
+        let reservoir = s.spawn(|| Reservoir::generate(params));
+        let loaded = load_and_hash(&a.data);
+        (reservoir.join().expect("drawing a reservoir does not panic"), loaded)
+    });
+    drawing.finish_and_clear();
+    let (dataset, data_hash) = loaded?;
+    let reservoir = reservoir.context("--reservoir and the reservoir flags")?;
     let train = a.params.train_params();
     let names: Vec<String> = a.data.iter().map(|p| p.display().to_string()).collect();
     for w in data_warnings(&dataset, &train, a.reservoir) {
@@ -233,13 +258,23 @@ pub fn train(a: &TrainArgs) -> Result<()> {
         }
     }
     let source = TrainingSource { data_files: names, demo_arenas: Vec::new() };
-    let model = train_model(&dataset, source, params, &train, true).with_context(|| {
+    let model = fit_model(reservoir, data_hash, &dataset, source, &train, true).with_context(|| {
         format!("training on {}", a.data.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "))
     })?;
     let model = model
         .with_taught_behavior(a.taught_behavior.as_deref())
         .map_err(|e| anyhow::anyhow!("--taught-behavior: {e}"))?;
     save_trained(&model, &a.out)
+}
+
+/// The data files, concatenated in order, and their hash (the model file's).
+fn load_and_hash(paths: &[PathBuf]) -> Result<(Dataset, String)> {
+    let mut dataset = Dataset::default();
+    for path in paths {
+        dataset.samples.extend(Dataset::load(path)?.samples);
+    }
+    let hash = dataset.hash_hex();
+    Ok((dataset, hash))
 }
 
 /// What the teachers recorded, and where: the input of [`train_dagger`].
