@@ -22,7 +22,7 @@
 
 use crate::controller::{Behavior, Controller};
 use crate::dataset::Dataset;
-use crate::inputs::{N_INPUTS, PAPER_TARGET_INPUT};
+use crate::inputs::{InputCoding, N_INPUTS};
 use crate::recna::TURN_SCALE_DEG;
 use crate::rng::Rng;
 use crate::robot::SensorFrame;
@@ -31,7 +31,7 @@ use crate::training::input_of;
 /// The inputs of a frame as `f64`, as the paper's RECNA sees them (targets
 /// read 1: the comparisons keep the paper's coding).
 fn inputs(frame: &SensorFrame, behavior: Behavior) -> [f64; N_INPUTS] {
-    crate::recna::input_vector(frame, behavior, PAPER_TARGET_INPUT).map(f64::from)
+    crate::recna::input_vector(frame, behavior, InputCoding::PAPER).map(f64::from)
 }
 
 /// Why a comparison could not be fitted.
@@ -76,7 +76,7 @@ impl LinearPolicy {
         let mut gram = nalgebra::DMatrix::<f64>::zeros(n1, n1);
         let mut my = nalgebra::DVector::<f64>::zeros(n1);
         for s in &data.samples {
-            let u = input_of(s, PAPER_TARGET_INPUT);
+            let u = input_of(s, InputCoding::PAPER);
             let row: Vec<f64> = u.iter().map(|&v| f64::from(v)).chain([1.0]).collect();
             let y = s.turn_deg / TURN_SCALE_DEG;
             for i in 0..n1 {
@@ -291,7 +291,7 @@ impl Mlp {
         let rows: Vec<([f64; N_INPUTS], f64)> = data
             .samples
             .iter()
-            .map(|s| (input_of(s, PAPER_TARGET_INPUT).map(f64::from), s.turn_deg / TURN_SCALE_DEG))
+            .map(|s| (input_of(s, InputCoding::PAPER).map(f64::from), s.turn_deg / TURN_SCALE_DEG))
             .collect();
         let mut order: Vec<usize> = (0..n).collect();
         shuffle(&mut order, &mut rng);

@@ -28,23 +28,55 @@ pub const PAPER_TARGET_INPUT: f64 = 1.0;
 /// on the validation arenas (README, "Methods"); `recna train` and Table III
 /// keep the paper's 1.
 pub const PIPELINE_TARGET_INPUT: f64 = 4.0;
+/// The distance cap of the default generalization pipeline (`recna fit`,
+/// `recna generalize`): a reading above 0.35 (105 d.u.) reads 0.35. In E1,
+/// the demonstrations' arena, 95 % of the readings are below 0.375 and 99 %
+/// below 0.5 (180 x 120 d.u.), so a reading the demonstrations never showed,
+/// a far wall across an open room, reads as a far wall of E1. Chosen on the
+/// validation arenas (README, "Methods"); `recna train` and Table III keep
+/// the paper's readings (1, no cap).
+pub const PIPELINE_DISTANCE_CAP: f64 = 0.35;
+
+/// The distance input's cap in the paper's coding: 1, no cap (a reading
+/// goes from 0, touching, to 1, nothing within the sensors' 300 d.u.).
+pub const PAPER_DISTANCE_CAP: f64 = 1.0;
+
+/// How RECNA reads its sensors: the paper's codes, or the default
+/// pipeline's (beyond the paper; README, "Methods").
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InputCoding {
+    /// What a colour sensor that sees a target gives
+    /// ([`crate::reservoir::ReservoirParams::target_input`]).
+    pub target_input: f64,
+    /// The largest distance input: a reading above it reads as it
+    /// ([`crate::reservoir::ReservoirParams::distance_cap`]); 1 is no cap.
+    pub distance_cap: f64,
+}
+
+impl InputCoding {
+    /// The paper's codes: targets 1, distances as read.
+    pub const PAPER: InputCoding = InputCoding { target_input: PAPER_TARGET_INPUT, distance_cap: PAPER_DISTANCE_CAP };
+}
 
 /// The input vector of one step: distances, colour codes and the value of
 /// the behaviour input (0 for EE, 1 for TS). A colour code above 0 (a
-/// target) is multiplied by `target_input`
-/// ([`crate::reservoir::ReservoirParams::target_input`]); obstacles (−1) and
-/// nothing (0) read as they are.
+/// target) is multiplied by `coding.target_input`; obstacles (−1) and
+/// nothing (0) read as they are. A distance above `coding.distance_cap`
+/// reads as the cap (with the cap at 1, every reading as it is, the
+/// sensors' noise included).
 pub fn input_vector(
     distance: &[f64; N_SENSORS],
     colour: &[f64; N_SENSORS],
     behavior: f64,
-    target_input: f64,
+    coding: InputCoding,
 ) -> [f32; N_INPUTS] {
     let mut u = [0.0f32; N_INPUTS];
+    let capped = coding.distance_cap < PAPER_DISTANCE_CAP;
     for i in 0..N_SENSORS {
-        u[i] = distance[i] as f32;
+        let d = distance[i];
+        u[i] = if capped && d > coding.distance_cap { coding.distance_cap as f32 } else { d as f32 };
         let c = colour[i];
-        u[N_SENSORS + i] = if c > 0.0 { (c * target_input) as f32 } else { c as f32 };
+        u[N_SENSORS + i] = if c > 0.0 { (c * coding.target_input) as f32 } else { c as f32 };
     }
     u[BEHAVIOR_INPUT] = behavior as f32;
     u
@@ -63,7 +95,7 @@ mod tests {
         assert_eq!(names[BEHAVIOR_INPUT], "behavior");
         let d: [f64; N_SENSORS] = std::array::from_fn(|i| i as f64 / 100.0);
         let c: [f64; N_SENSORS] = std::array::from_fn(|i| -(i as f64) / 10.0);
-        let u = input_vector(&d, &c, 1.0, PAPER_TARGET_INPUT);
+        let u = input_vector(&d, &c, 1.0, InputCoding::PAPER);
         assert_eq!(u[3], 0.03f32);
         assert_eq!(u[N_SENSORS + 3], -0.3f32);
         assert_eq!(u[BEHAVIOR_INPUT], 1.0);
@@ -76,11 +108,25 @@ mod tests {
         let mut c = [-1.0; N_SENSORS];
         c[1] = 0.0;
         c[2] = 1.0;
-        let paper = input_vector(&d, &c, 0.0, PAPER_TARGET_INPUT);
-        let strong = input_vector(&d, &c, 0.0, 4.0);
+        let paper = input_vector(&d, &c, 0.0, InputCoding::PAPER);
+        let strong = input_vector(&d, &c, 0.0, InputCoding { target_input: 4.0, ..InputCoding::PAPER });
         assert_eq!(paper[N_SENSORS..N_SENSORS + 3], [-1.0, 0.0, 1.0]);
         assert_eq!(strong[N_SENSORS..N_SENSORS + 3], [-1.0, 0.0, 4.0]);
         assert_eq!(paper[..N_SENSORS], strong[..N_SENSORS]);
         assert_eq!(paper[N_SENSORS + 3..], strong[N_SENSORS + 3..]);
+    }
+
+    #[test]
+    fn the_distance_cap_caps_distances_only() {
+        let d: [f64; N_SENSORS] = std::array::from_fn(|i| i as f64 / 16.0 + if i == 16 { 0.02 } else { 0.0 });
+        let c = [1.0; N_SENSORS];
+        let paper = input_vector(&d, &c, 1.0, InputCoding::PAPER);
+        let capped = input_vector(&d, &c, 1.0, InputCoding { distance_cap: 0.35, ..InputCoding::PAPER });
+        for i in 0..N_SENSORS {
+            // The paper's coding keeps every reading, 1.02 (noise) included.
+            assert_eq!(paper[i], d[i] as f32);
+            assert_eq!(capped[i], d[i].min(0.35) as f32, "sensor {i}");
+        }
+        assert_eq!(paper[N_SENSORS..], capped[N_SENSORS..]);
     }
 }

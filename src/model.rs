@@ -405,6 +405,12 @@ impl Model {
                 "belongs to versions 2 and 3 (the file says version 1)".into(),
             ));
         }
+        if mf.version == 1 && !crate::reservoir::is_paper_distance_cap(&mf.reservoir.params.distance_cap) {
+            return Err(field(
+                "reservoir.params.distance_cap",
+                "belongs to versions 2 and 3 (the file says version 1)".into(),
+            ));
+        }
         if let Some(c) = &t.teacher_choice {
             if mf.version == 1 {
                 return Err(field(

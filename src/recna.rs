@@ -4,6 +4,7 @@
 //! scaled by 15°.
 
 use crate::controller::{Behavior, Controller};
+use crate::inputs::InputCoding;
 use crate::reservoir::{Reservoir, N_INPUTS};
 use crate::rng::Rng;
 use crate::robot::SensorFrame;
@@ -45,10 +46,10 @@ impl Clone for TwoThreads {
     }
 }
 
-/// The input vector for a frame and behaviour, a target read as
-/// `target_input` ([`crate::reservoir::ReservoirParams::target_input`]).
-pub fn input_vector(frame: &SensorFrame, behavior: Behavior, target_input: f64) -> [f32; N_INPUTS] {
-    crate::inputs::input_vector(&frame.distance, &frame.colour_codes(), behavior.input(), target_input)
+/// The input vector for a frame and behaviour, read in `coding`
+/// ([`crate::reservoir::ReservoirParams::input_coding`]).
+pub fn input_vector(frame: &SensorFrame, behavior: Behavior, coding: InputCoding) -> [f32; N_INPUTS] {
+    crate::inputs::input_vector(&frame.distance, &frame.colour_codes(), behavior.input(), coding)
 }
 
 /// Six distinct units chosen by a seeded draw (the same for a given
@@ -143,7 +144,7 @@ impl Recna {
     }
 
     fn step(&mut self, frame: &SensorFrame, behavior: Behavior) -> f64 {
-        let u = input_vector(frame, behavior, self.reservoir.params.target_input);
+        let u = input_vector(frame, behavior, self.reservoir.params.input_coding());
         self.read_contact(frame);
         match &mut self.two_threads.0 {
             Some(split) => split.update(&self.reservoir, &mut self.state, &u),
@@ -198,11 +199,11 @@ impl Recna {
             group.iter().all(|r| r.shares_reservoir(group[0])),
             "Recna::step_together: the runs have different reservoirs"
         );
-        let target_input = group[0].reservoir.params.target_input;
+        let coding = group[0].reservoir.params.input_coding();
         for (r, (frame, _)) in group.iter_mut().zip(&inputs) {
             r.read_contact(frame);
         }
-        let u: [[f32; N_INPUTS]; S] = inputs.map(|(frame, behavior)| input_vector(frame, behavior, target_input));
+        let u: [[f32; N_INPUTS]; S] = inputs.map(|(frame, behavior)| input_vector(frame, behavior, coding));
         let n = group[0].reservoir.size();
         let mut scratch = std::mem::take(&mut group[0].scratch);
         if scratch.len() < (2 * S + 3) * n {

@@ -53,6 +53,24 @@ pub struct ReservoirParams {
     /// 4 (chosen on the validation arenas: README, "Methods").
     #[serde(default = "paper_target_input", skip_serializing_if = "is_paper_target_input")]
     pub target_input: f64,
+    /// The largest distance input (beyond the paper): a reading above it
+    /// (0 is touching, 1 nothing within 300 d.u.) reads as it, so that a
+    /// wall farther off than any in the training arena reads as the
+    /// farthest there. 1, no cap, is the paper's coding (the default here
+    /// and in model files that do not name it); `recna fit`'s pipeline caps
+    /// at [`crate::inputs::PIPELINE_DISTANCE_CAP`] (README, "Methods").
+    #[serde(default = "paper_distance_cap", skip_serializing_if = "is_paper_distance_cap")]
+    pub distance_cap: f64,
+}
+
+fn paper_distance_cap() -> f64 {
+    crate::inputs::PAPER_DISTANCE_CAP
+}
+
+/// Whether `v` is the paper's distance cap (none), bit for bit: a model file
+/// with it is written as before the field existed.
+pub(crate) fn is_paper_distance_cap(v: &f64) -> bool {
+    v.to_bits() == crate::inputs::PAPER_DISTANCE_CAP.to_bits()
 }
 
 fn paper_target_input() -> f64 {
@@ -86,7 +104,13 @@ impl ReservoirParams {
             behavior_density: 0.2,
             leak_rate: 1.0,
             target_input: crate::inputs::PAPER_TARGET_INPUT,
+            distance_cap: crate::inputs::PAPER_DISTANCE_CAP,
         }
+    }
+
+    /// How a reservoir of these parameters reads its sensors.
+    pub fn input_coding(&self) -> crate::inputs::InputCoding {
+        crate::inputs::InputCoding { target_input: self.target_input, distance_cap: self.distance_cap }
     }
 
     /// RECNA's default: the paper's, with a stronger and denser behaviour
@@ -119,6 +143,8 @@ impl ReservoirParams {
         check(a.is_finite() && a > 0.0 && a <= 1.0, "leak_rate", a, "in (0, 1]")?;
         let t = self.target_input;
         check(t.is_finite() && t > 0.0 && t <= 100.0, "target_input", t, "in (0, 100]")?;
+        let c = self.distance_cap;
+        check(c.is_finite() && c > 0.0 && c <= 1.0, "distance_cap", c, "in (0, 1] (1: no cap)")?;
         Ok(())
     }
 }
@@ -356,6 +382,10 @@ impl Reservoir {
         // every file written before the field existed keeps its checksum.
         if !is_paper_target_input(&p.target_input) {
             h.write_f64(p.target_input);
+        }
+        // Likewise, after the target input, only when there is a cap.
+        if !is_paper_distance_cap(&p.distance_cap) {
+            h.write_f64(p.distance_cap);
         }
         h.hex()
     }

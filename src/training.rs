@@ -45,6 +45,7 @@
 //! order, so the fit has the same bits on one thread or two.
 
 use crate::dataset::{Dataset, Sample};
+use crate::inputs::InputCoding;
 use crate::reservoir::{Reservoir, N_INPUTS};
 use serde::{Deserialize, Serialize};
 
@@ -302,12 +303,12 @@ pub struct FitReport {
     pub ridge_used: f64,
 }
 
-/// The reservoir input of a recorded sample, a target read as
-/// `target_input` ([`crate::reservoir::ReservoirParams::target_input`]).
-pub fn input_of(sample: &Sample, target_input: f64) -> [f32; N_INPUTS] {
+/// The reservoir input of a recorded sample, read in `coding`
+/// ([`crate::reservoir::ReservoirParams::input_coding`]).
+pub fn input_of(sample: &Sample, coding: InputCoding) -> [f32; N_INPUTS] {
     let behavior = crate::controller::Behavior::from_index(usize::from(sample.behavior))
         .expect("a loaded sample's behaviour is 0, 1 or 2");
-    crate::inputs::input_vector(&sample.distance, &sample.colour, behavior.input(), target_input)
+    crate::inputs::input_vector(&sample.distance, &sample.colour, behavior.input(), coding)
 }
 
 /// Accumulated normal equations.
@@ -597,7 +598,7 @@ fn run_normals(
     progress: &(dyn Fn(TrainProgress) + Sync),
 ) -> Vec<Normal> {
     let n1 = reservoir.size() + 1;
-    let target_input = reservoir.params.target_input;
+    let coding = reservoir.params.input_coding();
     let two_threads = !params.single_thread && crate::harvest::two_cores_available();
     let total: usize = runs.iter().map(|r| r.len()).sum();
     let done = std::sync::atomic::AtomicUsize::new(0);
@@ -610,7 +611,7 @@ fn run_normals(
         // One core: four runs a pass over W (a DAgger fit has many).
         for group in runs.chunks(4) {
             let inputs: Vec<Vec<[f32; N_INPUTS]>> =
-                group.iter().map(|r| r.iter().map(|s| input_of(s, target_input)).collect()).collect();
+                group.iter().map(|r| r.iter().map(|s| input_of(s, coding)).collect()).collect();
             let seqs: Vec<&[[f32; N_INPUTS]]> = inputs.iter().map(|u| u.as_slice()).collect();
             let mut accs: Vec<Accumulator> = group.iter().map(|r| Accumulator::new(n1, r, params)).collect();
             crate::harvest::harvest_four_serial(reservoir, &seqs, |k, t, x| {
@@ -626,10 +627,8 @@ fn run_normals(
     }
     for pair in runs.chunks(2) {
         let (a, b) = (pair[0], pair.get(1).copied().unwrap_or(&[]));
-        let (ua, ub): (Vec<_>, Vec<_>) = (
-            a.iter().map(|s| input_of(s, target_input)).collect(),
-            b.iter().map(|s| input_of(s, target_input)).collect(),
-        );
+        let (ua, ub): (Vec<_>, Vec<_>) =
+            (a.iter().map(|s| input_of(s, coding)).collect(), b.iter().map(|s| input_of(s, coding)).collect());
         let mut acc_a = Accumulator::new(n1, a, params);
         let mut acc_b = Accumulator::new(n1, b, params);
         crate::harvest::harvest_pair(
@@ -709,7 +708,7 @@ pub fn train_reference_f64(
     for run in state_runs(&data.samples, params.reset_each_stage) {
         let mut x = vec![0.0f64; n];
         for (t, s) in run.iter().enumerate() {
-            let u = input_of(s, reservoir.params.target_input);
+            let u = input_of(s, reservoir.params.input_coding());
             let next: Vec<f64> = (0..n)
                 .map(|i| {
                     let mut a = bias[i];

@@ -1,6 +1,6 @@
 use super::*;
 use crate::dataset::Sample;
-use crate::inputs::PAPER_TARGET_INPUT;
+use crate::inputs::InputCoding;
 use crate::robot::N_SENSORS;
 
 /// Samples with readings drawn from `rng` and the turn given by `f` of them.
@@ -16,7 +16,7 @@ fn data(n: usize, seed: u64, f: impl Fn(&[f64; N_SENSORS]) -> f64) -> Dataset {
 }
 
 fn sample_inputs(s: &Sample) -> [f64; N_INPUTS] {
-    input_of(s, PAPER_TARGET_INPUT).map(f64::from)
+    input_of(s, InputCoding::PAPER).map(f64::from)
 }
 
 #[test]

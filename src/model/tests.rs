@@ -40,24 +40,48 @@ fn every_setting_that_shapes_a_run_is_checked() {
     assert!(matches!(e, ModelError::Checksum { .. }), "{e}");
 }
 
-#[test]
-fn the_target_input_is_written_only_when_not_the_papers_and_checked() {
-    // The paper's coding: no field, and the checksum of before the field.
+/// A reservoir setting whose paper value leaves the field out of the file
+/// (and the checksum as before the field): `params` sets it to `value`, which
+/// is written, read back and covered by the checksum; each of `bad` is refused
+/// naming the field.
+fn optional_setting_is_written_only_when_set_and_checked(
+    field: &str,
+    params: ReservoirParams,
+    read: fn(&ReservoirParams) -> f64,
+    bad: &[f64],
+) {
     let paper = model();
-    assert!(!paper.to_json().contains("target_input"));
-    // Another coding: written, read back, covered by the checksum.
-    let m = model_with(ReservoirParams { target_input: 4.0, ..ReservoirParams::recna(20, 2) });
+    assert!(!paper.to_json().contains(field), "the paper's {field}: no field");
+    let m = model_with(params);
     assert_ne!(m.reservoir.settings_checksum(), paper.reservoir.settings_checksum());
     let json = m.to_json();
     let back = Model::from_json(&json, "m.json").unwrap();
-    assert_eq!(back.reservoir.params.target_input, 4.0);
+    assert_eq!(read(&back.reservoir.params), read(&params));
     let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
-    v["reservoir"]["params"].as_object_mut().unwrap().remove("target_input");
+    v["reservoir"]["params"].as_object_mut().unwrap().remove(field);
     let e = Model::from_json(&v.to_string(), "m.json").unwrap_err();
-    assert!(matches!(e, ModelError::Checksum { .. }), "a file cannot drop its target input: {e}");
-    // Out of range: named.
-    let e = edited(|v| v["reservoir"]["params"]["target_input"] = (-1.0).into()).unwrap_err();
-    assert!(e.to_string().contains("target_input"), "{e}");
+    assert!(matches!(e, ModelError::Checksum { .. }), "a file cannot drop its {field}: {e}");
+    for &b in bad {
+        let e = edited(|v| v["reservoir"]["params"][field] = b.into()).unwrap_err();
+        assert!(e.to_string().contains(field), "{field} = {b}: {e}");
+    }
+}
+
+#[test]
+fn the_target_input_is_written_only_when_not_the_papers_and_checked() {
+    let params = ReservoirParams { target_input: 4.0, ..ReservoirParams::recna(20, 2) };
+    optional_setting_is_written_only_when_set_and_checked("target_input", params, |p| p.target_input, &[-1.0]);
+}
+
+#[test]
+fn the_distance_cap_is_written_only_when_set_and_checked() {
+    let params = ReservoirParams { distance_cap: 0.35, ..ReservoirParams::recna(20, 2) };
+    optional_setting_is_written_only_when_set_and_checked(
+        "distance_cap",
+        params,
+        |p| p.distance_cap,
+        &[0.0, 1.5, -0.2],
+    );
 }
 
 #[test]

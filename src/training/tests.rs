@@ -35,7 +35,7 @@ fn rows_of_m(reservoir: &Reservoir, data: &Dataset, reset: bool, washout: usize)
             x = reservoir.zero_state();
             since_reset = 0;
         }
-        reservoir.update(&mut x, &input_of(s, reservoir.params.target_input), &mut scratch);
+        reservoir.update(&mut x, &input_of(s, reservoir.params.input_coding()), &mut scratch);
         since_reset += 1;
         if since_reset > washout {
             let mut m: Vec<f64> = x[..reservoir.size()].iter().map(|&v| f64::from(v)).collect();

@@ -131,6 +131,9 @@ fn malformed_data_and_flags() {
     fails_with(&["generalize", "--teacher-select-arenas", "1009-1000", "--out", "g"], "--teacher-select-arenas");
     fails_with(&["fit", "--arena", e1, "--target-input", "NaN", "--out", "m.json"], "`target_input` = NaN");
     fails_with(&["generalize", "--target-input=0", "--out", "g"], "`target_input` = 0");
+    fails_with(&["fit", "--arena", e1, "--distance-cap", "1.5", "--out", "m.json"], "`distance_cap` = 1.5");
+    fails_with(&["train", "--data", "d.csv", "--distance-cap", "0", "--out", "m.json"], "`distance_cap` = 0");
+    fails_with(&["generalize", "--distance-cap=NaN", "--out", "g"], "`distance_cap` = NaN");
     fails_with(&["fit", "--arena", e1, "--output-gain", "NaN", "--out", "m.json"], "output_gain = NaN");
     fails_with(&["generalize", "--output-gain=0", "--out", "g"], "output_gain = 0");
     fails_with(&["train", "--data", "d.csv", "--output-gain", "x", "--out", "m.json"], "--output-gain");

@@ -294,10 +294,12 @@ fn shipped_models_behave_as_documented() {
         read_json(out.join("summary.json"))
     };
     // README ("Methods"): the default pipeline's model, with seed 1, is
-    // correct with at most one collision in all three arenas.
-    for arena in ["e1", "e2", "e3"] {
+    // correct in all three arenas, with at most one collision in E1 and E3
+    // and three in E2.
+    for (arena, strict) in [("e1", true), ("e2", false), ("e3", true)] {
         let s = summary("recna-600-dagger", arena);
-        assert_eq!(s["strict"], true, "README: the DAgger model is strict in {arena} with seed 1: {s}");
+        assert_eq!(s["correct"], true, "README: the DAgger model is correct in {arena} with seed 1: {s}");
+        assert_eq!(s["strict"], strict, "README: the DAgger model's collisions in {arena} with seed 1: {s}");
     }
     // README (Results): the paper's one-shot fit of data seed 1 with the
     // teachers of 2026-12-21 gets stuck against a wall in the first EE phase
@@ -401,6 +403,8 @@ fn fit_retrains_the_shipped_model() {
         "--teacher-candidates",
         "1",
         "--target-input",
+        "1",
+        "--distance-cap",
         "1",
         "--output-gain",
         "1",

@@ -392,6 +392,13 @@ pub struct ReservoirArgs {
     /// `fit` and `generalize` (the default pipeline, chosen on validation).
     #[arg(long, value_name = "V")]
     pub target_input: Option<f64>,
+    /// The largest distance input, in (0, 1] (beyond the paper): a reading
+    /// above it (0 touching, 1 nothing within 300 d.u.) reads as it; 1: no
+    /// cap (the paper's coding). Default: 1 for `train` and `reproduce`, 0.35
+    /// for `fit` and `generalize` (the default pipeline, chosen on
+    /// validation).
+    #[arg(long, value_name = "C")]
+    pub distance_cap: Option<f64>,
     /// Ridge factor of the least-squares solve, relative to the mean diagonal
     /// of MᵀM (1e-8 is the paper's plain least squares, numerically guarded).
     #[arg(long, default_value_t = TrainParams::default().ridge)]
@@ -424,17 +431,21 @@ impl ReservoirArgs {
     /// The reservoir parameters for `size` units drawn from `seed`, targets
     /// read at `--target-input` or the paper's 1 (`train`, `reproduce`).
     pub fn params(&self, size: usize, seed: u64) -> ReservoirParams {
-        self.params_with(size, seed, recna::inputs::PAPER_TARGET_INPUT)
+        self.params_with(size, seed, recna::inputs::InputCoding::PAPER)
     }
 
     /// [`ReservoirArgs::params`] for the default pipeline (`fit`,
     /// `generalize`): targets read at `--target-input` or
     /// [`recna::inputs::PIPELINE_TARGET_INPUT`].
     pub fn pipeline_params(&self, size: usize, seed: u64) -> ReservoirParams {
-        self.params_with(size, seed, recna::inputs::PIPELINE_TARGET_INPUT)
+        let pipeline = recna::inputs::InputCoding {
+            target_input: recna::inputs::PIPELINE_TARGET_INPUT,
+            distance_cap: recna::inputs::PIPELINE_DISTANCE_CAP,
+        };
+        self.params_with(size, seed, pipeline)
     }
 
-    fn params_with(&self, size: usize, seed: u64, default_target_input: f64) -> ReservoirParams {
+    fn params_with(&self, size: usize, seed: u64, default: recna::inputs::InputCoding) -> ReservoirParams {
         let (behavior_scale, behavior_density) = if self.paper_behavior_column {
             (self.input_value, 2.0 * self.input_probability)
         } else {
@@ -449,7 +460,8 @@ impl ReservoirArgs {
             behavior_scale,
             behavior_density,
             leak_rate: self.leak_rate,
-            target_input: self.target_input.unwrap_or(default_target_input),
+            target_input: self.target_input.unwrap_or(default.target_input),
+            distance_cap: self.distance_cap.unwrap_or(default.distance_cap),
         }
     }
 
@@ -503,10 +515,18 @@ mod tests {
         let d = ReservoirParams::default();
         assert_eq!(a.params(d.size, d.seed), d);
         assert_eq!(a.train_params(), TrainParams::default());
-        // The pipeline (fit, generalize) differs only in the target input.
+        // The pipeline (fit, generalize) differs only in the input coding.
         let p = a.pipeline_params(d.size, d.seed);
-        assert_eq!(p, ReservoirParams { target_input: recna::inputs::PIPELINE_TARGET_INPUT, ..d });
+        assert_eq!(
+            p,
+            ReservoirParams {
+                target_input: recna::inputs::PIPELINE_TARGET_INPUT,
+                distance_cap: recna::inputs::PIPELINE_DISTANCE_CAP,
+                ..d
+            }
+        );
         assert_ne!(p.target_input, d.target_input);
+        assert_ne!(p.distance_cap, d.distance_cap);
         // ... and the readout's gain and contact input.
         let t = a.pipeline_train_params();
         assert_eq!(
@@ -521,9 +541,22 @@ mod tests {
         assert_ne!(t.contact_after, 0);
         assert_eq!(a.train_params(), TrainParams::default(), "train and reproduce keep the paper's readout");
         // The flags set them for either.
-        let a = Cli::parse_from(["x", "--target-input", "2.5", "--output-gain", "2", "--contact-after", "0"]).params;
+        let a = Cli::parse_from([
+            "x",
+            "--target-input",
+            "2.5",
+            "--output-gain",
+            "2",
+            "--contact-after",
+            "0",
+            "--distance-cap",
+            "0.35",
+        ])
+        .params;
         assert_eq!(a.params(10, 1).target_input, 2.5);
         assert_eq!(a.pipeline_params(10, 1).target_input, 2.5);
+        assert_eq!(a.params(10, 1).distance_cap, 0.35);
+        assert_eq!(a.pipeline_params(10, 1).distance_cap, 0.35);
         assert_eq!(a.train_params().output_gain, 2.0);
         assert_eq!(a.pipeline_train_params().output_gain, 2.0);
         assert_eq!(a.pipeline_train_params().contact_after, 0);

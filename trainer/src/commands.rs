@@ -529,6 +529,8 @@ pub fn export(a: &ExportArgs) -> Result<()> {
         "readout": [model.readout.weights],
         // What a colour input reads for a target (obstacles -1, nothing 0).
         "target_input": r.params.target_input,
+        // The largest distance input (1: no cap).
+        "distance_cap": r.params.distance_cap,
     });
     if let Some(c) = model.readout.contact {
         // The readout's term for the touch sensor (not a reservoir input).

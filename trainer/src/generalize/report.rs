@@ -173,7 +173,8 @@ fn markdown(rows: &[Row], a: &GeneralizeArgs, train: &str) -> String {
         let _ = writeln!(s, "- `{}`: {what}.", m.name());
     }
     if a.methods.iter().any(|m| m.fits_reservoir_pipeline()) {
-        let v = a.reservoir.pipeline_params(1, 1).target_input;
+        let coding = a.reservoir.pipeline_params(1, 1).input_coding();
+        let v = coding.target_input;
         let t = a.reservoir.pipeline_train_params();
         let (g, k) = (t.output_gain, t.contact_after);
         let mut also = Vec::new();
@@ -189,9 +190,18 @@ fn markdown(rows: &[Row], a: &GeneralizeArgs, train: &str) -> String {
         } else {
             format!("a contact input after {k} blocked steps (`--contact-after`; the paper has none)")
         };
+        // Said only with a cap, so that a table without one reads as before.
+        let cap = if coding.distance_cap < recna::inputs::PAPER_DISTANCE_CAP {
+            format!(
+                ", its distance inputs are capped at {} (`--distance-cap`; the paper's readings go to 1)",
+                coding.distance_cap
+            )
+        } else {
+            String::new()
+        };
         let _ = writeln!(
             s,
-            "\nRECNA's colour inputs read a target as {v} (`--target-input`; the paper's code is 1), its solved \
+            "\nRECNA's colour inputs read a target as {v} (`--target-input`; the paper's code is 1){cap}, its solved \
              readout of the states is multiplied by {g} (`--output-gain`; the paper's least squares is 1), and it \
              reads {contact}{also}."
         );
