@@ -429,14 +429,16 @@ pub struct ReservoirArgs {
 
 impl ReservoirArgs {
     /// The reservoir parameters for `size` units drawn from `seed`, targets
-    /// read at `--target-input` or the paper's 1 (`train`, `reproduce`).
+    /// read at `--target-input` or the paper's 1, distances capped at
+    /// `--distance-cap` or not at all (`train`, `reproduce`).
     pub fn params(&self, size: usize, seed: u64) -> ReservoirParams {
         self.params_with(size, seed, recna::inputs::InputCoding::PAPER)
     }
 
     /// [`ReservoirArgs::params`] for the default pipeline (`fit`,
     /// `generalize`): targets read at `--target-input` or
-    /// [`recna::inputs::PIPELINE_TARGET_INPUT`].
+    /// [`recna::inputs::PIPELINE_TARGET_INPUT`], distances capped at
+    /// `--distance-cap` or [`recna::inputs::PIPELINE_DISTANCE_CAP`].
     pub fn pipeline_params(&self, size: usize, seed: u64) -> ReservoirParams {
         let pipeline = recna::inputs::InputCoding {
             target_input: recna::inputs::PIPELINE_TARGET_INPUT,
