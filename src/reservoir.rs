@@ -208,10 +208,10 @@ struct Line([f32; LANES]);
 
 /// A shared, read-only matrix of padded rows stored in [`Line`]s, so that
 /// every row (a multiple of [`LANES`] floats) starts on a cache line and no
-/// SIMD load of it straddles two. As a plain `Arc<[f32]>` its start was
-/// wherever the allocator put it (16 bytes past a 64-byte boundary, say),
-/// and the harvest ran up to 1.6 times slower or faster from one process to
-/// the next.
+/// SIMD load of it straddles two. As a plain `Arc<[f32]>` it started 16
+/// bytes (the counts) past wherever the allocator put it, so from one
+/// process to the next its loads straddled lines or not; off a line, the
+/// paired W x at 600 units ran about 12 % slower (README, "Speed").
 #[derive(Clone, Debug)]
 struct Lines(std::sync::Arc<[Line]>);
 
