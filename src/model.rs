@@ -386,10 +386,23 @@ impl Model {
             }
             _ => {}
         }
-        if let Some(d) = &t.dagger {
-            if mf.version == 1 {
-                return Err(field("training.dagger", "belongs to versions 2 and 3 (the file says version 1)".into()));
+        if mf.version == 1 {
+            // Fields that came after version 1. Its checksum covers the
+            // matrices only, so it could not check the reservoir's two.
+            let p = &mf.reservoir.params;
+            let later = [
+                ("training.dagger", t.dagger.is_some()),
+                ("reservoir.params.target_input", !crate::reservoir::is_paper_target_input(&p.target_input)),
+                ("reservoir.params.distance_cap", !crate::reservoir::is_paper_distance_cap(&p.distance_cap)),
+                ("training.teacher_choice", t.teacher_choice.is_some()),
+                ("training.output_gain", t.output_gain.is_some()),
+                ("contact_input", mf.contact_input.is_some()),
+            ];
+            if let Some((name, _)) = later.iter().find(|(_, present)| *present) {
+                return Err(field(name, "belongs to versions 2 and 3 (the file says version 1)".into()));
             }
+        }
+        if let Some(d) = &t.dagger {
             if d.rounds == 0 || d.starts == 0 {
                 return Err(field(
                     "training.dagger",
@@ -397,36 +410,10 @@ impl Model {
                 ));
             }
         }
-        if mf.version == 1 && !crate::reservoir::is_paper_target_input(&mf.reservoir.params.target_input) {
-            // Version 1's checksum covers the matrices only: it could not
-            // check the field.
-            return Err(field(
-                "reservoir.params.target_input",
-                "belongs to versions 2 and 3 (the file says version 1)".into(),
-            ));
-        }
-        if mf.version == 1 && !crate::reservoir::is_paper_distance_cap(&mf.reservoir.params.distance_cap) {
-            return Err(field(
-                "reservoir.params.distance_cap",
-                "belongs to versions 2 and 3 (the file says version 1)".into(),
-            ));
-        }
         if let Some(c) = &t.teacher_choice {
-            if mf.version == 1 {
-                return Err(field(
-                    "training.teacher_choice",
-                    "belongs to versions 2 and 3 (the file says version 1)".into(),
-                ));
-            }
             c.check().map_err(|why| field("training.teacher_choice", why))?;
         }
         if let Some(g) = t.output_gain {
-            if mf.version == 1 {
-                return Err(field(
-                    "training.output_gain",
-                    "belongs to versions 2 and 3 (the file says version 1)".into(),
-                ));
-            }
             crate::training::check_output_gain(g).map_err(|why| field("training.output_gain", why))?;
         }
         if mf.version < VERSION_TAUGHT && mf.behaviors != ["ee", "ts"] {
@@ -463,9 +450,6 @@ impl Model {
             return Err(field(&format!("readout[0][{k}]"), "is not a finite number".into()));
         }
         if let Some(c) = mf.contact_input {
-            if mf.version == 1 {
-                return Err(field("contact_input", "belongs to versions 2 and 3 (the file says version 1)".into()));
-            }
             if c.after_steps == 0 {
                 return Err(field("contact_input.after_steps", "must be at least 1 (blocked steps in a row)".into()));
             }
