@@ -16,7 +16,7 @@ use recna::io::write_atomic;
 use recna::model::{DaggerInfo, Model, TrainingSource};
 use recna::protocol::{evaluate_driver, trajectory_csv, ProtocolConfig, TrajectoryRow};
 use recna::recna::Recna;
-use recna::reservoir::{Reservoir, ReservoirParams};
+use recna::reservoir::{ParamError, Reservoir, ReservoirParams};
 use recna::teacher::Drive;
 use recna::training::{data_warnings, train_with_progress, TrainParams, TrainProgress};
 use recna::World;
@@ -164,12 +164,21 @@ fn fit_model(
 /// The reservoir of `params`, and the data's hash (for the model file)
 /// computed on a second core while the reservoir is drawn.
 fn draw_and_hash(data: &Dataset, params: ReservoirParams) -> Result<(Reservoir, String)> {
-    let (reservoir, data_hash) = std::thread::scope(|s| {
-        let hash = s.spawn(|| data.hash_hex());
-        let reservoir = Reservoir::generate(params);
-        (reservoir, hash.join().expect("hashing the data does not panic"))
-    });
+    let (reservoir, data_hash) = draw_while(params, || data.hash_hex());
     Ok((reservoir?, data_hash))
+}
+
+/// Draws the reservoir of `params` while `meanwhile` runs on another thread
+/// (the draw needs nothing from it), and returns both.
+fn draw_while<T: Send>(
+    params: ReservoirParams,
+    meanwhile: impl FnOnce() -> T + Send,
+) -> (Result<Reservoir, ParamError>, T) {
+    std::thread::scope(|s| {
+        let other = s.spawn(meanwhile);
+        let reservoir = Reservoir::generate(params);
+        (reservoir, other.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic)))
+    })
 }
 
 /// Models of one reservoir for several training settings, each the model
@@ -233,11 +242,7 @@ pub fn train(a: &TrainArgs) -> Result<()> {
     // while the other reads and hashes the files.
     let drawing =
         spinner(format!("reading the data; drawing the {0}x{0} reservoir and its spectral radius", params.size));
-    let (reservoir, loaded) = std::thread::scope(|s| {
-        let reservoir = s.spawn(|| Reservoir::generate(params));
-        let loaded = load_and_hash(&a.data);
-        (reservoir.join().expect("drawing a reservoir does not panic"), loaded)
-    });
+    let (reservoir, loaded) = draw_while(params, || load_and_hash(&a.data));
     drawing.finish_and_clear();
     let (dataset, data_hash) = loaded?;
     let reservoir = reservoir.context("--reservoir and the reservoir flags")?;
