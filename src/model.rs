@@ -387,8 +387,9 @@ impl Model {
             _ => {}
         }
         if mf.version == 1 {
-            // Fields that came after version 1. Its checksum covers the
-            // matrices only, so it could not check the reservoir's two.
+            // Fields that came after version 1 (whose checksum covers the
+            // matrices only, so it could not vouch for the two reservoir
+            // settings either).
             let p = &mf.reservoir.params;
             let later = [
                 ("training.dagger", t.dagger.is_some()),

@@ -139,21 +139,26 @@ fn version_1_files_still_load() {
     // its own JSON stays version 1 and loads again.
     assert_eq!(Model::from_json(&m.to_json(), "again").unwrap().file, m.file);
     // Its checksum covers the matrices only, so it may not state a target
-    // input other than the paper's.
-    let mut v: serde_json::Value = serde_json::from_str(&m.to_json()).unwrap();
-    v["reservoir"]["params"]["target_input"] = 4.0.into();
-    let e = Model::from_json(&v.to_string(), "v1.json").unwrap_err();
-    assert!(e.to_string().contains("reservoir.params.target_input"), "{e}");
-    // Nor an output gain (a field of version 2's fits).
-    let mut v: serde_json::Value = serde_json::from_str(&m.to_json()).unwrap();
-    v["training"]["output_gain"] = 1.5.into();
-    let e = Model::from_json(&v.to_string(), "v1.json").unwrap_err();
-    assert!(e.to_string().contains("training.output_gain"), "{e}");
-    // Nor a contact input.
-    let mut v: serde_json::Value = serde_json::from_str(&m.to_json()).unwrap();
-    v["contact_input"] = serde_json::json!({ "after_steps": 30, "weight": -0.5 });
-    let e = Model::from_json(&v.to_string(), "v1.json").unwrap_err();
-    assert!(e.to_string().contains("contact_input"), "{e}");
+    // input or a distance cap other than the paper's; nor may it hold any
+    // other field that came after it. Each is refused by name.
+    type Edit = fn(&mut serde_json::Value);
+    let later: [(&str, Edit); 6] = [
+        ("reservoir.params.target_input", |v| v["reservoir"]["params"]["target_input"] = 4.0.into()),
+        ("reservoir.params.distance_cap", |v| v["reservoir"]["params"]["distance_cap"] = 0.35.into()),
+        ("training.output_gain", |v| v["training"]["output_gain"] = 1.5.into()),
+        ("contact_input", |v| v["contact_input"] = serde_json::json!({ "after_steps": 30, "weight": -0.5 })),
+        ("training.dagger", |v| v["training"]["dagger"] = serde_json::json!({ "rounds": 5, "starts": 10 })),
+        ("training.teacher_choice", |v| {
+            v["training"]["teacher_choice"] =
+                serde_json::json!({ "data_seed": 1, "candidates": 5, "select_arenas": [1000, 1009], "collect_seed": 1 })
+        }),
+    ];
+    for (field, edit) in later {
+        let mut v: serde_json::Value = serde_json::from_str(&m.to_json()).unwrap();
+        edit(&mut v);
+        let e = Model::from_json(&v.to_string(), "v1.json").unwrap_err().to_string();
+        assert!(e.contains(field) && e.contains("the file says version 1"), "{field}: {e}");
+    }
 }
 
 #[test]
@@ -248,12 +253,7 @@ fn teacher_choice_is_recorded_and_checked() {
     let mut extra = ok(2);
     extra["scores"] = serde_json::json!([]);
     assert!(with(extra).contains("scores"), "unknown fields are refused");
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let v1 = std::fs::read_to_string(root.join("tests/fixtures/recna-100-v1.json")).unwrap();
-    let mut v: serde_json::Value = serde_json::from_str(&v1).unwrap();
-    v["training"]["teacher_choice"] = ok(2);
-    let e = Model::from_json(&v.to_string(), "v1.json").unwrap_err().to_string();
-    assert!(e.contains("training.teacher_choice") && e.contains("version 1"), "{e}");
+    // In a version 1 file: `version_1_files_still_load`.
 }
 
 /// `training.dagger` records a fit's DAgger rounds (absent for a plain fit),
@@ -279,12 +279,7 @@ fn dagger_rounds_are_recorded_and_checked() {
     assert!(e.contains("training.dagger") && e.contains("starts = 0"), "{e}");
     let e = with(serde_json::json!({ "rounds": 2, "starts": 1, "poses": 3 }));
     assert!(e.contains("poses"), "unknown fields are refused: {e}");
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let v1 = std::fs::read_to_string(root.join("tests/fixtures/recna-100-v1.json")).unwrap();
-    let mut v: serde_json::Value = serde_json::from_str(&v1).unwrap();
-    v["training"]["dagger"] = serde_json::json!({ "rounds": 1, "starts": 1 });
-    let e = Model::from_json(&v.to_string(), "v1.json").unwrap_err().to_string();
-    assert!(e.contains("training.dagger") && e.contains("version 1"), "{e}");
+    // In a version 1 file: `version_1_files_still_load`.
 }
 
 /// A readout with a contact input writes it, reads it back and runs it: the
