@@ -1,0 +1,71 @@
+#!/usr/bin/env python3
+"""Prints NOTE.md's table from the screens' runs.json files (run it here):
+correct, strict, collisions, stuck and the second TS phase without a capture
+over the 90 runs in the ten rooms, each screen paired run by run with
+`default` (same data seed, reservoir seed and room): gained, lost, and the
+sign test's z = (gained - lost) / sqrt(gained + lost); then E1's 9 runs."""
+import json
+import math
+
+SCREENS = [
+    ("default", "the default pipeline (`scripts/screen-large-rooms.sh DIR`)"),
+    ("cap-0.25", "`--distance-cap 0.25`"),
+    ("cap-0.2", "`--distance-cap 0.2`"),
+    ("band-0.2", "lateral caps: sensor i reads at most min(0.35, 0.2 / \\|sin θᵢ\\|) (walls beyond 60 d.u. of the path read as far; `patches/band.patch`, `RECNA_BAND=0.2`)"),
+    ("band-0.15", "the same at 45 d.u. (`RECNA_BAND=0.15`)"),
+    ("prox-0.1", "proximity coding: a distance input reads exp(−d / 0.1) instead of min(d, 0.35) (`patches/proximity.patch`, `RECNA_PROX=0.1`)"),
+    ("prox-0.05", "the same with exp(−d / 0.05), the teachers' own near-obstacle feature (`RECNA_PROX=0.05`)"),
+    ("fardrop-0.15", "each recorded and labelled run also fed with every obstacle reading beyond 45 d.u. replaced by nothing, the labels kept (`patches/far-drop.patch`, `RECNA_FAR_DROP=0.15`)"),
+    ("mirror", "each run also fed mirrored: sensors i ↔ 16 − i, turn and contact side negated (`patches/mirror.patch`, `RECNA_MIRROR=1`)"),
+    ("open-500", "an open-floor prior: two runs of 500 steps (EE, TS) with nothing in view and the turn 0 added to every fit (`patches/open-floor.patch`, `RECNA_OPEN_FLOOR=500`)"),
+    ("open-500-cap-0.2", "the same with `--distance-cap 0.2` (open floor then reads as all-far more often)"),
+    ("gain-1", "`--output-gain 1`"),
+    ("gain-2", "`--output-gain 2`"),
+    ("behavior-scale-6", "`--behavior-scale 6`"),
+    ("leak-0.5", "`--leak-rate 0.5`"),
+    ("sr-0.6", "`--spectral-radius 0.6`"),
+    ("policy-noise-2", "RECNA's turn plus N(0, 2°²) at every step it drives, DAgger rollouts included (`patches/policy-noise.patch`, `RECNA_POLICY_NOISE=2`)"),
+    ("policy-noise-5", "the same with 5° (`RECNA_POLICY_NOISE=5`)"),
+]
+
+
+def load(path):
+    runs = json.load(open(path))["runs"]
+    return {(r["data_seed"], r["reservoir_seed"], r["summary"]["arena"]): r["summary"] for r in runs}
+
+
+def paired(new, base, keys, ok):
+    up = sum(1 for k in keys if ok(new[k]) and not ok(base[k]))
+    down = sum(1 for k in keys if ok(base[k]) and not ok(new[k]))
+    z = (up - down) / math.sqrt(up + down) if up + down else 0.0
+    return f"+{up} −{down}, z = {z:.1f}".replace("z = -", "z = −")
+
+
+def main():
+    base = load("default/runs.json")
+    rooms = [k for k in base if k[2].startswith("gen")]
+    n = len(rooms)
+    print("| Screen | What changed | Correct | Strict | Collisions a run | Stuck | 2nd TS phase without a capture | Paired with `default`: correct; strict (gained, lost, z) | E1 correct / strict |")
+    print("|---|---|---:|---:|---:|---:|---:|---|---:|")
+    for name, what in SCREENS:
+        d = load(f"{name}/runs.json")
+        correct = sum(d[k]["correct"] for k in rooms)
+        strict = sum(d[k]["strict"] for k in rooms)
+        collisions = sum(d[k]["collisions"] for k in rooms) / n
+        stuck = sum(any(p["stuck"] for p in d[k]["phases"]) for k in rooms)
+        second_ts = sum(
+            1 for k in rooms
+            if not d[k]["correct"] and [p for p in d[k]["phases"] if p["behavior"] == "ts"][1]["captures"] == 0
+        )
+        pair = "—" if name == "default" else (
+            f"{paired(d, base, rooms, lambda s: s['correct'])}; {paired(d, base, rooms, lambda s: s['strict'])}"
+        )
+        e1 = [k for k in d if k[2] == "E1"]
+        e1c = sum(d[k]["correct"] for k in e1)
+        e1s = sum(d[k]["strict"] for k in e1)
+        print(f"| `{name}` | {what} | {100 * correct / n:.0f} % | {100 * strict / n:.0f} % | {collisions:.2f} | "
+              f"{100 * stuck / n:.0f} % | {100 * second_ts / n:.0f} % | {pair} | {e1c}/{len(e1)} / {e1s}/{len(e1)} |")
+
+
+if __name__ == "__main__":
+    main()
