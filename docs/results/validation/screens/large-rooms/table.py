@@ -26,6 +26,9 @@ SCREENS = [
     ("sr-0.6", "`--spectral-radius 0.6`"),
     ("policy-noise-2", "RECNA's turn plus N(0, 2°²) at every step it drives, DAgger rollouts included (`patches/policy-noise.patch`, `RECNA_POLICY_NOISE=2`)"),
     ("policy-noise-5", "the same with 5° (`RECNA_POLICY_NOISE=5`)"),
+    ("dagger-arenas-1000-1004", "beyond the paper: the five DAgger rounds roll out in generated training rooms 1000-1004 (240 × 180) instead of E1 (`--dagger-arenas 1000,1001,1002,1003,1004`)"),
+    ("target-weight-4", "weighted least squares: every TS row in which a colour sensor sees a target counts 4 times in the fit (`patches/readout-rows.patch`, `RECNA_TW=4`)"),
+    ("readout-inputs", "the readout also reads the 35 inputs of the step, not only the state (Jaeger's [x; u] readout; `patches/readout-rows.patch`, `RECNA_UIN=1`)"),
 ]
 
 
