@@ -27,6 +27,9 @@ SCREENS = [
     ("policy-noise-2", "RECNA's turn plus N(0, 2°²) at every step it drives, DAgger rollouts included (`patches/policy-noise.patch`, `RECNA_POLICY_NOISE=2`)"),
     ("policy-noise-5", "the same with 5° (`RECNA_POLICY_NOISE=5`)"),
     ("dagger-arenas-1000-1004", "beyond the paper: the five DAgger rounds roll out in generated training rooms 1000-1004 (240 × 180) instead of E1 (`--dagger-arenas 1000,1001,1002,1003,1004`)"),
+    ("far-wall-0.15", "each recorded and labelled run also fed with every obstacle reading beyond 45 d.u. pushed out of range (read at the cap, still an obstacle: what open floor shows), the labels kept (`patches/far-wall.patch`, `RECNA_FAR_WALL=0.15`; `fardrop` made those readings *nothing*, which no room within the sensors' 300 d.u. shows)"),
+    ("far-wall-0.25", "the same beyond 75 d.u. (`RECNA_FAR_WALL=0.25`)"),
+    ("size-1000", "1,000 units (`--sizes 1000`)"),
     ("target-weight-4", "weighted least squares: every TS row in which a colour sensor sees a target counts 4 times in the fit (`patches/readout-rows.patch`, `RECNA_TW=4`)"),
     ("readout-inputs", "the readout also reads the 35 inputs of the step, not only the state (Jaeger's [x; u] readout; `patches/readout-rows.patch`, `RECNA_UIN=1`)"),
 ]
