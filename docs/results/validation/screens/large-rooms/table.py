@@ -26,6 +26,7 @@ SCREENS = [
     ("sr-0.6", "`--spectral-radius 0.6`"),
     ("policy-noise-2", "RECNA's turn plus N(0, 2°²) at every step it drives, DAgger rollouts included (`patches/policy-noise.patch`, `RECNA_POLICY_NOISE=2`)"),
     ("policy-noise-5", "the same with 5° (`RECNA_POLICY_NOISE=5`)"),
+    ("policy-noise-10", "the same with 10°, about the teachers' own spread of turns in E2 (sd 9.7°; `RECNA_POLICY_NOISE=10`)"),
     ("dagger-arenas-1000-1004", "beyond the paper: the five DAgger rounds roll out in generated training rooms 1000-1004 (240 × 180) instead of E1 (`--dagger-arenas 1000,1001,1002,1003,1004`)"),
     ("far-wall-0.15", "each recorded and labelled run also fed with every obstacle reading beyond 45 d.u. pushed out of range (read at the cap, still an obstacle: what open floor shows), the labels kept (`patches/far-wall.patch`, `RECNA_FAR_WALL=0.15`; `fardrop` made those readings *nothing*, which no room within the sensors' 300 d.u. shows)"),
     ("far-wall-0.25", "the same beyond 75 d.u. (`RECNA_FAR_WALL=0.25`)"),
