@@ -515,8 +515,9 @@ impl Episode {
 
     /// One step of each episode of `eps` (each row handed to `row` with the
     /// episode's index), the same bits as stepping each in turn. Where four,
-    /// three or two are driven by RECNA on one reservoir (other readouts,
-    /// worlds and schedules allowed), their state updates are one pass over W
+    /// three or two are driven by RECNA on one W (other input weights,
+    /// readouts, worlds and schedules allowed: [`Recna::shares_w`]), their
+    /// state updates are one pass over W
     /// ([`Recna::step_quad`], [`Recna::step_triple`], [`Recna::step_pair`]);
     /// otherwise they step in pairs, or one after the other.
     pub fn step_together(eps: &mut [Episode], mut row: impl FnMut(usize, StepRow)) {
@@ -550,7 +551,7 @@ impl Episode {
         }
     }
 
-    /// One step of `S` episodes whose drivers are RECNA on one reservoir,
+    /// One step of `S` episodes whose drivers are RECNA on one W,
     /// their state updates done together by `update`; None (nothing
     /// stepped) when they are not.
     fn step_shared<const S: usize>(
@@ -558,7 +559,7 @@ impl Episode {
         update: impl FnOnce([&mut Recna; S], [(&SensorFrame, Behavior); S]) -> [f64; S],
     ) -> Option<[StepRow; S]> {
         let first = eps[0].driver.as_recna()?;
-        if !eps.iter().all(|e| e.driver.as_recna().is_some_and(|r| r.shares_reservoir(first))) {
+        if !eps.iter().all(|e| e.driver.as_recna().is_some_and(|r| r.shares_w(first))) {
             return None;
         }
         let begun: [Begun; S] = std::array::from_fn(|k| eps[k].begin());

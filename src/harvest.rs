@@ -73,53 +73,75 @@ pub fn harvest_serial(reservoir: &Reservoir, inputs: &[[f32; N_INPUTS]], mut vis
     }
 }
 
-/// Up to four sequences on the calling thread, each from x(0) = 0: calls
-/// `visit(k, t, x_k(t+1))` for each input t of sequence k, in order within
-/// each sequence. The states are updated four at a time in one pass over W
-/// while four sequences last, then two and one: the same bits as
-/// [`harvest_serial`] of each (for the many runs of a DAgger fit).
-pub fn harvest_four_serial(
-    reservoir: &Reservoir,
-    seqs: &[&[[f32; N_INPUTS]]],
-    mut visit: impl FnMut(usize, usize, &[f32]),
-) {
-    assert!(seqs.len() <= 4, "harvest_four_serial: at most four sequences");
-    let n = reservoir.size();
-    // Longest first, so that the sequences still running are a prefix.
-    let mut order: Vec<usize> = (0..seqs.len()).collect();
-    order.sort_by_key(|&k| std::cmp::Reverse(seqs[k].len()));
-    let mut x: Vec<Vec<f32>> = order.iter().map(|_| reservoir.zero_state()).collect();
-    let mut y = x.clone();
+/// Sequences on the calling thread, each from x(0) = 0, up to four at a
+/// time in one pass over W: calls `visit(k, t, x_k(t+1))` for each input t of
+/// sequence k (`seqs[k].1`), in order within each sequence. Sequence k's
+/// input term, bias and leak are its reservoir's (`seqs[k].0`; all have one W,
+/// [`Reservoir::shares_w`]: the runs of one fit, or the fits of several
+/// input weightings of one W). The longest start first, and a lane that a
+/// sequence leaves takes the next one, so that each pass over W serves four
+/// states while four sequences remain (three ride a four-state pass, two a
+/// paired one): the same bits as [`harvest_serial`] of each.
+///
+/// Panics if the reservoirs' W differ.
+pub fn harvest_lanes_serial(seqs: &[(&Reservoir, &[[f32; N_INPUTS]])], mut visit: impl FnMut(usize, usize, &[f32])) {
+    struct Lane {
+        seq: usize,
+        t: usize,
+        x: Vec<f32>,
+        y: Vec<f32>,
+    }
+    let Some(&(w, _)) = seqs.first() else { return };
+    assert!(seqs.iter().all(|(r, _)| r.shares_w(w)), "harvest_lanes_serial: the reservoirs have different W");
+    let n = w.size();
+    let mut order: Vec<usize> = (0..seqs.len()).filter(|&k| !seqs[k].1.is_empty()).collect();
+    order.sort_by_key(|&k| std::cmp::Reverse(seqs[k].1.len()));
+    let mut queue = order.into_iter();
+    let mut lanes: Vec<Lane> = Vec::with_capacity(4);
+    let mut spare = w.zero_state();
     let mut scratch = vec![0.0f32; 5 * n];
-    let longest = order.first().map_or(0, |&k| seqs[k].len());
-    for t in 0..longest {
-        let live = order.iter().take_while(|&&k| t < seqs[k].len()).count();
-        let u = |i: usize| &seqs[order[i]][t];
-        match &mut y[..live] {
-            [y0, y1, y2, y3] => {
-                let xs = [&x[0][..], &x[1][..], &x[2][..], &x[3][..]];
-                let out = [&mut y0[..n], &mut y1[..n], &mut y2[..n], &mut y3[..n]];
-                reservoir.update_rows_quad(xs, [u(0), u(1), u(2), u(3)], 0..n, out, &mut scratch);
-            }
-            [y0, y1, rest @ ..] => {
-                reservoir.update_rows_pair(
-                    [&x[0], &x[1]],
-                    [u(0), u(1)],
-                    0..n,
-                    [&mut y0[..n], &mut y1[..n]],
-                    &mut scratch,
-                );
-                if let [y2] = rest {
-                    reservoir.update_rows(&x[2], u(2), 0..n, &mut y2[..n], &mut scratch);
-                }
-            }
-            [y0] => reservoir.update_rows(&x[0], u(0), 0..n, &mut y0[..n], &mut scratch),
-            [] => unreachable!("the longest sequence is live"),
+    loop {
+        while lanes.len() < 4 {
+            let Some(seq) = queue.next() else { break };
+            lanes.push(Lane { seq, t: 0, x: w.zero_state(), y: w.zero_state() });
         }
-        for (i, &k) in order.iter().enumerate().take(live) {
-            std::mem::swap(&mut x[i], &mut y[i]);
-            visit(k, t, &x[i][..n]);
+        if lanes.is_empty() {
+            return;
         }
+        let fin: Vec<&Reservoir> = lanes.iter().map(|l| seqs[l.seq].0).collect();
+        let u: Vec<&[f32; N_INPUTS]> = lanes.iter().map(|l| &seqs[l.seq].1[l.t]).collect();
+        let (x, mut y): (Vec<&[f32]>, Vec<&mut [f32]>) = lanes.iter_mut().map(|l| (&l.x[..], &mut l.y[..n])).unzip();
+        match (&fin[..], &u[..], &x[..], &mut y[..]) {
+            ([f0, f1, f2, f3], [u0, u1, u2, u3], [x0, x1, x2, x3], [y0, y1, y2, y3]) => w.update_rows_quad(
+                [f0, f1, f2, f3],
+                [x0, x1, x2, x3],
+                [u0, u1, u2, u3],
+                0..n,
+                [y0, y1, y2, y3],
+                &mut scratch,
+            ),
+            // The third state twice (its copy dropped): the pass is bound by
+            // reading W, so the spare state costs little.
+            ([f0, f1, f2], [u0, u1, u2], [x0, x1, x2], [y0, y1, y2]) => w.update_rows_quad(
+                [f0, f1, f2, f2],
+                [x0, x1, x2, x2],
+                [u0, u1, u2, u2],
+                0..n,
+                [y0, y1, y2, &mut spare[..n]],
+                &mut scratch,
+            ),
+            ([f0, f1], [u0, u1], [x0, x1], [y0, y1]) => {
+                w.update_rows_pair([f0, f1], [x0, x1], [u0, u1], 0..n, [y0, y1], &mut scratch)
+            }
+            ([f0], [u0], [x0], [y0]) => f0.update_rows(x0, u0, 0..n, y0, &mut scratch),
+            _ => unreachable!("one to four lanes"),
+        }
+        for lane in &mut lanes {
+            std::mem::swap(&mut lane.x, &mut lane.y);
+            visit(lane.seq, lane.t, &lane.x[..n]);
+            lane.t += 1;
+        }
+        lanes.retain(|l| l.t < seqs[l.seq].1.len());
     }
 }
 
@@ -137,7 +159,14 @@ fn harvest_pair_serial(
     let (mut ya, mut yb) = (reservoir.zero_state(), reservoir.zero_state());
     let mut scratch = vec![0.0f32; 3 * n];
     for t in 0..both {
-        reservoir.update_rows_pair([&xa, &xb], [&a[t], &b[t]], 0..n, [&mut ya[..n], &mut yb[..n]], &mut scratch);
+        reservoir.update_rows_pair(
+            [reservoir; 2],
+            [&xa, &xb],
+            [&a[t], &b[t]],
+            0..n,
+            [&mut ya[..n], &mut yb[..n]],
+            &mut scratch,
+        );
         std::mem::swap(&mut xa, &mut ya);
         std::mem::swap(&mut xb, &mut yb);
         visit_a(t, &xa[..n]);
@@ -185,6 +214,7 @@ unsafe fn split_step(
     unsafe {
         match (t < inputs[0].len(), t < inputs[1].len()) {
             (true, true) => reservoir.update_rows_pair(
+                [reservoir; 2],
                 [a[p].read(), b[p].read()],
                 [&inputs[0][t], &inputs[1][t]],
                 rows.clone(),
@@ -284,27 +314,36 @@ mod tests {
         }
     }
 
-    /// Four, three, two or one sequences of different lengths a pass over W
-    /// (four, then pairs and one as they end): each sequence's states are its
-    /// own serial harvest's, visited in order.
+    /// One to seven sequences of different lengths (an empty one among
+    /// them), on one W with two input weightings, four a pass over W and
+    /// lanes refilled as sequences end: each sequence's states are its own
+    /// serial harvest's, visited in order.
     #[test]
-    fn four_at_a_time_gives_the_serial_bits() {
+    fn lanes_give_the_serial_bits() {
         for (n, leak) in [(203, 1.0), (45, 0.6)] {
             let r = Reservoir::generate(ReservoirParams { leak_rate: leak, ..ReservoirParams::recna(n, 6) }).unwrap();
-            let seqs: Vec<Vec<[f32; N_INPUTS]>> = [300, 420, 257, 300].iter().map(|&l| inputs(l, l % 7)).collect();
+            let paper =
+                Reservoir::generate(ReservoirParams { leak_rate: 0.8, ..ReservoirParams::paper(n, 6) }).unwrap();
+            let lengths = [300, 420, 257, 0, 300, 90, 511];
+            let seqs: Vec<(&Reservoir, Vec<[f32; N_INPUTS]>)> = lengths
+                .iter()
+                .enumerate()
+                .map(|(k, &l)| (if k % 2 == 0 { &r } else { &paper }, inputs(l, l % 7)))
+                .collect();
             let want: Vec<Vec<u32>> = seqs
                 .iter()
-                .map(|s| {
+                .map(|(res, s)| {
                     let mut w = Vec::new();
-                    harvest_serial(&r, s, bits(&mut w));
+                    harvest_serial(res, s, bits(&mut w));
                     w
                 })
                 .collect();
-            for count in 1..=4 {
-                let used: Vec<&[[f32; N_INPUTS]]> = seqs[..count].iter().map(|s| s.as_slice()).collect();
+            for count in 1..=seqs.len() {
+                let used: Vec<(&Reservoir, &[[f32; N_INPUTS]])> =
+                    seqs[..count].iter().map(|(res, s)| (*res, s.as_slice())).collect();
                 let mut got = vec![Vec::new(); count];
                 let mut next = vec![0; count];
-                harvest_four_serial(&r, &used, |k, t, x| {
+                harvest_lanes_serial(&used, |k, t, x| {
                     assert_eq!(t, next[k], "sequence {k} visited in order");
                     next[k] += 1;
                     got[k].extend(x.iter().map(|v| v.to_bits()));

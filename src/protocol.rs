@@ -198,8 +198,9 @@ pub fn evaluate(world: World, recna: Recna, cfg: &ProtocolConfig, seed: u64) -> 
 /// Runs drivers through the protocol in several worlds (each run with its
 /// own noise seed): the same runs as [`evaluate_driver`] on each, faster:
 /// the runs step in lockstep four by four, and where four, three or two are
-/// RECNA on one reservoir (a model in several arenas, or readouts of one
-/// reservoir) their state updates are one pass over W
+/// RECNA on one W (a model in several arenas, readouts of one reservoir, or
+/// reservoirs whose input weights alone differ) their state updates are one
+/// pass over W
 /// ([`Episode::step_together`]). Other drivers step one after the other.
 pub fn evaluate_many(runs: Vec<(World, Driver, u64)>, cfg: &ProtocolConfig) -> Vec<Run> {
     let mut episodes = Vec::with_capacity(runs.len());

@@ -153,57 +153,70 @@ impl Recna {
         self.output()
     }
 
-    /// Whether `other` runs the same reservoir (the same parameters and
-    /// scale factor, so the same W, W_in and bias).
-    pub fn shares_reservoir(&self, other: &Recna) -> bool {
-        self.reservoir.params == other.reservoir.params
-            && self.reservoir.scale_factor.to_bits() == other.reservoir.scale_factor.to_bits()
+    /// Whether `other` runs the same W ([`Reservoir::shares_w`]: a model
+    /// in several arenas, readouts of one reservoir, or a reservoir whose
+    /// input weights alone differ, such as the paper's behaviour column on
+    /// RECNA's draw), so that their state updates can share a pass over W.
+    pub fn shares_w(&self, other: &Recna) -> bool {
+        self.reservoir.shares_w(&other.reservoir)
     }
 
-    /// One step of two RECNAs on the same reservoir (see
-    /// [`Recna::shares_reservoir`]; their readouts and states may differ),
-    /// each on its own frame and behaviour: both state updates in one pass
-    /// over W, the same bits as stepping each alone. Returns the two turns.
+    /// One step of two RECNAs on the same W (see [`Recna::shares_w`]; their
+    /// input weights, readouts and states may differ), each on its own frame
+    /// and behaviour: both state updates in one pass over W, the same bits as
+    /// stepping each alone. Returns the two turns.
     ///
-    /// Panics if the reservoirs differ.
+    /// Panics if the W differ.
     pub fn step_pair(pair: [&mut Recna; 2], inputs: [(&SensorFrame, Behavior); 2]) -> [f64; 2] {
-        Self::step_together(pair, inputs, |r, x, u, out, scratch| r.update_rows_pair(x, u, 0..r.size(), out, scratch))
+        Self::step_together(pair, inputs, |r, x, u, out, scratch| {
+            r[0].update_rows_pair(r, x, u, 0..r[0].size(), out, scratch)
+        })
     }
 
-    /// [`Recna::step_pair`] for four RECNAs on one reservoir.
+    /// [`Recna::step_pair`] for four RECNAs on one W.
     pub fn step_quad(quad: [&mut Recna; 4], inputs: [(&SensorFrame, Behavior); 4]) -> [f64; 4] {
-        Self::step_together(quad, inputs, |r, x, u, out, scratch| r.update_rows_quad(x, u, 0..r.size(), out, scratch))
+        Self::step_together(quad, inputs, |r, x, u, out, scratch| {
+            r[0].update_rows_quad(r, x, u, 0..r[0].size(), out, scratch)
+        })
     }
 
-    /// [`Recna::step_pair`] for three RECNAs on one reservoir: the four-state
+    /// [`Recna::step_pair`] for three RECNAs on one W: the four-state
     /// pass over W with the third state twice (the pass is bound by reading
     /// W, so the spare state costs little; its copy is dropped).
     pub fn step_triple(triple: [&mut Recna; 3], inputs: [(&SensorFrame, Behavior); 3]) -> [f64; 3] {
         Self::step_together(triple, inputs, |r, x, u, out, scratch| {
-            let n = r.size();
+            let n = r[0].size();
             let (spare, scratch) = scratch.split_at_mut(n);
             let [o0, o1, o2] = out;
-            r.update_rows_quad([x[0], x[1], x[2], x[2]], [u[0], u[1], u[2], u[2]], 0..n, [o0, o1, o2, spare], scratch);
+            let fin = [r[0], r[1], r[2], r[2]];
+            r[0].update_rows_quad(
+                fin,
+                [x[0], x[1], x[2], x[2]],
+                [u[0], u[1], u[2], u[2]],
+                0..n,
+                [o0, o1, o2, spare],
+                scratch,
+            );
         })
     }
 
-    /// One step of `S` RECNAs on one reservoir, their states updated together
-    /// by `update` (the reservoir, the states, the inputs, the next states,
+    /// One step of `S` RECNAs on one W, their states updated together by
+    /// `update` (their reservoirs, the states, the inputs, the next states,
     /// `(S + 3) n` values of scratch).
     fn step_together<const S: usize>(
         mut group: [&mut Recna; S],
         inputs: [(&SensorFrame, Behavior); S],
-        update: impl FnOnce(&Reservoir, [&[f32]; S], [&[f32; N_INPUTS]; S], [&mut [f32]; S], &mut [f32]),
+        update: impl FnOnce([&Reservoir; S], [&[f32]; S], [&[f32; N_INPUTS]; S], [&mut [f32]; S], &mut [f32]),
     ) -> [f64; S] {
-        assert!(
-            group.iter().all(|r| r.shares_reservoir(group[0])),
-            "Recna::step_together: the runs have different reservoirs"
-        );
-        let coding = group[0].reservoir.params.input_coding();
+        assert!(group.iter().all(|r| r.shares_w(group[0])), "Recna::step_together: the runs have different W");
         for (r, (frame, _)) in group.iter_mut().zip(&inputs) {
             r.read_contact(frame);
         }
-        let u: [[f32; N_INPUTS]; S] = inputs.map(|(frame, behavior)| input_vector(frame, behavior, coding));
+        // Each run reads its sensors in its own reservoir's coding.
+        let u: [[f32; N_INPUTS]; S] = std::array::from_fn(|k| {
+            let (frame, behavior) = inputs[k];
+            input_vector(frame, behavior, group[k].reservoir.params.input_coding())
+        });
         let n = group[0].reservoir.size();
         let mut scratch = std::mem::take(&mut group[0].scratch);
         if scratch.len() < (2 * S + 3) * n {
@@ -214,7 +227,7 @@ impl Recna {
             let mut parts = next.chunks_exact_mut(n);
             let out: [&mut [f32]; S] = std::array::from_fn(|_| parts.next().expect("S parts of n"));
             let x: [&[f32]; S] = std::array::from_fn(|k| group[k].state.as_slice());
-            update(&group[0].reservoir, x, std::array::from_fn(|k| &u[k]), out, rest);
+            update(std::array::from_fn(|k| &group[k].reservoir), x, std::array::from_fn(|k| &u[k]), out, rest);
         }
         for (r, x) in group.iter_mut().zip(next.chunks_exact(n)) {
             r.state[..n].copy_from_slice(x);

@@ -417,6 +417,19 @@ impl Reservoir {
         &self.bias
     }
 
+    /// Whether `other` has this reservoir's W, bit for bit: the same size,
+    /// seed and target spectral radius (W is the stream's first draw, so the
+    /// input weights' settings do not move it) and the same scale factor.
+    /// Their input weights, bias coding and leak may differ: the paper's
+    /// behaviour column drawn on RECNA's reservoir is such a pair.
+    pub fn shares_w(&self, other: &Reservoir) -> bool {
+        let (a, b) = (&self.params, &other.params);
+        a.size == b.size
+            && a.seed == b.seed
+            && a.spectral_radius.to_bits() == b.spectral_radius.to_bits()
+            && self.scale_factor.to_bits() == other.scale_factor.to_bits()
+    }
+
     /// A zero state (x(0) = 0), padded to the stride.
     pub fn zero_state(&self) -> Vec<f32> {
         vec![0.0; self.stride]
@@ -465,11 +478,15 @@ impl Reservoir {
 
     simd_dispatch! {
         /// Units `rows` of the next states of two sequences at once, reading W's
-        /// rows once for both (the harvest is bound by that read). Each column's
-        /// arithmetic is exactly [`Reservoir::update_rows`]'s, so the states are
-        /// the same bits as two separate updates; `scratch` holds at least
+        /// rows once for both (the harvest is bound by that read). W x is this
+        /// reservoir's; the input term, bias, tanh and leak of state k are
+        /// `finish[k]`'s, a reservoir with the same W ([`Reservoir::shares_w`]:
+        /// itself, or one whose input weights differ). Each column's arithmetic
+        /// is exactly [`Reservoir::update_rows`]'s on `finish[k]`, so the states
+        /// are the same bits as two separate updates; `scratch` holds at least
         /// `3 * rows.len()` values.
         pub fn update_rows_pair / update_rows_pair_avx512 / update_rows_pair_avx2 => update_rows_pair_portable(
+            finish: [&Reservoir; 2],
             x: [&[f32]; 2],
             u: [&[f32; N_INPUTS]; 2],
             rows: std::ops::Range<usize>,
@@ -481,6 +498,7 @@ impl Reservoir {
     #[inline(always)]
     fn update_rows_pair_portable(
         &self,
+        finish: [&Reservoir; 2],
         x: [&[f32]; 2],
         u: [&[f32; N_INPUTS]; 2],
         rows: std::ops::Range<usize>,
@@ -492,16 +510,18 @@ impl Reservoir {
         let (pre1, inp) = rest.split_at_mut(m);
         matvec_pair(&self.w[rows.start * self.stride..], self.stride, m, x, [&mut *pre0, &mut *pre1]);
         let [out0, out1] = out;
-        self.finish_rows(pre0, inp, x[0], u[0], rows.clone(), out0);
-        self.finish_rows(pre1, inp, x[1], u[1], rows, out1);
+        finish[0].finish_rows(pre0, inp, x[0], u[0], rows.clone(), out0);
+        finish[1].finish_rows(pre1, inp, x[1], u[1], rows, out1);
     }
 
     simd_dispatch! {
         /// Units `rows` of the next states of four sequences at once (runs of
-        /// one reservoir in lockstep), reading W's rows once for all four. Each
-        /// state's arithmetic is exactly [`Reservoir::update_rows`]'s; `scratch`
-        /// holds at least `5 * rows.len()` values.
+        /// one W in lockstep), reading W's rows once for all four; state k is
+        /// finished by `finish[k]` as in [`Reservoir::update_rows_pair`]. Each
+        /// state's arithmetic is exactly [`Reservoir::update_rows`]'s on
+        /// `finish[k]`; `scratch` holds at least `5 * rows.len()` values.
         pub fn update_rows_quad / update_rows_quad_avx512 / update_rows_quad_avx2 => update_rows_quad_portable(
+            finish: [&Reservoir; 4],
             x: [&[f32]; 4],
             u: [&[f32; N_INPUTS]; 4],
             rows: std::ops::Range<usize>,
@@ -513,6 +533,7 @@ impl Reservoir {
     #[inline(always)]
     fn update_rows_quad_portable(
         &self,
+        finish: [&Reservoir; 4],
         x: [&[f32]; 4],
         u: [&[f32; N_INPUTS]; 4],
         rows: std::ops::Range<usize>,
@@ -525,8 +546,8 @@ impl Reservoir {
         let (p0, p1) = p01.split_at_mut(m);
         let (p2, p3) = p23.split_at_mut(m);
         matvec_quad(&self.w[rows.start * self.stride..], self.stride, m, x, [&mut *p0, &mut *p1, &mut *p2, &mut *p3]);
-        for (((pre, o), xk), uk) in [p0, p1, p2, p3].into_iter().zip(out).zip(x).zip(u) {
-            self.finish_rows(pre, inp, xk, uk, rows.clone(), o);
+        for ((((pre, o), xk), uk), fin) in [p0, p1, p2, p3].into_iter().zip(out).zip(x).zip(u).zip(finish) {
+            fin.finish_rows(pre, inp, xk, uk, rows.clone(), o);
         }
     }
 

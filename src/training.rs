@@ -606,25 +606,12 @@ fn run_normals(
         let d = done.fetch_add(n, std::sync::atomic::Ordering::Relaxed) + n;
         progress(TrainProgress::Harvest { done: d, total });
     };
-    let mut normals = Vec::with_capacity(runs.len());
     if !two_threads {
         // One core: four runs a pass over W (a DAgger fit has many).
-        for group in runs.chunks(4) {
-            let inputs: Vec<Vec<[f32; N_INPUTS]>> =
-                group.iter().map(|r| r.iter().map(|s| input_of(s, coding)).collect()).collect();
-            let seqs: Vec<&[[f32; N_INPUTS]]> = inputs.iter().map(|u| u.as_slice()).collect();
-            let mut accs: Vec<Accumulator> = group.iter().map(|r| Accumulator::new(n1, r, params)).collect();
-            crate::harvest::harvest_four_serial(reservoir, &seqs, |k, t, x| {
-                accs[k].visit(t, x);
-                if t % BLOCK_ROWS == BLOCK_ROWS - 1 {
-                    tick(BLOCK_ROWS);
-                }
-            });
-            tick(group.iter().map(|r| r.len() % BLOCK_ROWS).sum());
-            normals.extend(accs.into_iter().map(Accumulator::finish));
-        }
-        return normals;
+        let lanes: Vec<_> = runs.iter().map(|&run| (reservoir, run, params)).collect();
+        return serial_normals(&lanes, &tick);
     }
+    let mut normals = Vec::with_capacity(runs.len());
     for pair in runs.chunks(2) {
         let (a, b) = (pair[0], pair.get(1).copied().unwrap_or(&[]));
         let (ua, ub): (Vec<_>, Vec<_>) =
@@ -656,6 +643,97 @@ fn run_normals(
         }
     }
     normals
+}
+
+/// The normal equations of each `(reservoir, run of the state, settings)`,
+/// in order, harvested on the calling thread four runs a pass over W (the
+/// reservoirs have one W: [`crate::harvest::harvest_lanes_serial`]); a run's
+/// accumulator lives while the run is in a lane. `tick(k)`: k more samples.
+fn serial_normals(lanes: &[(&Reservoir, &[Sample], &TrainParams)], tick: &dyn Fn(usize)) -> Vec<Normal> {
+    let inputs: Vec<Vec<[f32; N_INPUTS]>> = lanes
+        .iter()
+        .map(|(r, run, _)| {
+            let coding = r.params.input_coding();
+            run.iter().map(|s| input_of(s, coding)).collect()
+        })
+        .collect();
+    let seqs: Vec<(&Reservoir, &[[f32; N_INPUTS]])> =
+        lanes.iter().zip(&inputs).map(|(&(r, _, _), u)| (r, u.as_slice())).collect();
+    let mut accs: Vec<Option<Accumulator>> = lanes.iter().map(|_| None).collect();
+    let mut normals: Vec<Option<Normal>> = lanes.iter().map(|_| None).collect();
+    crate::harvest::harvest_lanes_serial(&seqs, |k, t, x| {
+        let (r, run, params) = lanes[k];
+        accs[k].get_or_insert_with(|| Accumulator::new(r.size() + 1, run, params)).visit(t, x);
+        if t % BLOCK_ROWS == BLOCK_ROWS - 1 {
+            tick(BLOCK_ROWS);
+        }
+        if t + 1 == run.len() {
+            normals[k] = accs[k].take().map(Accumulator::finish);
+            tick(run.len() % BLOCK_ROWS);
+        }
+    });
+    normals
+        .into_iter()
+        .zip(lanes)
+        .map(|(normal, &(r, run, params))| {
+            normal.unwrap_or_else(|| Accumulator::new(r.size() + 1, run, params).finish())
+        })
+        .collect()
+}
+
+/// Fits of several reservoirs with one W ([`Reservoir::shares_w`]), each
+/// with its settings and ridges: `fits[f]`'s fits are [`train_ridges`]'s of
+/// it, the same bits, but every run of the state of every fit is harvested
+/// together on the calling thread, four runs a pass over W whatever fit
+/// they belong to (the paper's behaviour column and the one-state fit of a
+/// reservoir, say). `progress` hears the harvest, then
+/// [`TrainProgress::Solve`] before each solve, fit by fit.
+///
+/// Panics if the reservoirs' W differ.
+pub fn train_together(
+    data: &Dataset,
+    fits: &[(&Reservoir, TrainParams, Vec<f64>)],
+    progress: &(dyn Fn(TrainProgress) + Sync),
+) -> Result<Vec<Vec<(Readout, FitReport)>>, TrainError> {
+    let mut lanes = Vec::new();
+    let mut of_fit = Vec::with_capacity(fits.len());
+    for (reservoir, params, ridges) in fits {
+        let mut runs = Vec::new();
+        for &ridge in ridges {
+            runs = checked_runs(data, &TrainParams { ridge, ..*params })?;
+        }
+        of_fit.push(lanes.len()..lanes.len() + runs.len());
+        lanes.extend(runs.into_iter().map(|run| (*reservoir, run, params)));
+    }
+    let total: usize = lanes.iter().map(|(_, run, _)| run.len()).sum();
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let tick = |n: usize| {
+        let d = done.fetch_add(n, std::sync::atomic::Ordering::Relaxed) + n;
+        progress(TrainProgress::Harvest { done: d, total });
+    };
+    let normals = serial_normals(&lanes, &tick);
+    let mut out = Vec::with_capacity(fits.len());
+    for ((reservoir, params, ridges), range) in fits.iter().zip(of_fit) {
+        if ridges.is_empty() {
+            out.push(Vec::new());
+            continue;
+        }
+        let mut sum = Normal::new(reservoir.size() + 1);
+        for normal in &normals[range] {
+            sum.add(normal);
+        }
+        sum.mirror();
+        sum.check_variance()?;
+        let solved: Result<Vec<_>, _> = ridges
+            .iter()
+            .map(|&ridge| {
+                progress(TrainProgress::Solve);
+                solved(&sum, &TrainParams { ridge, ..*params })
+            })
+            .collect();
+        out.push(solved?);
+    }
+    Ok(out)
 }
 
 /// Mirrors, checks and solves the summed normal equations.

@@ -206,6 +206,9 @@ fn strict_is_correct_with_at_most_one_collision() {
 fn runs_in_lockstep_are_the_runs_one_by_one() {
     let shared = Reservoir::generate(ReservoirParams::recna(300, 2)).unwrap();
     let other = Reservoir::generate(ReservoirParams::recna(300, 5)).unwrap();
+    // The same W as `shared`, other input weights and input coding.
+    let inputs = ReservoirParams { target_input: 4.0, distance_cap: 0.35, ..ReservoirParams::paper(300, 2) };
+    let paper = Reservoir::generate(inputs).unwrap();
     let readout = |k: usize| {
         let weights = (0..=300).map(|i| ((i * k % 11) as f64 - 5.0) / 50.0).collect();
         Readout::of_states(weights)
@@ -219,7 +222,8 @@ fn runs_in_lockstep_are_the_runs_one_by_one() {
     // (E1 c, E2 d, E3 c, E2 a), not one reservoir: pairs, the first on one
     // reservoir, the second stepped one after the other; then (E1 c, E3 d,
     // E2 c), one reservoir, three in a pass. Plan 2: (E1 c, E3 d, E2 a),
-    // not one reservoir: a pair, then one alone.
+    // not one reservoir: a pair, then one alone. Plan 3: (E1 a, E2 paper,
+    // E3 paper, E1 b), one W with two input weightings: one pass over W.
     let plan1 = [
         ("e1", &shared, 37, 3),
         ("e2", &shared, 13, 4),
@@ -234,13 +238,14 @@ fn runs_in_lockstep_are_the_runs_one_by_one() {
         ("e2", &other, 29, 13),
     ];
     let plan2 = [("e1", &other, 29, 14), ("e3", &other, 31, 15), ("e2", &shared, 37, 16)];
+    let plan3 = [("e1", &shared, 37, 17), ("e2", &paper, 13, 18), ("e3", &paper, 37, 19), ("e1", &shared, 13, 20)];
     let cfg = ProtocolConfig { steps: 5100, ..Default::default() };
     let make = |&(name, reservoir, k, seed): &(&str, &Reservoir, usize, u64)| {
         let recna = Recna::new(reservoir.clone(), &readout(k));
         (World::new(arena(name), Default::default(), seed).unwrap(), recna, seed)
     };
     let mut together = Vec::new();
-    for plan in [&plan1[..], &plan2[..]] {
+    for plan in [&plan1[..], &plan2[..], &plan3[..]] {
         let drivers = plan.iter().map(make).map(|(w, recna, seed)| (w, Driver::Recna(Box::new(recna)), seed)).collect();
         let runs = evaluate_many(drivers, &cfg);
         assert_eq!(runs.len(), plan.len());

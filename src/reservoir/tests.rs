@@ -156,7 +156,7 @@ fn paired_update_gives_the_bits_of_two_single_updates() {
         let u1: [f32; N_INPUTS] = std::array::from_fn(|k| (k % 3) as f32 / 2.0 - 0.5);
         let mut scratch = vec![0.0f32; 3 * n];
         let (mut y0, mut y1) = (vec![0.0f32; n], vec![0.0f32; n]);
-        r.update_rows_pair([&x0, &x1], [&u0, &u1], 0..n, [&mut y0, &mut y1], &mut scratch);
+        r.update_rows_pair([&r, &r], [&x0, &x1], [&u0, &u1], 0..n, [&mut y0, &mut y1], &mut scratch);
         let (mut s0, mut s1) = (x0.clone(), x1.clone());
         let mut scratch = Vec::new();
         r.update(&mut s0, &u0, &mut scratch);
@@ -192,11 +192,17 @@ fn spectral_radius_zero_has_no_memory() {
 }
 
 /// Four states updated in one pass over W are the bits of four single
-/// updates (n = 203 leaves a partial block of rows; 45 a short reservoir).
+/// updates (n = 203 leaves a partial block of rows; 45 a short reservoir),
+/// also where two of them are finished by a reservoir with the same W and
+/// other input weights (the paper's behaviour column, another leak).
 #[test]
 fn four_state_update_gives_the_bits_of_four_single_updates() {
     for (n, leak) in [(203, 1.0), (45, 0.7)] {
         let r = Reservoir::generate(ReservoirParams { leak_rate: leak, ..ReservoirParams::recna(n, 9) }).unwrap();
+        let paper = Reservoir::generate(ReservoirParams { leak_rate: 0.5, ..ReservoirParams::paper(n, 9) }).unwrap();
+        assert!(r.shares_w(&paper) && paper.shares_w(&r), "the behaviour column does not move W");
+        assert_ne!(r.w_in_rows(), paper.w_in_rows());
+        let fin = [&r, &paper, &r, &paper];
         let mut rng = Rng::seed_from_u64(4);
         let xs: Vec<Vec<f32>> = (0..4)
             .map(|_| {
@@ -215,14 +221,33 @@ fn four_state_update_gives_the_bits_of_four_single_updates() {
             let [y0, y1, y2, y3] = &mut ys[..] else { unreachable!() };
             let x: [&[f32]; 4] = std::array::from_fn(|s| xs[s].as_slice());
             let u: [&[f32; N_INPUTS]; 4] = std::array::from_fn(|s| &us[s]);
-            r.update_rows_quad(x, u, 0..n, [y0, y1, y2, y3], &mut scratch);
+            r.update_rows_quad(fin, x, u, 0..n, [y0, y1, y2, y3], &mut scratch);
         }
         let mut one = Vec::new();
         for s in 0..4 {
             let mut want = xs[s].clone();
-            r.update(&mut want, &us[s], &mut one);
+            fin[s].update(&mut want, &us[s], &mut one);
             assert!(ys[s].iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits()), "n = {n}, state {s}");
         }
+    }
+}
+
+/// W is the same bits when only the input weights' settings differ, and
+/// another seed, size or spectral radius is another W.
+#[test]
+fn shares_w_is_w_and_only_w() {
+    let r = Reservoir::generate(ReservoirParams::recna(60, 2)).unwrap();
+    let inputs =
+        ReservoirParams { input_value: 0.5, target_input: 4.0, distance_cap: 0.35, ..ReservoirParams::paper(60, 2) };
+    let same = Reservoir::generate(inputs).unwrap();
+    assert!(r.shares_w(&same));
+    assert_eq!(r.w_rows(), same.w_rows());
+    for other in [
+        ReservoirParams::recna(60, 3),
+        ReservoirParams::recna(61, 2),
+        ReservoirParams { spectral_radius: 0.8, ..ReservoirParams::recna(60, 2) },
+    ] {
+        assert!(!r.shares_w(&Reservoir::generate(other).unwrap()), "{other:?}");
     }
 }
 

@@ -401,6 +401,53 @@ fn one_harvest_for_several_ridges_gives_each_ridges_fit() {
     assert!(train_ridges(&reservoir, &data, &params(0.02, 0, true), &[], &|_| {}).unwrap().is_empty());
 }
 
+/// Fits of two input weightings of one W, one restarted at each stage and
+/// one a single state, harvested together four runs a pass over W: each is
+/// its own `train_ridges` (and so `train`) fit, bit for bit; the solves are
+/// announced fit by fit; a bad ridge in any fit is refused.
+#[test]
+fn fits_harvested_together_are_each_fits_own() {
+    let data = synthetic(1200, 5);
+    let recna = Reservoir::generate(ReservoirParams::recna(40, 3)).unwrap();
+    let paper = Reservoir::generate(ReservoirParams::paper(40, 3)).unwrap();
+    let (restarted, one_state) = (params(0.02, 10, true), params(0.02, 0, false));
+    let fits = [
+        (&paper, restarted, vec![0.02]),
+        (&recna, one_state, vec![1e-8, 0.5]),
+        (&recna, restarted, vec![]),
+        (&recna, restarted, vec![0.02]),
+    ];
+    let solves = std::sync::atomic::AtomicUsize::new(0);
+    let got = train_together(&data, &fits, &|p| {
+        if p == TrainProgress::Solve {
+            solves.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        }
+    })
+    .unwrap();
+    assert_eq!(solves.into_inner(), 4);
+    let bits = |r: &Readout| r.weights.iter().map(|w| w.to_bits()).collect::<Vec<_>>();
+    for ((reservoir, base, ridges), fit) in fits.iter().zip(&got) {
+        let want = train_ridges(reservoir, &data, base, ridges, &|_| {}).unwrap();
+        assert_eq!(fit.len(), want.len());
+        for ((readout, report), (w, w_report)) in fit.iter().zip(&want) {
+            assert_eq!(
+                bits(readout),
+                bits(w),
+                "{:?}, reset {}",
+                reservoir.params.behavior_scale,
+                base.reset_each_stage
+            );
+            assert_eq!(report.nmse.to_bits(), w_report.nmse.to_bits());
+        }
+    }
+    // The fits differ: not one fit four times.
+    assert_ne!(bits(&got[0][0].0), bits(&got[3][0].0));
+    assert_ne!(bits(&got[1][0].0), bits(&got[3][0].0));
+    assert!(
+        train_together(&data, &[(&recna, restarted, vec![0.02]), (&paper, restarted, vec![-1.0])], &|_| {}).is_err()
+    );
+}
+
 /// The output gain multiplies the solved readout, bias included, and
 /// nothing else: the same least-squares fit and report; the shares' path
 /// (the web page's) applies it too; a gain outside (0, 10] is refused by name.

@@ -181,31 +181,58 @@ fn draw_while<T: Send>(
     })
 }
 
-/// Models of one reservoir for several training settings, each the model
-/// [`train_model`] gives (the same bits; no progress shown): the reservoir
-/// is drawn and the data hashed once, and settings that differ only in the
-/// ridge share one harvest (see [`recna::training::train_ridges`]). Each
-/// model's training seconds are its harvest's plus its own solve's, what it
-/// would have taken alone.
+/// Models of reservoirs with one W for several (reservoir parameters,
+/// training settings) pairs, each the model [`train_model`] gives (the same
+/// bits; no progress shown), harvested on the calling thread (for callers
+/// that run one training per core). `jobs[k]` is the k-th model's; every
+/// parameter set must have the first one's W (size, seed, spectral radius).
+/// W's spectral radius is found and the data hashed once, and the harvests
+/// are shared where that changes no timing that a table reports as a
+/// model's own: the first job's fit (RECNA's row) is harvested alone, with
+/// the jobs that differ from it only in the ridge, and every other fit
+/// (other input weights, one state through both stages) shares its passes
+/// over W with the rest ([`recna::training::train_together`]). Each model's
+/// training seconds are its harvest's plus its own solve's.
 pub fn train_models(
     data: &Dataset,
     source: &TrainingSource,
-    params: ReservoirParams,
-    trains: &[TrainParams],
+    jobs: &[(ReservoirParams, TrainParams)],
 ) -> Result<Vec<Model>> {
-    let (reservoir, data_hash) = draw_and_hash(data, params)?;
-    let mut models: Vec<Option<Model>> = trains.iter().map(|_| None).collect();
-    for i in 0..trains.len() {
-        if models[i].is_some() {
+    let Some(&(first, _)) = jobs.first() else { return Ok(Vec::new()) };
+    let (drawn, data_hash) = draw_and_hash(data, first)?;
+    // One fit for each (parameters, settings but the ridge): its jobs.
+    let mut fits: Vec<(ReservoirParams, TrainParams, Vec<usize>)> = Vec::new();
+    for (k, &(params, train)) in jobs.iter().enumerate() {
+        let key = TrainParams { ridge: 0.0, ..train };
+        match fits.iter_mut().find(|f| f.0 == params && f.1 == key) {
+            Some(f) => f.2.push(k),
+            None => fits.push((params, key, vec![k])),
+        }
+    }
+    // W's draw and scale are the first reservoir's: only the input weights
+    // are drawn again (the same stream, so W is the same bits).
+    let mut reservoirs: Vec<(ReservoirParams, Reservoir)> = vec![(first, drawn)];
+    for (params, _, _) in &fits {
+        if !reservoirs.iter().any(|r| r.0 == *params) {
+            let r = Reservoir::with_scale(*params, reservoirs[0].1.scale_factor).context("the reservoir flags")?;
+            anyhow::ensure!(r.shares_w(&reservoirs[0].1), "train_models: {params:?} has another W than {first:?}");
+            reservoirs.push((*params, r));
+        }
+    }
+    let reservoir_of = |p: &ReservoirParams| &reservoirs.iter().find(|r| r.0 == *p).expect("drawn above").1;
+    let mut models: Vec<Option<Model>> = jobs.iter().map(|_| None).collect();
+    let (alone, shared) = fits.split_at(1);
+    for part in [alone, shared] {
+        if part.is_empty() {
             continue;
         }
-        let same: Vec<usize> = (i..trains.len())
-            .filter(|&j| models[j].is_none() && TrainParams { ridge: trains[i].ridge, ..trains[j] } == trains[i])
+        let together: Vec<(&Reservoir, TrainParams, Vec<f64>)> = part
+            .iter()
+            .map(|(params, train, ks)| (reservoir_of(params), *train, ks.iter().map(|&k| jobs[k].1.ridge).collect()))
             .collect();
-        let ridges: Vec<f64> = same.iter().map(|&j| trains[j].ridge).collect();
         let solves = std::sync::Mutex::new(Vec::new());
         let t0 = Instant::now();
-        let fits = recna::training::train_ridges(&reservoir, data, &trains[i], &ridges, &|p| {
+        let solved = recna::training::train_together(data, &together, &|p| {
             if p == TrainProgress::Solve {
                 solves.lock().expect("not poisoned").push(Instant::now());
             }
@@ -213,22 +240,25 @@ pub fn train_models(
         let end = Instant::now();
         let solves = solves.into_inner().expect("not poisoned");
         let harvest = solves[0] - t0;
-        for (k, (&j, (readout, report))) in same.iter().zip(fits).enumerate() {
-            let solve = solves.get(k + 1).copied().unwrap_or(end) - solves[k];
-            let seconds = (harvest + solve).as_secs_f64();
-            let model = Model::trained(
-                reservoir.clone(),
-                readout,
-                &report,
-                &trains[j],
-                source.clone(),
-                seconds,
-                data_hash.clone(),
-            );
-            models[j] = Some(model);
+        let mut solve = 0;
+        for ((_, _, ks), fit) in part.iter().zip(solved) {
+            for (&k, (readout, report)) in ks.iter().zip(fit) {
+                let took = solves.get(solve + 1).copied().unwrap_or(end) - solves[solve];
+                solve += 1;
+                let (params, train) = &jobs[k];
+                models[k] = Some(Model::trained(
+                    reservoir_of(params).clone(),
+                    readout,
+                    &report,
+                    train,
+                    source.clone(),
+                    (harvest + took).as_secs_f64(),
+                    data_hash.clone(),
+                ));
+            }
         }
     }
-    Ok(models.into_iter().map(|m| m.expect("every setting trained")).collect())
+    Ok(models.into_iter().map(|m| m.expect("every job trained")).collect())
 }
 
 /// `recna train`.

@@ -9,6 +9,7 @@ mod figures;
 mod generalize;
 mod memory;
 mod reproduce;
+mod schedule;
 mod shard;
 mod stats;
 mod table;

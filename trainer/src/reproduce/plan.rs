@@ -96,10 +96,11 @@ pub struct Plan {
     /// The jobs, in the table's order.
     pub jobs: Vec<Job>,
     /// The jobs run together (indices into `jobs`, each once): those of one
-    /// reservoir (the same size, seed and reservoir settings: RECNA and the
-    /// ablations of its training), which is drawn once, harvested once for
-    /// settings that differ only in the ridge, and evaluated in lockstep.
-    /// `--shard` shares out the groups.
+    /// W (the same size, seed and spectral radius: RECNA and its ablations,
+    /// the paper's behaviour column included, whose input weights alone
+    /// differ), whose spectral radius is found once, harvested once for
+    /// settings that differ only in the ridge, and evaluated in lockstep
+    /// (four runs a pass over W). `--shard` shares out the groups.
     pub groups: Vec<Vec<usize>>,
     /// The largest size, also evaluated in the generalization arenas.
     pub largest: usize,
@@ -139,7 +140,7 @@ impl Plan {
         let threads = count(rayon::current_num_threads());
         let kept = count(a.sizes.len() + settings).saturating_mul(evals_per_job);
         // A group's runs are evaluated together: at most RECNA and the
-        // ablations at one size and seed.
+        // ablations at one size and seed (one W).
         let in_flight = threads.saturating_mul(count(1 + settings)).saturating_mul(evals_per_job);
         Need::default()
             .add("--stage-steps", rows, sample_bytes() + 2 * count(std::mem::size_of::<Sample>()))
@@ -161,10 +162,13 @@ impl Plan {
                 }
             }
         }
-        let reservoir_of = |j: &Job| j.setting.args(&a.reservoir).params(j.size, j.seed);
+        let w_of = |j: &Job| {
+            let p = j.setting.args(&a.reservoir).params(j.size, j.seed);
+            (p.size, p.seed, p.spectral_radius.to_bits())
+        };
         let mut groups: Vec<Vec<usize>> = Vec::new();
         for (i, job) in list.iter().enumerate() {
-            match groups.iter_mut().find(|g| reservoir_of(&list[g[0]]) == reservoir_of(job)) {
+            match groups.iter_mut().find(|g| w_of(&list[g[0]]) == w_of(job)) {
                 Some(g) => g.push(i),
                 None => groups.push(vec![i]),
             }

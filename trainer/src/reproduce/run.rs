@@ -3,10 +3,10 @@
 
 use super::plan::{Job, Plan, Setting};
 use crate::commands::train_models;
+use crate::schedule::largest_first;
 use crate::shard::Shard;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use rayon::prelude::*;
 use recna::arena::Arena;
 use recna::dataset::Dataset;
 use recna::episode::Driver;
@@ -15,6 +15,7 @@ use recna::model::{Model, TrainingSource};
 use recna::protocol::{evaluate_many, RunSummary, TrajectoryRow};
 use recna::recna::Recna;
 use recna::recna::N_PROBES;
+use recna::reservoir::ReservoirParams;
 use recna::training::TrainParams;
 use recna::World;
 use serde::{Deserialize, Serialize};
@@ -86,8 +87,8 @@ pub struct Inputs<'a> {
     pub reservoir: &'a crate::args::ReservoirArgs,
 }
 
-/// Runs the job groups of shard `mine` (in parallel; the results do not
-/// depend on the thread count) and returns (group index, its jobs' (job
+/// Runs the job groups of shard `mine` (in parallel, the largest first; the
+/// results do not depend on the thread count) and returns (group index, its jobs' (job
 /// index, output)).
 pub fn run_jobs(plan: &Plan, inputs: &Inputs, mine: Shard) -> Result<Vec<(usize, GroupOutput)>> {
     let groups: Vec<(usize, &[usize])> =
@@ -96,8 +97,17 @@ pub fn run_jobs(plan: &Plan, inputs: &Inputs, mine: Shard) -> Result<Vec<(usize,
         groups.iter().flat_map(|(_, g)| g.iter()).map(|&i| plan.evals(&plan.jobs[i], inputs.general.len())).sum();
     let bar = ProgressBar::new(total as u64);
     bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} runs  {elapsed} {msg}").expect("template"));
+    // The groups differ in size (RECNA's alone at 100 units, four settings
+    // with twelve runs at the largest): the largest start first.
+    let cost = |&(_, group): &(usize, &[usize])| -> u64 {
+        group
+            .iter()
+            .map(|&i| &plan.jobs[i])
+            .map(|j| (j.size * j.size * (2 + plan.evals(j, inputs.general.len()))) as u64)
+            .sum()
+    };
     let results: Vec<Result<(usize, GroupOutput)>> =
-        groups.par_iter().map(|&(g, group)| Ok((g, run_group(plan, inputs, group, &bar)?))).collect();
+        largest_first(&groups, cost, |&(g, group)| Ok((g, run_group(plan, inputs, group, &bar)?)));
     bar.finish_with_message("done");
     results.into_iter().collect()
 }
@@ -131,18 +141,19 @@ pub fn outcome(outputs: Vec<JobOutput>, out: &Path) -> Result<Outcome> {
     Ok(outcome)
 }
 
-/// Trains the models of one group (one reservoir; see [`Plan::groups`]) and
+/// Trains the models of one group (one W; see [`Plan::groups`]) and
 /// evaluates every one in its arenas, all in lockstep.
 fn run_group(plan: &Plan, inputs: &Inputs, group: &[usize], bar: &ProgressBar) -> Result<GroupOutput> {
     let jobs: Vec<&Job> = group.iter().map(|&i| &plan.jobs[i]).collect();
-    let first = jobs[0];
     // One training per core already: each harvests on one thread.
-    let trains: Vec<TrainParams> = jobs
+    let settings: Vec<(ReservoirParams, TrainParams)> = jobs
         .iter()
-        .map(|j| TrainParams { single_thread: true, ..j.setting.args(inputs.reservoir).train_params() })
+        .map(|j| {
+            let args = j.setting.args(inputs.reservoir);
+            (args.params(j.size, j.seed), TrainParams { single_thread: true, ..args.train_params() })
+        })
         .collect();
-    let params = first.setting.args(inputs.reservoir).params(first.size, first.seed);
-    let models = train_models(inputs.data, &inputs.source, params, &trains)?;
+    let models = train_models(inputs.data, &inputs.source, &settings)?;
     let mut runs = Vec::new();
     let mut which = Vec::new();
     for (k, (job, model)) in jobs.iter().zip(&models).enumerate() {
