@@ -137,7 +137,7 @@ const SMALL_REPRODUCE: [&str; 11] = [
     "--conditioning-steps",
     "3000",
     "--eval-steps",
-    "1200",
+    "5600",
 ];
 
 #[test]
@@ -224,6 +224,56 @@ fn small_reproduce_end_to_end() {
         m
     };
     assert_eq!(fitted(&d.join("model-40.json")), fitted(&alone), "reproduce's model is recna train's");
+    // The ablations share RECNA's passes over W (the behaviour column's
+    // input weights alone differ; the one-state fit is harvested beside it)
+    // and its lockstep evaluation: each run is still the run of the model
+    // `recna train` fits with that flag, driven alone by `recna eval` (5,600
+    // steps: into the first TS phase, where the behaviour column counts).
+    let table: serde_json::Value = read_json(d.join("table.json"));
+    for (flag, setting) in
+        [("--paper-behavior-column", "paper-behaviour-column"), ("--continuous-state", "continuous-state")]
+    {
+        let model = d.join(format!("{setting}-40.json"));
+        let o = recna(
+            &["train", "--data", data.to_str().unwrap(), "--reservoir", "40", "--seed", "2", flag]
+                .into_iter()
+                .chain(["--out", model.to_str().unwrap()])
+                .collect::<Vec<_>>(),
+        );
+        assert!(o.status.success(), "{}", text(&o));
+        for arena in ["e1", "e2"] {
+            let ev = d.join(format!("eval-{setting}-{arena}"));
+            let path = format!("assets/arenas/{arena}.json");
+            let o = recna(&[
+                "eval",
+                "--model",
+                model.to_str().unwrap(),
+                "--arena",
+                &path,
+                "--seed",
+                "2",
+                "--steps",
+                "5600",
+                "--out",
+                ev.to_str().unwrap(),
+            ]);
+            assert!(o.status.success(), "{}", text(&o));
+            let alone: serde_json::Value = read_json(ev.join("summary.json"));
+            let name = alone["arena"].as_str().unwrap().to_string();
+            let run = table["runs"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|r| {
+                    r["setting"] == setting
+                        && r["size"] == 40
+                        && r["reservoir_seed"] == 2
+                        && r["arena"] == name.as_str()
+                })
+                .unwrap_or_else(|| panic!("{setting} in {name}"));
+            assert_eq!(run["summary"]["trajectory_hash"], alone["trajectory_hash"], "{setting} in {name}");
+        }
+    }
     let o = small_reproduce(&["--merge", &files[..2].join(","), "--out", scratch("reproduce-gap").to_str().unwrap()]);
     assert_clean_failure(&o, "a missing shard", "shard 3/3 missing");
 }
