@@ -73,37 +73,48 @@ pub fn harvest_serial(reservoir: &Reservoir, inputs: &[[f32; N_INPUTS]], mut vis
     }
 }
 
-/// Sequences on the calling thread, each from x(0) = 0, up to four at a
-/// time in one pass over W: calls `visit(k, t, x_k(t+1))` for each input t of
-/// sequence k (`seqs[k].1`), in order within each sequence. Sequence k's
-/// input term, bias and leak are its reservoir's (`seqs[k].0`; all have one W,
-/// [`Reservoir::shares_w`]: the runs of one fit, or the fits of several
-/// input weightings of one W). The longest start first, and a lane that a
-/// sequence leaves takes the next one, so that each pass over W serves four
-/// states while four sequences remain (three ride a four-state pass, two a
-/// paired one): the same bits as [`harvest_serial`] of each.
+/// One sequence of [`harvest_lanes_serial`]: its reservoir, its inputs, and
+/// the state it starts from (None: x(0) = 0; else the first `size` units of
+/// a state, the rest of the reservoir's stride zero).
+pub type Lane<'a> = (&'a Reservoir, &'a [[f32; N_INPUTS]], Option<&'a [f32]>);
+
+/// Sequences on the calling thread, each from its start state (x(0) = 0
+/// unless given), up to four at a time in one pass over W: calls `visit(k, t,
+/// x_k(t+1))` for each input t of sequence k (`seqs[k].1`), in order within
+/// each sequence. Sequence k's input term, bias and leak are its reservoir's
+/// (`seqs[k].0`; all have one W, [`Reservoir::shares_w`]: the runs of one fit,
+/// or the fits of several input weightings of one W). The longest start
+/// first, and a lane that a sequence leaves takes the next one, so that each
+/// pass over W serves four states while four sequences remain (three ride a
+/// four-state pass, two a paired one): the same bits as [`harvest_serial`]
+/// of each (from the same start).
 ///
-/// Panics if the reservoirs' W differ.
-pub fn harvest_lanes_serial(seqs: &[(&Reservoir, &[[f32; N_INPUTS]])], mut visit: impl FnMut(usize, usize, &[f32])) {
-    struct Lane {
+/// Panics if the reservoirs' W differ, or a start state is not `size` long.
+pub fn harvest_lanes_serial(seqs: &[Lane], mut visit: impl FnMut(usize, usize, &[f32])) {
+    struct Running {
         seq: usize,
         t: usize,
         x: Vec<f32>,
         y: Vec<f32>,
     }
-    let Some(&(w, _)) = seqs.first() else { return };
-    assert!(seqs.iter().all(|(r, _)| r.shares_w(w)), "harvest_lanes_serial: the reservoirs have different W");
+    let Some(&(w, _, _)) = seqs.first() else { return };
+    assert!(seqs.iter().all(|(r, _, _)| r.shares_w(w)), "harvest_lanes_serial: the reservoirs have different W");
     let n = w.size();
     let mut order: Vec<usize> = (0..seqs.len()).filter(|&k| !seqs[k].1.is_empty()).collect();
     order.sort_by_key(|&k| std::cmp::Reverse(seqs[k].1.len()));
     let mut queue = order.into_iter();
-    let mut lanes: Vec<Lane> = Vec::with_capacity(4);
+    let mut lanes: Vec<Running> = Vec::with_capacity(4);
     let mut spare = w.zero_state();
     let mut scratch = vec![0.0f32; 5 * n];
     loop {
         while lanes.len() < 4 {
             let Some(seq) = queue.next() else { break };
-            lanes.push(Lane { seq, t: 0, x: w.zero_state(), y: w.zero_state() });
+            let mut x = w.zero_state();
+            if let Some(start) = seqs[seq].2 {
+                assert_eq!(start.len(), n, "harvest_lanes_serial: a start state of {} units", start.len());
+                x[..n].copy_from_slice(start);
+            }
+            lanes.push(Running { seq, t: 0, x, y: w.zero_state() });
         }
         if lanes.is_empty() {
             return;
@@ -339,8 +350,7 @@ mod tests {
                 })
                 .collect();
             for count in 1..=seqs.len() {
-                let used: Vec<(&Reservoir, &[[f32; N_INPUTS]])> =
-                    seqs[..count].iter().map(|(res, s)| (*res, s.as_slice())).collect();
+                let used: Vec<Lane> = seqs[..count].iter().map(|(res, s)| (*res, s.as_slice(), None)).collect();
                 let mut got = vec![Vec::new(); count];
                 let mut next = vec![0; count];
                 harvest_lanes_serial(&used, |k, t, x| {
@@ -350,6 +360,19 @@ mod tests {
                 });
                 assert!(got == want[..count], "n = {n}, {count} sequences");
             }
+            // A sequence continued from its 120th state, beside two from 0:
+            // the rest of its own serial states.
+            let (res, s) = (&seqs[1].0, &seqs[1].1);
+            let mut x = res.zero_state();
+            let mut scratch = Vec::new();
+            for u in &s[..120] {
+                res.update(&mut x, u, &mut scratch);
+            }
+            let used: Vec<Lane> =
+                vec![(&r, &seqs[0].1, None), (*res, &s[120..], Some(&x[..n])), (&paper, &seqs[5].1, None)];
+            let mut got = vec![Vec::new(); 3];
+            harvest_lanes_serial(&used, |k, _, x| got[k].extend(x.iter().map(|v| v.to_bits())));
+            assert!(got[1] == want[1][120 * n..] && got[0] == want[0] && got[2] == want[5], "n = {n}, continued");
         }
     }
 

@@ -46,7 +46,7 @@
 
 use crate::dataset::{Dataset, Sample};
 use crate::inputs::InputCoding;
-use crate::reservoir::{Reservoir, N_INPUTS};
+use crate::reservoir::{Reservoir, ReservoirParams, N_INPUTS};
 use serde::{Deserialize, Serialize};
 
 /// Rows of states multiplied at a time.
@@ -461,6 +461,7 @@ impl Normal {
 
 /// One run of the state: a block of rows being filled and the normal
 /// equations of the rows so far.
+#[derive(Clone)]
 struct Accumulator<'a> {
     normal: Normal,
     block: Vec<f32>,
@@ -609,7 +610,7 @@ fn run_normals(
     if !two_threads {
         // One core: four runs a pass over W (a DAgger fit has many).
         let lanes: Vec<_> = runs.iter().map(|&run| (reservoir, run, params)).collect();
-        return serial_normals(&lanes, &tick);
+        return serial_normals(&lanes, &[], &|_| false, &tick).0;
     }
     let mut normals = Vec::with_capacity(runs.len());
     for pair in runs.chunks(2) {
@@ -645,56 +646,150 @@ fn run_normals(
     normals
 }
 
+/// A run of the state harvested to its end, kept so that a longer run that
+/// begins with the same samples on the same reservoir and settings (one
+/// state through both stages begins with the first stage) goes on from it:
+/// its last state and its accumulator (rows, block and normal equations so
+/// far), which are what that run's own harvest would have at that sample.
+struct Prefix<'a> {
+    params: ReservoirParams,
+    train: TrainParams,
+    run: &'a [Sample],
+    state: Vec<f32>,
+    acc: Accumulator<'a>,
+}
+
+/// Whether the run `later` (its reservoir's parameters, samples and
+/// settings) begins with the run `first`: the same reservoir, the same
+/// accumulation (washout, contact input), and `first`'s samples its first.
+fn goes_on(
+    first: (&ReservoirParams, &[Sample], &TrainParams),
+    later: (&ReservoirParams, &[Sample], &TrainParams),
+) -> bool {
+    first.0 == later.0
+        && first.2.washout == later.2.washout
+        && first.2.contact_after == later.2.contact_after
+        && std::ptr::eq(first.1.as_ptr(), later.1.as_ptr())
+        && first.1.len() < later.1.len()
+}
+
 /// The normal equations of each `(reservoir, run of the state, settings)`,
 /// in order, harvested on the calling thread four runs a pass over W (the
 /// reservoirs have one W: [`crate::harvest::harvest_lanes_serial`]); a run's
-/// accumulator lives while the run is in a lane. `tick(k)`: k more samples.
-fn serial_normals(lanes: &[(&Reservoir, &[Sample], &TrainParams)], tick: &dyn Fn(usize)) -> Vec<Normal> {
+/// accumulator lives while the run is in a lane. A run that goes on from
+/// one of `from` ([`Prefix::starts`]) is harvested from there; the runs `k`
+/// with `keep(k)` are returned as prefixes too. `tick(k)`: k more samples.
+fn serial_normals<'a>(
+    lanes: &[(&Reservoir, &'a [Sample], &TrainParams)],
+    from: &[Prefix<'a>],
+    keep: &dyn Fn(usize) -> bool,
+    tick: &dyn Fn(usize),
+) -> (Vec<Normal>, Vec<Prefix<'a>>) {
+    let starts: Vec<Option<&Prefix<'a>>> = lanes
+        .iter()
+        .map(|&(r, run, params)| from.iter().find(|p| goes_on((&p.params, p.run, &p.train), (&r.params, run, params))))
+        .collect();
+    let skip = |k: usize| starts[k].map_or(0, |p| p.run.len());
     let inputs: Vec<Vec<[f32; N_INPUTS]>> = lanes
         .iter()
-        .map(|(r, run, _)| {
+        .enumerate()
+        .map(|(k, (r, run, _))| {
             let coding = r.params.input_coding();
-            run.iter().map(|s| input_of(s, coding)).collect()
+            run[skip(k)..].iter().map(|s| input_of(s, coding)).collect()
         })
         .collect();
-    let seqs: Vec<(&Reservoir, &[[f32; N_INPUTS]])> =
-        lanes.iter().zip(&inputs).map(|(&(r, _, _), u)| (r, u.as_slice())).collect();
-    let mut accs: Vec<Option<Accumulator>> = lanes.iter().map(|_| None).collect();
+    let seqs: Vec<crate::harvest::Lane> = lanes
+        .iter()
+        .zip(&inputs)
+        .zip(&starts)
+        .map(|((&(r, _, _), u), p)| (r, u.as_slice(), p.map(|p| p.state.as_slice())))
+        .collect();
+    let mut accs: Vec<Option<Accumulator<'a>>> = lanes.iter().map(|_| None).collect();
     let mut normals: Vec<Option<Normal>> = lanes.iter().map(|_| None).collect();
-    crate::harvest::harvest_lanes_serial(&seqs, |k, t, x| {
+    let mut kept = Vec::new();
+    crate::harvest::harvest_lanes_serial(&seqs, |k, local, x| {
         let (r, run, params) = lanes[k];
-        accs[k].get_or_insert_with(|| Accumulator::new(r.size() + 1, run, params)).visit(t, x);
-        if t % BLOCK_ROWS == BLOCK_ROWS - 1 {
+        let t = skip(k) + local;
+        let acc = accs[k].get_or_insert_with(|| match starts[k] {
+            Some(p) => Accumulator { samples: run, ..p.acc.clone() },
+            None => Accumulator::new(r.size() + 1, run, params),
+        });
+        acc.visit(t, x);
+        if local % BLOCK_ROWS == BLOCK_ROWS - 1 {
             tick(BLOCK_ROWS);
         }
         if t + 1 == run.len() {
-            normals[k] = accs[k].take().map(Accumulator::finish);
-            tick(run.len() % BLOCK_ROWS);
+            let acc = accs[k].take().expect("visited above");
+            if keep(k) {
+                kept.push(Prefix { params: r.params, train: *params, run, state: x.to_vec(), acc: acc.clone() });
+            }
+            normals[k] = Some(acc.finish());
+            tick((run.len() - skip(k)) % BLOCK_ROWS);
         }
     });
-    normals
+    let normals = normals
         .into_iter()
         .zip(lanes)
         .map(|(normal, &(r, run, params))| {
             normal.unwrap_or_else(|| Accumulator::new(r.size() + 1, run, params).finish())
         })
-        .collect()
+        .collect();
+    (normals, kept)
 }
 
+/// One fit of [`train_together`]: a reservoir, the training settings, and
+/// the ridge factors to solve for (`settings.ridge` is not used).
+pub type Fit<'a> = (&'a Reservoir, TrainParams, Vec<f64>);
+
+/// A fit's solutions, one for each of its ridge factors, in order.
+pub type Solved = Vec<(Readout, FitReport)>;
+
+/// One run of the state to harvest: its reservoir, samples and settings.
+type RunLane<'a> = (&'a Reservoir, &'a [Sample], &'a TrainParams);
+
 /// Fits of several reservoirs with one W ([`Reservoir::shares_w`]), each
-/// with its settings and ridges: `fits[f]`'s fits are [`train_ridges`]'s of
-/// it, the same bits, but every run of the state of every fit is harvested
-/// together on the calling thread, four runs a pass over W whatever fit
-/// they belong to (the paper's behaviour column and the one-state fit of a
-/// reservoir, say). `progress` hears the harvest, then
-/// [`TrainProgress::Solve`] before each solve, fit by fit.
+/// with its settings and ridges: each fit's solutions are [`train_ridges`]'s
+/// of it, the same bits, but every run of the state of every fit is
+/// harvested together on the calling thread, four runs a pass over W
+/// whatever fit they belong to (the paper's behaviour column and the
+/// one-state fit of a reservoir, say). `first` is harvested and solved
+/// first, then `then`; a run of `then` that begins with a run of `first` on
+/// the same reservoir and settings (one state through both stages, after
+/// the first stage restarted) goes on from that run's end instead of
+/// driving its samples again. `progress_first` hears `first`'s harvest and
+/// a [`TrainProgress::Solve`] before each of its solves; `progress_then`
+/// hears a harvest of 0 samples when `then`'s harvest begins, the rest of it,
+/// and its solves. Returns `first`'s solutions and `then`'s, fit by fit.
 ///
 /// Panics if the reservoirs' W differ.
 pub fn train_together(
     data: &Dataset,
-    fits: &[(&Reservoir, TrainParams, Vec<f64>)],
-    progress: &(dyn Fn(TrainProgress) + Sync),
-) -> Result<Vec<Vec<(Readout, FitReport)>>, TrainError> {
+    first: &[Fit],
+    then: &[Fit],
+    progress_first: &(dyn Fn(TrainProgress) + Sync),
+    progress_then: &(dyn Fn(TrainProgress) + Sync),
+) -> Result<(Vec<Solved>, Vec<Solved>), TrainError> {
+    let (first_lanes, first_of) = fit_lanes(data, first)?;
+    let (then_lanes, then_of) = fit_lanes(data, then)?;
+    // A run of `first` is kept where a run of `then` goes on from it.
+    let continued = |k: usize| {
+        let (r, run, params) = first_lanes[k];
+        then_lanes.iter().any(|&(tr, trun, tparams)| goes_on((&r.params, run, params), (&tr.params, trun, tparams)))
+    };
+    let (normals, kept) = serial_normals(&first_lanes, &[], &continued, &harvest_ticks(&first_lanes, progress_first));
+    let first_fits = solve_fits(first, &first_of, &normals, progress_first)?;
+    let tick = harvest_ticks(&then_lanes, progress_then);
+    tick(0);
+    let (normals, _) = serial_normals(&then_lanes, &kept, &|_| false, &tick);
+    Ok((first_fits, solve_fits(then, &then_of, &normals, progress_then)?))
+}
+
+/// The runs of the state of each fit, checked against each of its ridges,
+/// as lanes, and which lanes are whose.
+fn fit_lanes<'a>(
+    data: &'a Dataset,
+    fits: &'a [Fit],
+) -> Result<(Vec<RunLane<'a>>, Vec<std::ops::Range<usize>>), TrainError> {
     let mut lanes = Vec::new();
     let mut of_fit = Vec::with_capacity(fits.len());
     for (reservoir, params, ridges) in fits {
@@ -705,13 +800,27 @@ pub fn train_together(
         of_fit.push(lanes.len()..lanes.len() + runs.len());
         lanes.extend(runs.into_iter().map(|run| (*reservoir, run, params)));
     }
+    Ok((lanes, of_fit))
+}
+
+/// A tick that reports the samples harvested so far of `lanes`' to `progress`.
+fn harvest_ticks<'p>(lanes: &[RunLane], progress: &'p (dyn Fn(TrainProgress) + Sync)) -> impl Fn(usize) + 'p {
     let total: usize = lanes.iter().map(|(_, run, _)| run.len()).sum();
     let done = std::sync::atomic::AtomicUsize::new(0);
-    let tick = |n: usize| {
+    move |n: usize| {
         let d = done.fetch_add(n, std::sync::atomic::Ordering::Relaxed) + n;
         progress(TrainProgress::Harvest { done: d, total });
-    };
-    let normals = serial_normals(&lanes, &tick);
+    }
+}
+
+/// Each fit's normal equations (the sum of its lanes', in order), mirrored,
+/// checked and solved for each of its ridges.
+fn solve_fits(
+    fits: &[Fit],
+    of_fit: &[std::ops::Range<usize>],
+    normals: &[Normal],
+    progress: &(dyn Fn(TrainProgress) + Sync),
+) -> Result<Vec<Solved>, TrainError> {
     let mut out = Vec::with_capacity(fits.len());
     for ((reservoir, params, ridges), range) in fits.iter().zip(of_fit) {
         if ridges.is_empty() {
@@ -719,7 +828,7 @@ pub fn train_together(
             continue;
         }
         let mut sum = Normal::new(reservoir.size() + 1);
-        for normal in &normals[range] {
+        for normal in &normals[range.clone()] {
             sum.add(normal);
         }
         sum.mirror();

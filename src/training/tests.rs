@@ -401,51 +401,65 @@ fn one_harvest_for_several_ridges_gives_each_ridges_fit() {
     assert!(train_ridges(&reservoir, &data, &params(0.02, 0, true), &[], &|_| {}).unwrap().is_empty());
 }
 
-/// Fits of two input weightings of one W, one restarted at each stage and
-/// one a single state, harvested together four runs a pass over W: each is
-/// its own `train_ridges` (and so `train`) fit, bit for bit; the solves are
-/// announced fit by fit; a bad ridge in any fit is refused.
+/// Fits of two input weightings of one W, restarted at each stage or one
+/// state throughout, harvested together four runs a pass over W, and a
+/// one-state fit that goes on from the end of a first-stage run of the
+/// first group instead of driving it again: each is its own `train_ridges`
+/// (and so `train`) fit, bit for bit; the solves are announced fit by fit;
+/// a bad ridge in any fit is refused.
 #[test]
 fn fits_harvested_together_are_each_fits_own() {
     let data = synthetic(1200, 5);
     let recna = Reservoir::generate(ReservoirParams::recna(40, 3)).unwrap();
     let paper = Reservoir::generate(ReservoirParams::paper(40, 3)).unwrap();
-    let (restarted, one_state) = (params(0.02, 10, true), params(0.02, 0, false));
-    let fits = [
-        (&paper, restarted, vec![0.02]),
-        (&recna, one_state, vec![1e-8, 0.5]),
-        (&recna, restarted, vec![]),
-        (&recna, restarted, vec![0.02]),
+    let first = [(&recna, params(0.02, 0, true), vec![0.02]), (&paper, params(0.02, 10, true), vec![0.02, 0.5])];
+    let then = [
+        // Goes on from `first[0]`'s first stage (the same reservoir, washout and contact input).
+        (&recna, params(0.02, 0, false), vec![1e-8, 0.5]),
+        // Another washout, another reservoir: harvested from 0.
+        (&recna, params(0.02, 10, false), vec![0.02]),
+        (&paper, params(0.02, 0, false), vec![0.02]),
+        (&paper, params(0.02, 10, true), vec![]),
     ];
-    let solves = std::sync::atomic::AtomicUsize::new(0);
-    let got = train_together(&data, &fits, &|p| {
+    let count = |solves: &std::sync::atomic::AtomicUsize, p: TrainProgress| {
         if p == TrainProgress::Solve {
             solves.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         }
+    };
+    let (first_solves, then_solves) = (Default::default(), Default::default());
+    let driven = std::sync::Mutex::new(Vec::new());
+    let (got_first, got_then) = train_together(&data, &first, &then, &|p| count(&first_solves, p), &|p| {
+        if let TrainProgress::Harvest { done, total } = p {
+            driven.lock().unwrap().push((done, total));
+        }
+        count(&then_solves, p)
     })
     .unwrap();
-    assert_eq!(solves.into_inner(), 4);
+    assert_eq!((first_solves.into_inner(), then_solves.into_inner()), (3, 4));
+    let driven = driven.into_inner().unwrap();
+    assert_eq!(driven[0].0, 0, "the second harvest is announced as it begins");
+    let first_stage = data.samples.chunk_by(|a, b| a.behavior == b.behavior).next().unwrap().len();
+    let (done, total) = *driven.last().unwrap();
+    assert_eq!((done, total), (total - first_stage, 3 * data.samples.len()), "one first stage not driven again");
     let bits = |r: &Readout| r.weights.iter().map(|w| w.to_bits()).collect::<Vec<_>>();
+    let fits: Vec<_> = first.iter().chain(&then).collect();
+    let got: Vec<_> = got_first.iter().chain(&got_then).collect();
     for ((reservoir, base, ridges), fit) in fits.iter().zip(&got) {
         let want = train_ridges(reservoir, &data, base, ridges, &|_| {}).unwrap();
         assert_eq!(fit.len(), want.len());
         for ((readout, report), (w, w_report)) in fit.iter().zip(&want) {
-            assert_eq!(
-                bits(readout),
-                bits(w),
-                "{:?}, reset {}",
-                reservoir.params.behavior_scale,
-                base.reset_each_stage
-            );
+            let what = (reservoir.params.behavior_scale, base.reset_each_stage, base.washout);
+            assert_eq!(bits(readout), bits(w), "{what:?}");
             assert_eq!(report.nmse.to_bits(), w_report.nmse.to_bits());
         }
     }
-    // The fits differ: not one fit four times.
-    assert_ne!(bits(&got[0][0].0), bits(&got[3][0].0));
-    assert_ne!(bits(&got[1][0].0), bits(&got[3][0].0));
-    assert!(
-        train_together(&data, &[(&recna, restarted, vec![0.02]), (&paper, restarted, vec![-1.0])], &|_| {}).is_err()
-    );
+    // The fits differ: not one fit seven times.
+    assert_ne!(bits(&got[0][0].0), bits(&got[1][0].0));
+    assert_ne!(bits(&got[0][0].0), bits(&got[2][0].0));
+    assert_ne!(bits(&got[2][0].0), bits(&got[3][0].0));
+    let bad = [(&paper, params(0.02, 0, true), vec![-1.0])];
+    assert!(train_together(&data, &first, &bad, &|_| {}, &|_| {}).is_err());
+    assert!(train_together(&data, &bad, &[], &|_| {}, &|_| {}).is_err());
 }
 
 /// The output gain multiplies the solved readout, bias included, and

@@ -21,7 +21,7 @@ use recna::teacher::Drive;
 use recna::training::{data_warnings, train_with_progress, TrainParams, TrainProgress};
 use recna::World;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 /// Loads an arena, shared between runs.
@@ -191,8 +191,9 @@ fn draw_while<T: Send>(
 /// model's own: the first job's fit (RECNA's row) is harvested alone, with
 /// the jobs that differ from it only in the ridge, and every other fit
 /// (other input weights, one state through both stages) shares its passes
-/// over W with the rest ([`recna::training::train_together`]). Each model's
-/// training seconds are its harvest's plus its own solve's.
+/// over W with the rest, a one-state fit going on from the end of the first
+/// fit's first stage ([`recna::training::train_together`]). Each model's
+/// training seconds are its part's harvest plus its own solve.
 pub fn train_models(
     data: &Dataset,
     source: &TrainingSource,
@@ -220,30 +221,46 @@ pub fn train_models(
         }
     }
     let reservoir_of = |p: &ReservoirParams| &reservoirs.iter().find(|r| r.0 == *p).expect("drawn above").1;
-    let mut models: Vec<Option<Model>> = jobs.iter().map(|_| None).collect();
+    let as_fits = |part: &[(ReservoirParams, TrainParams, Vec<usize>)]| -> Vec<recna::training::Fit> {
+        part.iter()
+            .map(|(p, train, ks)| (reservoir_of(p), *train, ks.iter().map(|&k| jobs[k].1.ridge).collect()))
+            .collect()
+    };
     let (alone, shared) = fits.split_at(1);
-    for part in [alone, shared] {
-        if part.is_empty() {
-            continue;
-        }
-        let together: Vec<(&Reservoir, TrainParams, Vec<f64>)> = part
-            .iter()
-            .map(|(params, train, ks)| (reservoir_of(params), *train, ks.iter().map(|&k| jobs[k].1.ridge).collect()))
-            .collect();
-        let solves = std::sync::Mutex::new(Vec::new());
-        let t0 = Instant::now();
-        let solved = recna::training::train_together(data, &together, &|p| {
+    // When each part's harvest began (the second's announced by a harvest of
+    // 0 samples) and each solve.
+    let (first_solves, then_start, then_solves) = (Mutex::new(Vec::new()), Mutex::new(None), Mutex::new(Vec::new()));
+    let t0 = Instant::now();
+    let (first_fits, then_fits) = recna::training::train_together(
+        data,
+        &as_fits(alone),
+        &as_fits(shared),
+        &|p| {
             if p == TrainProgress::Solve {
-                solves.lock().expect("not poisoned").push(Instant::now());
+                first_solves.lock().expect("not poisoned").push(Instant::now());
             }
-        })?;
-        let end = Instant::now();
-        let solves = solves.into_inner().expect("not poisoned");
-        let harvest = solves[0] - t0;
+        },
+        &|p| match p {
+            TrainProgress::Solve => then_solves.lock().expect("not poisoned").push(Instant::now()),
+            TrainProgress::Harvest { done: 0, .. } => *then_start.lock().expect("not poisoned") = Some(Instant::now()),
+            _ => {}
+        },
+    )?;
+    let end = Instant::now();
+    let then_start = then_start.into_inner().expect("not poisoned").unwrap_or(end);
+    let mut models: Vec<Option<Model>> = jobs.iter().map(|_| None).collect();
+    // Each model's seconds: its part's harvest (start to first solve) and its
+    // own solve (to the next solve, or to the part's end).
+    let parts = [
+        (alone, first_fits, first_solves.into_inner().expect("not poisoned"), t0, then_start),
+        (shared, then_fits, then_solves.into_inner().expect("not poisoned"), then_start, end),
+    ];
+    for (part, solved, solves, start, stop) in parts {
         let mut solve = 0;
         for ((_, _, ks), fit) in part.iter().zip(solved) {
             for (&k, (readout, report)) in ks.iter().zip(fit) {
-                let took = solves.get(solve + 1).copied().unwrap_or(end) - solves[solve];
+                let harvest = solves[0] - start;
+                let took = solves.get(solve + 1).copied().unwrap_or(stop) - solves[solve];
                 solve += 1;
                 let (params, train) = &jobs[k];
                 models[k] = Some(Model::trained(
