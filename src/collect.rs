@@ -263,14 +263,30 @@ pub fn random_free_pose(arena: &Arena, robot: &RobotConfig, rng: &mut Rng) -> Re
     Err(fail(&format!("10,000 draws found no place {margin} d.u. clear of every obstacle and target")))
 }
 
-/// Conditioning, then the two recorded stages.
+/// Conditioning, then the two recorded stages. Each teacher's conditioning
+/// and stage use worlds and streams of their own, so the EE teacher's and
+/// the TS teacher's run side by side where there are two cores (the same
+/// bits as one after the other; an EE error is still the one reported).
 pub fn collect(arena: &Arc<Arena>, cfg: &CollectConfig) -> Result<Collection, ArenaError> {
-    let (mut ee_teacher, ee_curve) = condition(arena, Drive::Explore, cfg)?;
-    let (mut ts_teacher, ts_curve) = condition(arena, Drive::SeekTargets, cfg)?;
     let n = cfg.steps_per_stage;
-    let mut samples = Vec::with_capacity(2 * n);
-    let ee_stats = record(arena, &mut ee_teacher, Behavior::Ee, n, 0, cfg, &mut samples)?;
-    let ts_stats = record(arena, &mut ts_teacher, Behavior::Ts, n, n as u64, cfg, &mut samples)?;
+    let stage = |drive: Drive, behavior: Behavior, first_step: u64| {
+        let (mut teacher, curve) = condition(arena, drive, cfg)?;
+        let mut samples = Vec::with_capacity(n);
+        let stats = record(arena, &mut teacher, behavior, n, first_step, cfg, &mut samples)?;
+        Ok::<_, ArenaError>((teacher, curve, samples, stats))
+    };
+    let (ee, ts) = if crate::two_threads::two_cores_available() {
+        std::thread::scope(|s| {
+            let ts = s.spawn(|| stage(Drive::SeekTargets, Behavior::Ts, n as u64));
+            let ee = stage(Drive::Explore, Behavior::Ee, 0);
+            (ee, ts.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic)))
+        })
+    } else {
+        (stage(Drive::Explore, Behavior::Ee, 0), stage(Drive::SeekTargets, Behavior::Ts, n as u64))
+    };
+    let (ee_teacher, ee_curve, mut samples, ee_stats) = ee?;
+    let (ts_teacher, ts_curve, ts_samples, ts_stats) = ts?;
+    samples.extend(ts_samples);
     Ok(Collection { dataset: Dataset { samples }, ee_teacher, ts_teacher, ee_curve, ts_curve, ee_stats, ts_stats })
 }
 

@@ -6,6 +6,7 @@ use super::run::{KeptTrajectory, Outcome, RunRecord};
 use crate::args::ReservoirArgs;
 use crate::figures::{roughness, save, Figure};
 use anyhow::{Context, Result};
+use rayon::prelude::*;
 use recna::arena::Arena;
 use recna::collect::{Collection, StageStats};
 use recna::dataset::Dataset;
@@ -51,14 +52,23 @@ pub struct Subject<'a> {
 
 /// Writes the trajectories, the figures and the tables into `out`.
 pub fn write(out: &Path, cx: &Subject, outcome: &Outcome) -> Result<()> {
-    for k in &outcome.kept {
-        let name = format!("trajectory-{}-{}-{}.csv", k.setting.key(), k.size, k.arena.to_lowercase());
-        write_atomic(&out.join(name), trajectory_csv(&k.rows).as_bytes())?;
-    }
     let rows = table(&outcome.records);
     let c = cx.collection;
-    let mut md = markdown(&rows, &c.ee_stats, &c.ts_stats, cx.demo_name, cx.reservoir);
-    figures(out, cx, &outcome.kept, &mut md)?;
+    // The trajectories' CSV files on one side, the figures on the other.
+    let (written, md) = rayon::join(
+        || {
+            outcome.kept.par_iter().try_for_each(|k| {
+                let name = format!("trajectory-{}-{}-{}.csv", k.setting.key(), k.size, k.arena.to_lowercase());
+                write_atomic(&out.join(name), trajectory_csv(&k.rows).as_bytes())
+            })
+        },
+        || {
+            let mut md = markdown(&rows, &c.ee_stats, &c.ts_stats, cx.demo_name, cx.reservoir);
+            figures(out, cx, &outcome.kept, &mut md).map(|()| md)
+        },
+    );
+    written?;
+    let md = md?;
     println!("\n{md}");
     write_atomic(&out.join("table.md"), md.as_bytes())?;
     write_atomic(&out.join("table.csv"), csv_table(&rows).as_bytes())?;
