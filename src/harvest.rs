@@ -1,5 +1,6 @@
 //! Driving a reservoir through recorded input sequences (the harvest of
-//! training), each from x(0) = 0.
+//! training), each from x(0) = 0 (on one thread, [`harvest_lanes_serial`]
+//! also from a given state: a run that goes on from another's end).
 //!
 //! Sequences go two at a time ([`harvest_pair`]): the recorded EE and TS
 //! stages are two sequences of equal length, and updating both in one pass

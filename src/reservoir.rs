@@ -430,6 +430,18 @@ impl Reservoir {
             && self.scale_factor.to_bits() == other.scale_factor.to_bits()
     }
 
+    /// This reservoir reading `other`'s copy of W (which must be the same
+    /// bits: [`Reservoir::shares_w`]), so that the two hold one W between
+    /// them and runs of both in lockstep read one copy from the cache.
+    ///
+    /// Panics if the W differ.
+    pub fn reading_w_of(mut self, other: &Reservoir) -> Reservoir {
+        assert!(self.shares_w(other), "Reservoir::reading_w_of: another W");
+        debug_assert!(self.w[..] == other.w[..]);
+        self.w = other.w.clone();
+        self
+    }
+
     /// A zero state (x(0) = 0), padded to the stride.
     pub fn zero_state(&self) -> Vec<f32> {
         vec![0.0; self.stride]
@@ -505,6 +517,7 @@ impl Reservoir {
         out: [&mut [f32]; 2],
         scratch: &mut [f32],
     ) {
+        debug_assert!(finish.iter().all(|f| f.shares_w(self)), "update_rows_pair: a lane with another W");
         let m = rows.len();
         let (pre0, rest) = scratch[..3 * m].split_at_mut(m);
         let (pre1, inp) = rest.split_at_mut(m);
@@ -540,6 +553,7 @@ impl Reservoir {
         out: [&mut [f32]; 4],
         scratch: &mut [f32],
     ) {
+        debug_assert!(finish.iter().all(|f| f.shares_w(self)), "update_rows_quad: a lane with another W");
         let m = rows.len();
         let (pre, inp) = scratch[..5 * m].split_at_mut(4 * m);
         let (p01, p23) = pre.split_at_mut(2 * m);

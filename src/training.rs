@@ -590,8 +590,10 @@ fn checked_runs<'a>(data: &'a Dataset, params: &TrainParams) -> Result<Vec<&'a [
     Ok(runs)
 }
 
-/// The normal equations of `runs`, one each, in order: harvested two at a
-/// time (see [`crate::harvest`]), each pair's states on one thread or two.
+/// The normal equations of `runs`, one each, in order: on two cores,
+/// harvested two at a time (see [`crate::harvest`]), each pair's states on
+/// one thread or two; on one (`single_thread`), up to four runs a pass over
+/// W ([`serial_normals`]).
 fn run_normals(
     reservoir: &Reservoir,
     runs: &[&[Sample]],
@@ -601,16 +603,11 @@ fn run_normals(
     let n1 = reservoir.size() + 1;
     let coding = reservoir.params.input_coding();
     let two_threads = !params.single_thread && crate::harvest::two_cores_available();
-    let total: usize = runs.iter().map(|r| r.len()).sum();
-    let done = std::sync::atomic::AtomicUsize::new(0);
-    let tick = |n: usize| {
-        let d = done.fetch_add(n, std::sync::atomic::Ordering::Relaxed) + n;
-        progress(TrainProgress::Harvest { done: d, total });
-    };
+    let tick = harvest_ticks(runs.iter().map(|r| r.len()).sum(), progress);
     if !two_threads {
         // One core: four runs a pass over W (a DAgger fit has many).
         let lanes: Vec<_> = runs.iter().map(|&run| (reservoir, run, params)).collect();
-        return serial_normals(&lanes, &[], &|_| false, &tick).0;
+        return serial_normals(&lanes, Vec::new(), &|_| false, &tick).0;
     }
     let mut normals = Vec::with_capacity(runs.len());
     for pair in runs.chunks(2) {
@@ -646,72 +643,99 @@ fn run_normals(
     normals
 }
 
-/// A run of the state harvested to its end, kept so that a longer run that
-/// begins with the same samples on the same reservoir and settings (one
-/// state through both stages begins with the first stage) goes on from it:
-/// its last state and its accumulator (rows, block and normal equations so
-/// far), which are what that run's own harvest would have at that sample.
-struct Prefix<'a> {
+/// What a run's accumulation depends on: its reservoir (parameters and W's
+/// scale), its samples, and the settings that shape its rows (washout,
+/// contact input).
+#[derive(Clone, Copy)]
+struct RunKey<'a> {
     params: ReservoirParams,
-    train: TrainParams,
+    scale_bits: u64,
     run: &'a [Sample],
-    state: Vec<f32>,
-    acc: Accumulator<'a>,
+    washout: usize,
+    contact_after: u32,
 }
 
-/// Whether the run `later` (its reservoir's parameters, samples and
-/// settings) begins with the run `first`: the same reservoir, the same
-/// accumulation (washout, contact input), and `first`'s samples its first.
-fn goes_on(
-    first: (&ReservoirParams, &[Sample], &TrainParams),
-    later: (&ReservoirParams, &[Sample], &TrainParams),
-) -> bool {
-    first.0 == later.0
-        && first.2.washout == later.2.washout
-        && first.2.contact_after == later.2.contact_after
-        && std::ptr::eq(first.1.as_ptr(), later.1.as_ptr())
-        && first.1.len() < later.1.len()
+impl<'a> RunKey<'a> {
+    fn of(reservoir: &Reservoir, run: &'a [Sample], params: &TrainParams) -> Self {
+        RunKey {
+            params: reservoir.params,
+            scale_bits: reservoir.scale_factor.to_bits(),
+            run,
+            washout: params.washout,
+            contact_after: params.contact_after,
+        }
+    }
+
+    /// Whether some run of `lanes` begins with this one.
+    fn continued_by_any(&self, lanes: &[RunLane]) -> bool {
+        lanes.iter().any(|&(r, run, params)| self.continued_by(&RunKey::of(r, run, params)))
+    }
+
+    /// Whether the run `later` begins with this one: the same reservoir and
+    /// accumulation, and this run's samples its first.
+    fn continued_by(&self, later: &RunKey) -> bool {
+        self.params == later.params
+            && self.scale_bits == later.scale_bits
+            && self.washout == later.washout
+            && self.contact_after == later.contact_after
+            && std::ptr::eq(self.run.as_ptr(), later.run.as_ptr())
+            && self.run.len() < later.run.len()
+    }
+}
+
+/// A run of the state harvested to its end, kept so that a longer run that
+/// begins with it ([`RunKey::continued_by`]: one state through both stages
+/// begins with the first stage) goes on from it: its last state and its
+/// accumulator (rows, block and normal equations so far), which are what
+/// that run's own harvest would have at that sample.
+struct Prefix<'a> {
+    key: RunKey<'a>,
+    state: Vec<f32>,
+    acc: Accumulator<'a>,
 }
 
 /// The normal equations of each `(reservoir, run of the state, settings)`,
 /// in order, harvested on the calling thread four runs a pass over W (the
 /// reservoirs have one W: [`crate::harvest::harvest_lanes_serial`]); a run's
-/// accumulator lives while the run is in a lane. A run that goes on from
-/// one of `from` ([`Prefix::starts`]) is harvested from there; the runs `k`
-/// with `keep(k)` are returned as prefixes too. `tick(k)`: k more samples.
+/// accumulator lives while the run is in a lane. A run that begins with one
+/// of `from` goes on from it (each prefix serves one run; another run that
+/// begins with it is harvested from its start); the runs `k` with `keep(k)`
+/// are returned as prefixes too. `tick(k)`: k more samples driven.
 fn serial_normals<'a>(
     lanes: &[(&Reservoir, &'a [Sample], &TrainParams)],
-    from: &[Prefix<'a>],
+    from: Vec<Prefix<'a>>,
     keep: &dyn Fn(usize) -> bool,
     tick: &dyn Fn(usize),
 ) -> (Vec<Normal>, Vec<Prefix<'a>>) {
-    let starts: Vec<Option<&Prefix<'a>>> = lanes
-        .iter()
-        .map(|&(r, run, params)| from.iter().find(|p| goes_on((&p.params, p.run, &p.train), (&r.params, run, params))))
-        .collect();
-    let skip = |k: usize| starts[k].map_or(0, |p| p.run.len());
+    let mut from: Vec<Option<Prefix<'a>>> = from.into_iter().map(Some).collect();
+    let keys: Vec<RunKey<'a>> = lanes.iter().map(|&(r, run, params)| RunKey::of(r, run, params)).collect();
+    let (mut states, mut begun, mut skips) = (Vec::new(), Vec::new(), Vec::new());
+    for key in &keys {
+        let i = from.iter().position(|p| p.as_ref().is_some_and(|p| p.key.continued_by(key)));
+        let prefix = i.and_then(|i| from[i].take());
+        skips.push(prefix.as_ref().map_or(0, |p| p.key.run.len()));
+        let (state, acc) = prefix.map_or((None, None), |p| (Some(p.state), Some(p.acc)));
+        states.push(state);
+        begun.push(acc);
+    }
     let inputs: Vec<Vec<[f32; N_INPUTS]>> = lanes
         .iter()
-        .enumerate()
-        .map(|(k, (r, run, _))| {
+        .zip(&skips)
+        .map(|((r, run, _), &skip)| {
             let coding = r.params.input_coding();
-            run[skip(k)..].iter().map(|s| input_of(s, coding)).collect()
+            run[skip..].iter().map(|s| input_of(s, coding)).collect()
         })
         .collect();
-    let seqs: Vec<crate::harvest::Lane> = lanes
-        .iter()
-        .zip(&inputs)
-        .zip(&starts)
-        .map(|((&(r, _, _), u), p)| (r, u.as_slice(), p.map(|p| p.state.as_slice())))
-        .collect();
+    let seqs: Vec<crate::harvest::Lane> =
+        lanes.iter().zip(&inputs).zip(&states).map(|((&(r, _, _), u), x)| (r, u.as_slice(), x.as_deref())).collect();
     let mut accs: Vec<Option<Accumulator<'a>>> = lanes.iter().map(|_| None).collect();
     let mut normals: Vec<Option<Normal>> = lanes.iter().map(|_| None).collect();
     let mut kept = Vec::new();
     crate::harvest::harvest_lanes_serial(&seqs, |k, local, x| {
         let (r, run, params) = lanes[k];
-        let t = skip(k) + local;
-        let acc = accs[k].get_or_insert_with(|| match starts[k] {
-            Some(p) => Accumulator { samples: run, ..p.acc.clone() },
+        let t = skips[k] + local;
+        let acc = accs[k].get_or_insert_with(|| match begun[k].take() {
+            Some(acc) => Accumulator { samples: run, ..acc },
             None => Accumulator::new(r.size() + 1, run, params),
         });
         acc.visit(t, x);
@@ -721,10 +745,10 @@ fn serial_normals<'a>(
         if t + 1 == run.len() {
             let acc = accs[k].take().expect("visited above");
             if keep(k) {
-                kept.push(Prefix { params: r.params, train: *params, run, state: x.to_vec(), acc: acc.clone() });
+                kept.push(Prefix { key: keys[k], state: x.to_vec(), acc: acc.clone() });
             }
             normals[k] = Some(acc.finish());
-            tick((run.len() - skip(k)) % BLOCK_ROWS);
+            tick((run.len() - skips[k]) % BLOCK_ROWS);
         }
     });
     let normals = normals
@@ -758,8 +782,9 @@ type RunLane<'a> = (&'a Reservoir, &'a [Sample], &'a TrainParams);
 /// the first stage restarted) goes on from that run's end instead of
 /// driving its samples again. `progress_first` hears `first`'s harvest and
 /// a [`TrainProgress::Solve`] before each of its solves; `progress_then`
-/// hears a harvest of 0 samples when `then`'s harvest begins, the rest of it,
-/// and its solves. Returns `first`'s solutions and `then`'s, fit by fit.
+/// hears a harvest of 0 samples when `then`'s harvest begins, the rest of it
+/// (of the samples it drives, those it goes on from left out), and its
+/// solves. Returns `first`'s solutions and `then`'s, fit by fit.
 ///
 /// Panics if the reservoirs' W differ.
 pub fn train_together(
@@ -771,16 +796,25 @@ pub fn train_together(
 ) -> Result<(Vec<Solved>, Vec<Solved>), TrainError> {
     let (first_lanes, first_of) = fit_lanes(data, first)?;
     let (then_lanes, then_of) = fit_lanes(data, then)?;
+    if let Some(&(w, _, _)) = first_lanes.first() {
+        assert!(then_lanes.iter().all(|(r, _, _)| r.shares_w(w)), "train_together: the reservoirs have different W");
+    }
     // A run of `first` is kept where a run of `then` goes on from it.
     let continued = |k: usize| {
         let (r, run, params) = first_lanes[k];
-        then_lanes.iter().any(|&(tr, trun, tparams)| goes_on((&r.params, run, params), (&tr.params, trun, tparams)))
+        RunKey::of(r, run, params).continued_by_any(&then_lanes)
     };
-    let (normals, kept) = serial_normals(&first_lanes, &[], &continued, &harvest_ticks(&first_lanes, progress_first));
+    let first_ticks = harvest_ticks(first_lanes.iter().map(|(_, run, _)| run.len()).sum(), progress_first);
+    let (normals, kept) = serial_normals(&first_lanes, Vec::new(), &continued, &first_ticks);
     let first_fits = solve_fits(first, &first_of, &normals, progress_first)?;
-    let tick = harvest_ticks(&then_lanes, progress_then);
-    tick(0);
-    let (normals, _) = serial_normals(&then_lanes, &kept, &|_| false, &tick);
+    drop(normals);
+    // The samples `then` drives: not those of the runs it goes on from
+    // (each kept run serves one run of `then`).
+    let skipped: usize = kept.iter().map(|p| p.key.run.len()).sum();
+    let then_ticks =
+        harvest_ticks(then_lanes.iter().map(|(_, run, _)| run.len()).sum::<usize>() - skipped, progress_then);
+    then_ticks(0);
+    let (normals, _) = serial_normals(&then_lanes, kept, &|_| false, &then_ticks);
     Ok((first_fits, solve_fits(then, &then_of, &normals, progress_then)?))
 }
 
@@ -803,9 +837,9 @@ fn fit_lanes<'a>(
     Ok((lanes, of_fit))
 }
 
-/// A tick that reports the samples harvested so far of `lanes`' to `progress`.
-fn harvest_ticks<'p>(lanes: &[RunLane], progress: &'p (dyn Fn(TrainProgress) + Sync)) -> impl Fn(usize) + 'p {
-    let total: usize = lanes.iter().map(|(_, run, _)| run.len()).sum();
+/// A tick that reports the samples harvested so far, of `total`, to
+/// `progress`: `tick(n)` for n more.
+fn harvest_ticks<'p>(total: usize, progress: &'p (dyn Fn(TrainProgress) + Sync)) -> impl Fn(usize) + Sync + 'p {
     let done = std::sync::atomic::AtomicUsize::new(0);
     move |n: usize| {
         let d = done.fetch_add(n, std::sync::atomic::Ordering::Relaxed) + n;

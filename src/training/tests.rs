@@ -114,7 +114,7 @@ fn nmse_from_normal_equations_equals_direct_residuals() {
     assert!((direct - report.nmse).abs() < 1e-6, "direct {direct} vs {}", report.nmse);
 }
 
-/// One thread (four runs a pass over W, then two) or two (units split or a
+/// One thread (four runs a pass over W, freed lanes refilled) or two (units split or a
 /// thread per stage): the same bits.
 #[test]
 fn fit_has_the_same_bits_on_one_thread_or_two() {
@@ -440,7 +440,8 @@ fn fits_harvested_together_are_each_fits_own() {
     assert_eq!(driven[0].0, 0, "the second harvest is announced as it begins");
     let first_stage = data.samples.chunk_by(|a, b| a.behavior == b.behavior).next().unwrap().len();
     let (done, total) = *driven.last().unwrap();
-    assert_eq!((done, total), (total - first_stage, 3 * data.samples.len()), "one first stage not driven again");
+    let driven_samples = 3 * data.samples.len() - first_stage;
+    assert_eq!((done, total), (driven_samples, driven_samples), "one first stage not driven again");
     let bits = |r: &Readout| r.weights.iter().map(|w| w.to_bits()).collect::<Vec<_>>();
     let fits: Vec<_> = first.iter().chain(&then).collect();
     let got: Vec<_> = got_first.iter().chain(&got_then).collect();

@@ -210,14 +210,15 @@ pub fn train_models(
             None => fits.push((params, key, vec![k])),
         }
     }
-    // W's draw and scale are the first reservoir's: only the input weights
-    // are drawn again (the same stream, so W is the same bits).
+    // The other reservoirs take the first's scale factor (W's spectral
+    // radius is not searched again: the same stream draws the same W) and
+    // read its copy of W.
     let mut reservoirs: Vec<(ReservoirParams, Reservoir)> = vec![(first, drawn)];
     for (params, _, _) in &fits {
         if !reservoirs.iter().any(|r| r.0 == *params) {
             let r = Reservoir::with_scale(*params, reservoirs[0].1.scale_factor).context("the reservoir flags")?;
             anyhow::ensure!(r.shares_w(&reservoirs[0].1), "train_models: {params:?} has another W than {first:?}");
-            reservoirs.push((*params, r));
+            reservoirs.push((*params, r.reading_w_of(&reservoirs[0].1)));
         }
     }
     let reservoir_of = |p: &ReservoirParams| &reservoirs.iter().find(|r| r.0 == *p).expect("drawn above").1;

@@ -54,14 +54,19 @@ pub struct Subject<'a> {
 pub fn write(out: &Path, cx: &Subject, outcome: &Outcome) -> Result<()> {
     let rows = table(&outcome.records);
     let c = cx.collection;
-    // The trajectories' CSV files on one side, the figures on the other.
+    // The trajectories' CSV files on one side, the figures on the other;
+    // one write a file (a name given twice, such as an arena listed twice,
+    // holds its last run, as writing them one after another left it).
+    let mut files: Vec<(String, &KeptTrajectory)> = Vec::new();
+    for k in &outcome.kept {
+        let name = format!("trajectory-{}-{}-{}.csv", k.setting.key(), k.size, k.arena.to_lowercase());
+        match files.iter_mut().find(|(n, _)| *n == name) {
+            Some(file) => file.1 = k,
+            None => files.push((name, k)),
+        }
+    }
     let (written, md) = rayon::join(
-        || {
-            outcome.kept.par_iter().try_for_each(|k| {
-                let name = format!("trajectory-{}-{}-{}.csv", k.setting.key(), k.size, k.arena.to_lowercase());
-                write_atomic(&out.join(name), trajectory_csv(&k.rows).as_bytes())
-            })
-        },
+        || files.par_iter().try_for_each(|(name, k)| write_atomic(&out.join(name), trajectory_csv(&k.rows).as_bytes())),
         || {
             let mut md = markdown(&rows, &c.ee_stats, &c.ts_stats, cx.demo_name, cx.reservoir);
             figures(out, cx, &outcome.kept, &mut md).map(|()| md)
@@ -194,6 +199,12 @@ fn markdown(rows: &[Row], ee: &StageStats, ts: &StageStats, demos: &str, r: &Res
         r.ridge,
         if r.continuous_state { "through both stages" } else { "from 0 at each stage" }
     );
+    if rows.iter().any(|row| row.setting != Setting::Recna) {
+        let _ = writeln!(
+            s,
+            "Training times: one core a reservoir seed, two seeds at a time. RECNA's is its own fit's; plain least squares shares RECNA's harvest (its time: that harvest and its own solve); the behaviour column's and the one-state fit share one harvest, the one-state fit going on from the end of RECNA's first stage (each time: that harvest and its own solve)."
+        );
+    }
     s
 }
 
