@@ -106,7 +106,7 @@ pub fn harvest_lanes_serial(seqs: &[Lane], mut visit: impl FnMut(usize, usize, &
     let mut queue = order.into_iter();
     let mut lanes: Vec<Running> = Vec::with_capacity(4);
     let mut spare = w.zero_state();
-    let mut scratch = vec![0.0f32; 5 * n];
+    let mut scratch = vec![0.0f32; 4 * n];
     loop {
         while lanes.len() < 4 {
             let Some(seq) = queue.next() else { break };
@@ -169,7 +169,7 @@ fn harvest_pair_serial(
     let both = a.len().min(b.len());
     let (mut xa, mut xb) = (reservoir.zero_state(), reservoir.zero_state());
     let (mut ya, mut yb) = (reservoir.zero_state(), reservoir.zero_state());
-    let mut scratch = vec![0.0f32; 3 * n];
+    let mut scratch = vec![0.0f32; 2 * n];
     for t in 0..both {
         reservoir.update_rows_pair(
             [reservoir; 2],

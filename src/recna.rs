@@ -202,7 +202,7 @@ impl Recna {
 
     /// One step of `S` RECNAs on one W, their states updated together by
     /// `update` (their reservoirs, the states, the inputs, the next states,
-    /// `(S + 3) n` values of scratch).
+    /// `(S + 2) n` values of scratch).
     fn step_together<const S: usize>(
         mut group: [&mut Recna; S],
         inputs: [(&SensorFrame, Behavior); S],
@@ -219,8 +219,8 @@ impl Recna {
         });
         let n = group[0].reservoir.size();
         let mut scratch = std::mem::take(&mut group[0].scratch);
-        if scratch.len() < (2 * S + 3) * n {
-            scratch.resize((2 * S + 3) * n, 0.0);
+        if scratch.len() < (2 * S + 2) * n {
+            scratch.resize((2 * S + 2) * n, 0.0);
         }
         let (next, rest) = scratch.split_at_mut(S * n);
         {

@@ -20,6 +20,14 @@ use serde::{Deserialize, Serialize};
 pub use crate::inputs::{BEHAVIOR_INPUT, N_INPUTS};
 /// Lanes of the fixed accumulator layout.
 const LANES: usize = 16;
+/// Units a block of the update's input term, whose sums stay in registers:
+/// four AVX-512 registers or eight AVX2 ones, so that their chains of
+/// additions overlap; eight of wasm's 128-bit registers (a browser's x86-64
+/// code has sixteen).
+#[cfg(not(target_arch = "wasm32"))]
+const FINISH_BLOCK: usize = 64;
+#[cfg(target_arch = "wasm32")]
+const FINISH_BLOCK: usize = 32;
 
 mod matvec;
 use matvec::{matvec, matvec_pair, matvec_quad};
@@ -451,8 +459,8 @@ impl Reservoir {
     /// x(t+1) for input `u`. `scratch` holds the pre-activations.
     pub fn update(&self, x: &mut [f32], u: &[f32; N_INPUTS], scratch: &mut Vec<f32>) {
         let n = self.size();
-        if scratch.len() < 3 * n {
-            scratch.resize(3 * n, 0.0);
+        if scratch.len() < 2 * n {
+            scratch.resize(2 * n, 0.0);
         }
         let (out, rest) = scratch.split_at_mut(n);
         self.update_rows(x, u, 0..n, out, rest);
@@ -462,7 +470,7 @@ impl Reservoir {
     simd_dispatch! {
         /// Units `rows` of the next state: `out[k]` becomes x_{rows.start + k}(t+1)
         /// for the state `x` (length `stride`) and input `u`; `scratch` holds at
-        /// least `2 * rows.len()` values. The arithmetic of each unit is the same
+        /// least `rows.len()` values. The arithmetic of each unit is the same
         /// whatever the range, so splitting the units over threads changes no bit.
         pub fn update_rows / update_rows_avx512 / update_rows_avx2 => update_rows_portable(
             x: &[f32],
@@ -483,9 +491,9 @@ impl Reservoir {
         scratch: &mut [f32],
     ) {
         let m = rows.len();
-        let (pre, inp) = scratch[..2 * m].split_at_mut(m);
+        let pre = &mut scratch[..m];
         matvec(&self.w[rows.start * self.stride..], self.stride, m, x, pre);
-        self.finish_rows(pre, inp, x, u, rows, out);
+        self.finish_rows(pre, x, u, rows, out);
     }
 
     simd_dispatch! {
@@ -496,7 +504,7 @@ impl Reservoir {
         /// itself, or one whose input weights differ). Each column's arithmetic
         /// is exactly [`Reservoir::update_rows`]'s on `finish[k]`, so the states
         /// are the same bits as two separate updates; `scratch` holds at least
-        /// `3 * rows.len()` values.
+        /// `2 * rows.len()` values.
         pub fn update_rows_pair / update_rows_pair_avx512 / update_rows_pair_avx2 => update_rows_pair_portable(
             finish: [&Reservoir; 2],
             x: [&[f32]; 2],
@@ -519,12 +527,11 @@ impl Reservoir {
     ) {
         debug_assert!(finish.iter().all(|f| f.shares_w(self)), "update_rows_pair: a lane with another W");
         let m = rows.len();
-        let (pre0, rest) = scratch[..3 * m].split_at_mut(m);
-        let (pre1, inp) = rest.split_at_mut(m);
+        let (pre0, pre1) = scratch[..2 * m].split_at_mut(m);
         matvec_pair(&self.w[rows.start * self.stride..], self.stride, m, x, [&mut *pre0, &mut *pre1]);
         let [out0, out1] = out;
-        finish[0].finish_rows(pre0, inp, x[0], u[0], rows.clone(), out0);
-        finish[1].finish_rows(pre1, inp, x[1], u[1], rows, out1);
+        finish[0].finish_rows(pre0, x[0], u[0], rows.clone(), out0);
+        finish[1].finish_rows(pre1, x[1], u[1], rows, out1);
     }
 
     simd_dispatch! {
@@ -532,7 +539,7 @@ impl Reservoir {
         /// one W in lockstep), reading W's rows once for all four; state k is
         /// finished by `finish[k]` as in [`Reservoir::update_rows_pair`]. Each
         /// state's arithmetic is exactly [`Reservoir::update_rows`]'s on
-        /// `finish[k]`; `scratch` holds at least `5 * rows.len()` values.
+        /// `finish[k]`; `scratch` holds at least `4 * rows.len()` values.
         pub fn update_rows_quad / update_rows_quad_avx512 / update_rows_quad_avx2 => update_rows_quad_portable(
             finish: [&Reservoir; 4],
             x: [&[f32]; 4],
@@ -555,50 +562,77 @@ impl Reservoir {
     ) {
         debug_assert!(finish.iter().all(|f| f.shares_w(self)), "update_rows_quad: a lane with another W");
         let m = rows.len();
-        let (pre, inp) = scratch[..5 * m].split_at_mut(4 * m);
-        let (p01, p23) = pre.split_at_mut(2 * m);
+        let (p01, p23) = scratch[..4 * m].split_at_mut(2 * m);
         let (p0, p1) = p01.split_at_mut(m);
         let (p2, p3) = p23.split_at_mut(m);
         matvec_quad(&self.w[rows.start * self.stride..], self.stride, m, x, [&mut *p0, &mut *p1, &mut *p2, &mut *p3]);
         for ((((pre, o), xk), uk), fin) in [p0, p1, p2, p3].into_iter().zip(out).zip(x).zip(u).zip(finish) {
-            fin.finish_rows(pre, inp, xk, uk, rows.clone(), o);
+            fin.finish_rows(pre, xk, uk, rows.clone(), o);
         }
     }
 
     /// The rest of an update once `pre` holds W x for units `rows`: adds the
-    /// input term and the bias, applies tanh and the leak. `inp` is scratch.
+    /// input term and the bias, applies tanh and the leak, in blocks of
+    /// units whose input sums stay in registers.
     #[inline(always)]
-    fn finish_rows(
+    fn finish_rows(&self, pre: &[f32], x: &[f32], u: &[f32; N_INPUTS], rows: std::ops::Range<usize>, out: &mut [f32]) {
+        let m = rows.len();
+        let mut k = 0;
+        while m - k >= FINISH_BLOCK {
+            k += self.finish_block::<FINISH_BLOCK>(pre, x, u, rows.start, k, out);
+        }
+        while m - k >= LANES {
+            k += self.finish_block::<LANES>(pre, x, u, rows.start, k, out);
+        }
+        if k < m && m >= LANES {
+            // The last units in a block that overlaps the one before: a unit
+            // computed twice gets the same bits twice.
+            self.finish_block::<LANES>(pre, x, u, rows.start, m - LANES, out);
+        } else {
+            while k < m {
+                k += self.finish_block::<1>(pre, x, u, rows.start, k, out);
+            }
+        }
+    }
+
+    /// Units `first + k .. first + k + B` of [`Reservoir::finish_rows`]
+    /// (`pre`, `out` indexed from `first`); returns `B`. Each unit's input
+    /// term is summed over the inputs in order from 0, then
+    /// `pre + (term + bias)`, whatever the block.
+    #[inline(always)]
+    fn finish_block<const B: usize>(
         &self,
-        pre: &mut [f32],
-        inp: &mut [f32],
+        pre: &[f32],
         x: &[f32],
         u: &[f32; N_INPUTS],
-        rows: std::ops::Range<usize>,
+        first: usize,
+        k: usize,
         out: &mut [f32],
-    ) {
+    ) -> usize {
         let n = self.size();
-        // The input term, W_in u, summed over inputs in order for each unit
-        // (column by column, so that it vectorises across units).
-        inp.fill(0.0);
+        let units = first + k..first + k + B;
+        let mut term = [0.0f32; B];
         for (col, &uk) in self.w_in_cols.chunks_exact(n).zip(u) {
-            for (s, w) in inp.iter_mut().zip(&col[rows.clone()]) {
+            let col: &[f32; B] = col[units.clone()].try_into().expect("a block of units");
+            for (s, w) in term.iter_mut().zip(col) {
                 *s += w * uk;
             }
         }
-        for ((p, s), b) in pre.iter_mut().zip(inp.iter()).zip(&self.bias[rows.clone()]) {
-            *p += *s + *b;
-        }
+        let pre: &[f32; B] = pre[k..k + B].try_into().expect("a block of units");
+        let bias: &[f32; B] = self.bias[units.clone()].try_into().expect("a block of units");
+        let out: &mut [f32; B] = (&mut out[k..k + B]).try_into().expect("a block of units");
         let a = self.params.leak_rate as f32;
         if a == 1.0 {
-            for (o, p) in out.iter_mut().zip(pre.iter()) {
-                *o = tanh_f32(*p);
+            for j in 0..B {
+                out[j] = tanh_f32(pre[j] + (term[j] + bias[j]));
             }
         } else {
-            for ((o, p), xi) in out.iter_mut().zip(pre.iter()).zip(&x[rows]) {
-                *o = (1.0 - a) * *xi + a * tanh_f32(*p);
+            let x: &[f32; B] = x[units].try_into().expect("a block of units");
+            for j in 0..B {
+                out[j] = (1.0 - a) * x[j] + a * tanh_f32(pre[j] + (term[j] + bias[j]));
             }
         }
+        B
     }
 }
 

@@ -70,7 +70,7 @@ impl SplitUpdate {
         let (link, res) = (shared.clone(), reservoir.clone());
         let helper = std::thread::spawn(move || {
             let _guard = link.poison.guard();
-            let mut scratch = vec![0.0f32; 2 * (n - split)];
+            let mut scratch = vec![0.0f32; n - split];
             let mut seen = 0;
             loop {
                 // Only this thread raises the flag, so the wait ends with a
@@ -101,14 +101,7 @@ impl SplitUpdate {
                 link.finished.store(seen, Ordering::Release);
             }
         });
-        SplitUpdate {
-            shared,
-            split,
-            size: n,
-            lower: vec![0.0; split],
-            scratch: vec![0.0; 2 * split],
-            helper: Some(helper),
-        }
+        SplitUpdate { shared, split, size: n, lower: vec![0.0; split], scratch: vec![0.0; split], helper: Some(helper) }
     }
 
     /// [`Reservoir::update`] of `x` (length: the stride) for input `u`, the

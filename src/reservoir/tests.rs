@@ -85,6 +85,46 @@ fn state_update_is_deterministic_and_matches_a_scalar_reference() {
     assert!(x[37..].iter().all(|&v| v == 0.0), "padding stays zero");
 }
 
+/// Any range of units, whatever its length and start (blocks of 64 and 16
+/// units, an overlapping last block, single units), gets the bits of the
+/// update written unit by unit: W x in the 16 lanes, the input term summed
+/// over the inputs in order, `pre + (term + bias)`, tanh and the leak.
+#[test]
+fn update_rows_of_any_range_give_the_bits_of_the_unit_by_unit_update() {
+    for (n, leak) in [(203, 1.0), (45, 0.7), (9, 0.5)] {
+        let r = Reservoir::generate(ReservoirParams { leak_rate: leak, ..ReservoirParams::recna(n, 5) }).unwrap();
+        let mut rng = Rng::seed_from_u64(6);
+        let mut x = r.zero_state();
+        for v in x.iter_mut().take(n) {
+            *v = (rng.uniform() * 2.0 - 1.0) as f32;
+        }
+        let u: [f32; N_INPUTS] = std::array::from_fn(|_| (rng.uniform() * 2.0 - 1.0) as f32);
+        let mut pre = vec![0.0f32; n];
+        matvec_lanes(&r.w, r.stride, n, &x, &mut pre);
+        let w_in = r.w_in_rows();
+        let a = leak as f32;
+        let want: Vec<f32> = (0..n)
+            .map(|i| {
+                let term = (0..N_INPUTS).fold(0.0f32, |s, k| s + w_in[i][k] * u[k]);
+                let y = tanh_f32(pre[i] + (term + r.bias()[i]));
+                if a == 1.0 {
+                    y
+                } else {
+                    (1.0 - a) * x[i] + a * y
+                }
+            })
+            .collect();
+        let ranges = [0..n, 0..1, 1..n, 3..n.min(20), n / 2..n, n.saturating_sub(17)..n, 0..n.min(80), 2..n.min(85)];
+        for rows in ranges {
+            let mut out = vec![f32::NAN; rows.len()];
+            let mut scratch = vec![0.0f32; rows.len()];
+            r.update_rows(&x, &u, rows.clone(), &mut out, &mut scratch);
+            let same = out.iter().zip(&want[rows.clone()]).all(|(a, b)| a.to_bits() == b.to_bits());
+            assert!(same, "n = {n}, units {rows:?}");
+        }
+    }
+}
+
 #[test]
 fn bad_parameters_are_named() {
     let e = ReservoirParams { spectral_radius: f64::NAN, ..ReservoirParams::paper(10, 1) }.validate().unwrap_err();
@@ -154,7 +194,7 @@ fn paired_update_gives_the_bits_of_two_single_updates() {
         }
         let u0: [f32; N_INPUTS] = std::array::from_fn(|k| (k % 5) as f32 / 4.0);
         let u1: [f32; N_INPUTS] = std::array::from_fn(|k| (k % 3) as f32 / 2.0 - 0.5);
-        let mut scratch = vec![0.0f32; 3 * n];
+        let mut scratch = vec![0.0f32; 2 * n];
         let (mut y0, mut y1) = (vec![0.0f32; n], vec![0.0f32; n]);
         r.update_rows_pair([&r, &r], [&x0, &x1], [&u0, &u1], 0..n, [&mut y0, &mut y1], &mut scratch);
         let (mut s0, mut s1) = (x0.clone(), x1.clone());
@@ -216,7 +256,7 @@ fn four_state_update_gives_the_bits_of_four_single_updates() {
         let us: Vec<[f32; N_INPUTS]> =
             (0..4).map(|s| std::array::from_fn(|k| ((k + 3 * s) % 7) as f32 / 3.0 - 1.0)).collect();
         let mut ys = vec![vec![0.0f32; n]; 4];
-        let mut scratch = vec![0.0f32; 5 * n];
+        let mut scratch = vec![0.0f32; 4 * n];
         {
             let [y0, y1, y2, y3] = &mut ys[..] else { unreachable!() };
             let x: [&[f32]; 4] = std::array::from_fn(|s| xs[s].as_slice());
