@@ -572,66 +572,54 @@ impl Reservoir {
     }
 
     /// The rest of an update once `pre` holds W x for units `rows`: adds the
-    /// input term and the bias, applies tanh and the leak, in blocks of
-    /// units whose input sums stay in registers.
+    /// input term and the bias, applies tanh and the leak. The input term is
+    /// summed in blocks of units held in registers and parked in `out`.
     #[inline(always)]
     fn finish_rows(&self, pre: &[f32], x: &[f32], u: &[f32; N_INPUTS], rows: std::ops::Range<usize>, out: &mut [f32]) {
         let m = rows.len();
+        let out = &mut out[..m];
         let mut k = 0;
         while m - k >= FINISH_BLOCK {
-            k += self.finish_block::<FINISH_BLOCK>(pre, x, u, rows.start, k, out);
+            k += self.input_term::<FINISH_BLOCK>(u, rows.start, k, out);
         }
         while m - k >= LANES {
-            k += self.finish_block::<LANES>(pre, x, u, rows.start, k, out);
+            k += self.input_term::<LANES>(u, rows.start, k, out);
         }
         if k < m && m >= LANES {
-            // The last units in a block that overlaps the one before: a unit
-            // computed twice gets the same bits twice.
-            self.finish_block::<LANES>(pre, x, u, rows.start, m - LANES, out);
+            // The last units in a block that overlaps the one before: a
+            // unit's term summed twice is the same bits twice.
+            self.input_term::<LANES>(u, rows.start, m - LANES, out);
         } else {
             while k < m {
-                k += self.finish_block::<1>(pre, x, u, rows.start, k, out);
+                k += self.input_term::<1>(u, rows.start, k, out);
+            }
+        }
+        let a = self.params.leak_rate as f32;
+        let bias = &self.bias[rows.clone()];
+        if a == 1.0 {
+            for ((o, p), b) in out.iter_mut().zip(pre).zip(bias) {
+                *o = tanh_f32(*p + (*o + *b));
+            }
+        } else {
+            for (((o, p), b), xi) in out.iter_mut().zip(pre).zip(bias).zip(&x[rows]) {
+                *o = (1.0 - a) * *xi + a * tanh_f32(*p + (*o + *b));
             }
         }
     }
 
-    /// Units `first + k .. first + k + B` of [`Reservoir::finish_rows`]
-    /// (`pre`, `out` indexed from `first`); returns `B`. Each unit's input
-    /// term is summed over the inputs in order from 0, then
-    /// `pre + (term + bias)`, whatever the block.
+    /// The input term of units `first + k .. first + k + B`, W_in u summed
+    /// over the inputs in order from 0, into `out[k..k + B]`; returns `B`.
     #[inline(always)]
-    fn finish_block<const B: usize>(
-        &self,
-        pre: &[f32],
-        x: &[f32],
-        u: &[f32; N_INPUTS],
-        first: usize,
-        k: usize,
-        out: &mut [f32],
-    ) -> usize {
+    fn input_term<const B: usize>(&self, u: &[f32; N_INPUTS], first: usize, k: usize, out: &mut [f32]) -> usize {
         let n = self.size();
-        let units = first + k..first + k + B;
         let mut term = [0.0f32; B];
         for (col, &uk) in self.w_in_cols.chunks_exact(n).zip(u) {
-            let col: &[f32; B] = col[units.clone()].try_into().expect("a block of units");
+            let col: &[f32; B] = col[first + k..first + k + B].try_into().expect("a block of units");
             for (s, w) in term.iter_mut().zip(col) {
                 *s += w * uk;
             }
         }
-        let pre: &[f32; B] = pre[k..k + B].try_into().expect("a block of units");
-        let bias: &[f32; B] = self.bias[units.clone()].try_into().expect("a block of units");
-        let out: &mut [f32; B] = (&mut out[k..k + B]).try_into().expect("a block of units");
-        let a = self.params.leak_rate as f32;
-        if a == 1.0 {
-            for j in 0..B {
-                out[j] = tanh_f32(pre[j] + (term[j] + bias[j]));
-            }
-        } else {
-            let x: &[f32; B] = x[units].try_into().expect("a block of units");
-            for j in 0..B {
-                out[j] = (1.0 - a) * x[j] + a * tanh_f32(pre[j] + (term[j] + bias[j]));
-            }
-        }
+        out[k..k + B].copy_from_slice(&term);
         B
     }
 }
