@@ -274,7 +274,7 @@ fn harvest_pair_split<A, B>(
         let visit_b = &mut visit_b;
         let helper = s.spawn(move || {
             let _guard = poison.guard();
-            let mut scratch = vec![0.0f32; 3 * upper.len()];
+            let mut scratch = vec![0.0f32; 2 * upper.len()];
             for t in 0..steps {
                 // SAFETY: buffers t % 2 are only read during step t; this
                 // thread alone writes the upper units.
@@ -290,7 +290,7 @@ fn harvest_pair_split<A, B>(
             }
         });
         let _guard = poison.guard();
-        let mut scratch = vec![0.0f32; 3 * lower.len()];
+        let mut scratch = vec![0.0f32; 2 * lower.len()];
         for t in 0..steps {
             // SAFETY: as above, for the lower units.
             unsafe { split_step(reservoir, bufs, inputs, t, lower.clone(), &mut scratch) };

@@ -45,7 +45,7 @@ tot = collections.Counter()
 for d in sorted({d for d, _ in model}):
     for g in range(1, pools + 1):
         pool = [(d, g + pools * j) for j in range(K)]
-        best = max(reversed(pool), key=lambda m: choose[m][:2])
+        best = max(pool, key=lambda m: choose[m][:2])  # the first of equals
         for name, ms_ in [("chosen", [best]), ("first", [pool[0]])]:
             tot[name, 0] += judge[ms_[0]][0]
             tot[name, 1] += judge[ms_[0]][1]
