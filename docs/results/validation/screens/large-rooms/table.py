@@ -33,6 +33,9 @@ SCREENS = [
     ("size-1000", "1,000 units (`--sizes 1000`)"),
     ("target-weight-4", "weighted least squares: every TS row in which a colour sensor sees a target counts 4 times in the fit (`patches/readout-rows.patch`, `RECNA_TW=4`)"),
     ("readout-inputs", "the readout also reads the 35 inputs of the step, not only the state (Jaeger's [x; u] readout; `patches/readout-rows.patch`, `RECNA_UIN=1`)"),
+    ("ts-veer-right-0.3", "a searching TS teacher: with no target in any sensor's view it veers right by 0.3° a step (against E1's TS mean turn of +0.31° a step, which RECNA's TS loop in open floor repeats), in conditioning, recording and DAgger's labels (`patches/ts-veer.patch`, `RECNA_TS_DRIFT=-0.3`)"),
+    ("ts-veer-right-0.6", "the same at 0.6° a step (`RECNA_TS_DRIFT=-0.6`)"),
+    ("ts-veer-left-0.3", "the same to the left, 0.3° a step (`RECNA_TS_DRIFT=0.3`)"),
 ]
 
 
