@@ -36,6 +36,7 @@ SCREENS = [
     ("ts-veer-right-0.3", "a searching TS teacher: with no target in any sensor's view it veers right by 0.3° a step (against E1's TS mean turn of +0.31° a step, which RECNA's TS loop in open floor repeats), in conditioning, recording and DAgger's labels (`patches/ts-veer.patch`, `RECNA_TS_DRIFT=-0.3`)"),
     ("ts-veer-right-0.6", "the same at 0.6° a step (`RECNA_TS_DRIFT=-0.6`)"),
     ("ts-veer-left-0.3", "the same to the left, 0.3° a step (`RECNA_TS_DRIFT=0.3`)"),
+    ("reset-at-switch", "beyond the paper: RECNA's state goes back to zero when the behaviour changes, as each recorded stage's states start from zero in the fit (DAgger's rollouts included; `patches/reset-at-switch.patch`, `RECNA_RESET_SWITCH=1`)"),
 ]
 
 
