@@ -2,7 +2,7 @@
 # From the pose of the last switch (step 15,000) of six E2 runs of the default
 # pipeline (`recna eval --seed 1`; the hashes of ../summaries.txt), with only
 # the target then present: TS alone for 5,000 steps, RECNA from a fresh state
-# and the teacher pairs of seeds 1-3 (README.md here). Under a minute.
+# (noise seeds 1-3) and the teacher pairs of seeds 1-3 (README.md here). Under a minute.
 #
 #     docs/results/e2-in-view/from-the-switch/run.sh OUT_DIR MODELS_DIR
 set -euo pipefail
@@ -36,8 +36,28 @@ arena["targets"] = [t for t, p in zip(arena["targets"], present) if p]
 json.dump(arena, open(dst, "w"), indent=1)
 print(f"{run}: pose at step 15000 ({x:.1f}, {y:.1f}, {h:.1f} deg), targets present {present}")
 PY
-  $recna eval --model $models/default-$dr.json --arena $out/e2-from-$dr.json --behavior ts --steps 5000 --seed 1 --out $out/recna-$dr > /dev/null
   for s in 1 2 3; do
+    $recna eval --model $models/default-$dr.json --arena $out/e2-from-$dr.json --behavior ts --steps 5000 --seed $s --out $out/recna-$dr-s$s > /dev/null
     $recna eval --teacher --arena $out/e2-from-$dr.json --behavior ts --steps 5000 --seed $s --out $out/teacher-$dr-s$s > /dev/null
   done
+done
+# The table of README.md: each run's first capture step ("none": not in 5,000).
+for dr in d1-r1 d1-r2 d1-r3 d2-r1 d2-r3 d3-r1; do
+  python3 - "$out" $dr <<'PY'
+import csv, json, sys
+out, dr = sys.argv[1], sys.argv[2]
+ev = json.load(open(f"{out}/ev-{dr}/summary.json"))
+arena = json.load(open(f"{out}/e2-from-{dr}.json"))
+def first(run):
+    for i, row in enumerate(csv.DictReader(open(f"{out}/{run}/trajectory.csv"))):
+        if row["captured"] == "1":
+            return f"{i:,}"
+    return "none"
+st, tg = arena["start"], arena["targets"][0]["disc"]["center"]
+recna = ", ".join(first(f"recna-{dr}-s{s}") for s in (1, 2, 3))
+teachers = ", ".join(first(f"teacher-{dr}-s{s}") for s in (1, 2, 3))
+phases = " / ".join(str(p["captures"]) for p in ev["phases"])
+print(f"| {dr} | `{ev['trajectory_hash']}` | {phases} | ({st['x']:.0f}, {st['y']:.0f}), {st['heading_deg']:.0f}° "
+      f"| ({tg[0]:.0f}, {tg[1]:.0f}) | {recna} | {teachers} |")
+PY
 done
