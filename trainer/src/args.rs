@@ -293,6 +293,10 @@ pub struct ArenaArgs {
     /// robot's diameter).
     #[arg(long, default_value_t = GeneratorConfig::default().corridor_du)]
     pub corridor: f64,
+    /// The two targets' least distance apart, as a fraction of the room's diagonal, in [0, 1)
+    /// (E2's are 0.82 apart; 0.8 puts them in opposite quarters).
+    #[arg(long, default_value_t = GeneratorConfig::default().target_separation)]
+    pub target_separation: f64,
 }
 
 fn range_text<T: std::fmt::Display + PartialEq>(r: [T; 2]) -> String {
@@ -341,6 +345,7 @@ impl ArenaArgs {
             boxes: parse_range("--boxes", &self.boxes)?,
             polygons: parse_range("--polygons", &self.polygons)?,
             corridor_du: self.corridor,
+            target_separation: self.target_separation,
             ..GeneratorConfig::default()
         };
         cfg.validate().map_err(|e| {
@@ -350,6 +355,7 @@ impl ArenaArgs {
                     "boxes" => "--boxes",
                     "polygons" => "--polygons",
                     "corridor_du" => "--corridor",
+                    "target_separation" => "--target-separation",
                     _ => "the generator config",
                 },
                 _ => "the generator config",
@@ -583,6 +589,7 @@ mod tests {
             arena_config(&["--size", "200-300x180", "--boxes", "2", "--polygons", "0-4", "--corridor", "30"]).unwrap();
         assert_eq!((c.width_du, c.height_du), ([200.0, 300.0], [180.0, 180.0]));
         assert_eq!((c.boxes, c.polygons, c.corridor_du), ([2, 2], [0, 4], 30.0));
+        assert_eq!(arena_config(&["--target-separation", "0.75"]).unwrap().target_separation, 0.75);
     }
 
     /// Bad flags name the flag and say what is wrong.
@@ -594,6 +601,10 @@ mod tests {
         assert!(err(&["--boxes", "a-3"]).contains("--boxes: `a` is not a number"));
         assert!(err(&["--boxes", "3-1"]).contains("--boxes"));
         assert!(err(&["--corridor", "8"]).contains("--corridor: generator config: `corridor_du` 8 d.u. is under"));
+        for bad in ["--target-separation=1", "--target-separation=-0.1", "--target-separation=NaN"] {
+            let e = err(&[bad]);
+            assert!(e.contains("--target-separation: generator config: `target_separation`"), "{e}");
+        }
     }
 }
 

@@ -84,6 +84,28 @@ fn a_crowded_config_with_ranges_still_keeps_the_guarantees() {
     }
 }
 
+/// Targets far apart (the E2-like rooms of the large-room screens:
+/// 320 x 240, at least 0.8 of the diagonal apart, E2's own being 0.82) land
+/// in opposite quarters of the room and keep every other guarantee.
+#[test]
+fn far_apart_targets_land_in_opposite_corners() {
+    let cfg =
+        GeneratorConfig { width_du: [320.0; 2], height_du: [240.0; 2], target_separation: 0.8, ..Default::default() };
+    for seed in 0..30 {
+        let g = generate_json(seed, &cfg).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        check_guarantees(seed, &cfg, &g);
+        let (a, b) = (g.arena.targets[0].center(), g.arena.targets[1].center());
+        // 320 d.u. apart, each at least 11 d.u. from the walls: |dx| <= 298
+        // forces |dy| >= 117 and |dy| <= 218 forces |dx| >= 234, more than
+        // either half of the room holds.
+        let lo = g.arena.bounds_min;
+        let (x0, y0) = (lo.x + cfg.wall_du, lo.y + cfg.wall_du);
+        let corner = |c: crate::geometry::Vec2| ((c.x - x0) > 160.0, (c.y - y0) > 120.0);
+        let (ca, cb) = (corner(a), corner(b));
+        assert!(ca.0 != cb.0 && ca.1 != cb.1, "seed {seed}: targets at {a:?} and {b:?}");
+    }
+}
+
 #[test]
 fn same_seed_same_bytes_different_seeds_differ() {
     let a = gen(11);
