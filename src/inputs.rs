@@ -41,6 +41,15 @@ pub const PIPELINE_DISTANCE_CAP: f64 = 0.35;
 /// goes from 0, touching, to 1, nothing within the sensors' 300 d.u.).
 pub const PAPER_DISTANCE_CAP: f64 = 1.0;
 
+/// The paper's distance coding: the reading itself (no proximity coding).
+pub const PAPER_PROXIMITY: f64 = 0.0;
+
+/// The proximity length of the teachers' near-obstacle features,
+/// exp(−d / 0.05) (0.05 reading units = 15 d.u.; `docs/teacher.md`): a
+/// distance input that reads exp(−d / 0.05) reads what the teachers
+/// respond to, 1 touching and all but 0 beyond 60 d.u. (e⁻⁴ = 0.018).
+pub const TEACHER_PROXIMITY: f64 = 0.05;
+
 /// How RECNA reads its sensors: the paper's codes, or the default
 /// pipeline's (beyond the paper; README, "Methods").
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -51,11 +60,17 @@ pub struct InputCoding {
     /// The largest distance input: a reading above it reads as it
     /// ([`crate::reservoir::ReservoirParams::distance_cap`]); 1 is no cap.
     pub distance_cap: f64,
+    /// The proximity coding's length λ: a distance input reads
+    /// exp(−d / λ), 1 touching and near 0 far off, instead of d
+    /// ([`crate::reservoir::ReservoirParams::proximity`]); 0, the paper's
+    /// coding, reads d (capped at `distance_cap`).
+    pub proximity: f64,
 }
 
 impl InputCoding {
     /// The paper's codes: targets 1, distances as read.
-    pub const PAPER: InputCoding = InputCoding { target_input: PAPER_TARGET_INPUT, distance_cap: PAPER_DISTANCE_CAP };
+    pub const PAPER: InputCoding =
+        InputCoding { target_input: PAPER_TARGET_INPUT, distance_cap: PAPER_DISTANCE_CAP, proximity: PAPER_PROXIMITY };
 }
 
 /// The input vector of one step: distances, colour codes and the value of
@@ -63,7 +78,9 @@ impl InputCoding {
 /// target) is multiplied by `coding.target_input`; obstacles (−1) and
 /// nothing (0) read as they are. A distance above `coding.distance_cap`
 /// reads as the cap (with the cap at 1, every reading as it is, the
-/// sensors' noise included).
+/// sensors' noise included); with a proximity length λ > 0 a distance d
+/// reads exp(−d / λ) instead (`libm`'s `exp`, so that every platform
+/// rounds it the same; a model with a proximity length has no cap).
 pub fn input_vector(
     distance: &[f64; N_SENSORS],
     colour: &[f64; N_SENSORS],
@@ -72,9 +89,16 @@ pub fn input_vector(
 ) -> [f32; N_INPUTS] {
     let mut u = [0.0f32; N_INPUTS];
     let capped = coding.distance_cap < PAPER_DISTANCE_CAP;
+    let proximity = coding.proximity > 0.0;
     for i in 0..N_SENSORS {
         let d = distance[i];
-        u[i] = if capped && d > coding.distance_cap { coding.distance_cap as f32 } else { d as f32 };
+        u[i] = if proximity {
+            libm::exp(-d / coding.proximity) as f32
+        } else if capped && d > coding.distance_cap {
+            coding.distance_cap as f32
+        } else {
+            d as f32
+        };
         let c = colour[i];
         u[N_SENSORS + i] = if c > 0.0 { (c * coding.target_input) as f32 } else { c as f32 };
     }
@@ -128,5 +152,24 @@ mod tests {
             assert_eq!(capped[i], d[i].min(0.35) as f32, "sensor {i}");
         }
         assert_eq!(paper[N_SENSORS..], capped[N_SENSORS..]);
+    }
+
+    #[test]
+    fn the_proximity_coding_reads_distances_as_the_teachers_do() {
+        let d: [f64; N_SENSORS] = std::array::from_fn(|i| i as f64 / 16.0);
+        let c = [-1.0; N_SENSORS];
+        let coding = InputCoding { proximity: TEACHER_PROXIMITY, ..InputCoding::PAPER };
+        let near = input_vector(&d, &c, 1.0, coding);
+        assert_eq!(near[0], 1.0, "touching reads 1");
+        for i in 0..N_SENSORS {
+            assert_eq!(near[i], libm::exp(-d[i] / 0.05) as f32, "sensor {i}");
+            if i > 0 {
+                assert!(near[i] < near[i - 1], "nearer reads more");
+            }
+        }
+        // 60 d.u. (0.2) and beyond read all but 0.
+        assert!(near[4] < 0.02 && near[16] < 1e-8, "{} {}", near[4], near[16]);
+        let paper = input_vector(&d, &c, 1.0, InputCoding::PAPER);
+        assert_eq!(paper[N_SENSORS..], near[N_SENSORS..], "colours and behaviour as before");
     }
 }

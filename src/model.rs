@@ -395,6 +395,7 @@ impl Model {
                 ("training.dagger", t.dagger.is_some()),
                 ("reservoir.params.target_input", !crate::reservoir::is_paper_target_input(&p.target_input)),
                 ("reservoir.params.distance_cap", !crate::reservoir::is_paper_distance_cap(&p.distance_cap)),
+                ("reservoir.params.proximity", !crate::reservoir::is_paper_proximity(&p.proximity)),
                 ("training.teacher_choice", t.teacher_choice.is_some()),
                 ("training.output_gain", t.output_gain.is_some()),
                 ("contact_input", mf.contact_input.is_some()),

@@ -69,6 +69,20 @@ pub struct ReservoirParams {
     /// at [`crate::inputs::PIPELINE_DISTANCE_CAP`] (README, "Methods").
     #[serde(default = "paper_distance_cap", skip_serializing_if = "is_paper_distance_cap")]
     pub distance_cap: f64,
+    /// The proximity coding's length λ (beyond the paper): a distance input
+    /// reads exp(−d / λ), 1 touching and near 0 far off, the form of the
+    /// teachers' own near-obstacle features (λ = 0.05,
+    /// [`crate::inputs::TEACHER_PROXIMITY`]). 0, the paper's coding (the
+    /// default here and in model files that do not name it), reads d. With
+    /// λ > 0 the distance cap must be 1: the coding reads no cap.
+    #[serde(default, skip_serializing_if = "is_paper_proximity")]
+    pub proximity: f64,
+}
+
+/// Whether `v` is the paper's coding (no proximity), bit for bit: a model
+/// file with it is written as before the field existed.
+pub(crate) fn is_paper_proximity(v: &f64) -> bool {
+    v.to_bits() == crate::inputs::PAPER_PROXIMITY.to_bits()
 }
 
 fn paper_distance_cap() -> f64 {
@@ -113,12 +127,17 @@ impl ReservoirParams {
             leak_rate: 1.0,
             target_input: crate::inputs::PAPER_TARGET_INPUT,
             distance_cap: crate::inputs::PAPER_DISTANCE_CAP,
+            proximity: crate::inputs::PAPER_PROXIMITY,
         }
     }
 
     /// How a reservoir of these parameters reads its sensors.
     pub fn input_coding(&self) -> crate::inputs::InputCoding {
-        crate::inputs::InputCoding { target_input: self.target_input, distance_cap: self.distance_cap }
+        crate::inputs::InputCoding {
+            target_input: self.target_input,
+            distance_cap: self.distance_cap,
+            proximity: self.proximity,
+        }
     }
 
     /// RECNA's default: the paper's, with a stronger and denser behaviour
@@ -153,6 +172,9 @@ impl ReservoirParams {
         check(t.is_finite() && t > 0.0 && t <= 100.0, "target_input", t, "in (0, 100]")?;
         let c = self.distance_cap;
         check(c.is_finite() && c > 0.0 && c <= 1.0, "distance_cap", c, "in (0, 1] (1: no cap)")?;
+        let l = self.proximity;
+        check(l.is_finite() && (0.0..=1.0).contains(&l), "proximity", l, "in [0, 1] (0: the reading itself)")?;
+        check(l == 0.0 || is_paper_distance_cap(&c), "distance_cap", c, "1 (no cap) when `proximity` is set")?;
         Ok(())
     }
 }
@@ -394,6 +416,10 @@ impl Reservoir {
         // Likewise, after the target input, only when there is a cap.
         if !is_paper_distance_cap(&p.distance_cap) {
             h.write_f64(p.distance_cap);
+        }
+        // And the proximity length after the cap, only when there is one.
+        if !is_paper_proximity(&p.proximity) {
+            h.write_f64(p.proximity);
         }
         h.hex()
     }

@@ -85,6 +85,15 @@ fn the_distance_cap_is_written_only_when_set_and_checked() {
 }
 
 #[test]
+fn the_proximity_length_is_written_only_when_set_and_checked() {
+    let params = ReservoirParams { proximity: 0.05, ..ReservoirParams::recna(20, 2) };
+    optional_setting_is_written_only_when_set_and_checked("proximity", params, |p| p.proximity, &[-0.05, 1.5]);
+    // A proximity coding reads no cap: a file with both is refused by name.
+    let both = ReservoirParams { distance_cap: 0.35, ..params };
+    assert_eq!(both.validate().unwrap_err().field, "distance_cap");
+}
+
+#[test]
 fn the_output_gain_is_written_only_when_not_the_papers_and_checked() {
     assert!(!model().to_json().contains("output_gain"), "the paper's readout leaves it out");
     let reservoir = Reservoir::generate(ReservoirParams::recna(20, 2)).unwrap();
@@ -142,9 +151,10 @@ fn version_1_files_still_load() {
     // input or a distance cap other than the paper's; nor may it hold any
     // other field that came after it. Each is refused by name.
     type Edit = fn(&mut serde_json::Value);
-    let later: [(&str, Edit); 6] = [
+    let later: [(&str, Edit); 7] = [
         ("reservoir.params.target_input", |v| v["reservoir"]["params"]["target_input"] = 4.0.into()),
         ("reservoir.params.distance_cap", |v| v["reservoir"]["params"]["distance_cap"] = 0.35.into()),
+        ("reservoir.params.proximity", |v| v["reservoir"]["params"]["proximity"] = 0.05.into()),
         ("training.output_gain", |v| v["training"]["output_gain"] = 1.5.into()),
         ("contact_input", |v| v["contact_input"] = serde_json::json!({ "after_steps": 30, "weight": -0.5 })),
         ("training.dagger", |v| v["training"]["dagger"] = serde_json::json!({ "rounds": 5, "starts": 10 })),

@@ -134,6 +134,9 @@ fn malformed_data_and_flags() {
     fails_with(&["fit", "--arena", e1, "--distance-cap", "1.5", "--out", "m.json"], "`distance_cap` = 1.5");
     fails_with(&["train", "--data", "d.csv", "--distance-cap", "0", "--out", "m.json"], "`distance_cap` = 0");
     fails_with(&["generalize", "--distance-cap=NaN", "--out", "g"], "`distance_cap` = NaN");
+    fails_with(&["fit", "--arena", e1, "--proximity", "2", "--out", "m.json"], "`proximity` = 2");
+    fails_with(&["train", "--data", "d.csv", "--proximity=-0.1", "--out", "m.json"], "`proximity` = -0.1");
+    fails_with(&["generalize", "--proximity", "0.05", "--distance-cap", "0.35", "--out", "g"], "`distance_cap` = 0.35");
     fails_with(&["fit", "--arena", e1, "--output-gain", "NaN", "--out", "m.json"], "output_gain = NaN");
     fails_with(&["generalize", "--output-gain=0", "--out", "g"], "output_gain = 0");
     fails_with(&["train", "--data", "d.csv", "--output-gain", "x", "--out", "m.json"], "--output-gain");

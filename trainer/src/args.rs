@@ -405,6 +405,14 @@ pub struct ReservoirArgs {
     /// validation).
     #[arg(long, value_name = "C")]
     pub distance_cap: Option<f64>,
+    /// The proximity coding's length λ in [0, 1] (beyond the paper): a
+    /// distance input reads exp(-d / λ), 1 touching and near 0 far off, as
+    /// the teachers' near-obstacle features do at λ = 0.05; 0: the reading
+    /// itself (capped at `--distance-cap`). A proximity coding reads no cap,
+    /// so `--distance-cap` without `--proximity` asks for the reading
+    /// itself. Default: 0 (the paper's coding).
+    #[arg(long, value_name = "L")]
+    pub proximity: Option<f64>,
     /// Ridge factor of the least-squares solve, relative to the mean diagonal
     /// of MᵀM (1e-8 is the paper's plain least squares, numerically guarded).
     #[arg(long, default_value_t = TrainParams::default().ridge)]
@@ -449,6 +457,7 @@ impl ReservoirArgs {
         let pipeline = recna::inputs::InputCoding {
             target_input: recna::inputs::PIPELINE_TARGET_INPUT,
             distance_cap: recna::inputs::PIPELINE_DISTANCE_CAP,
+            proximity: recna::inputs::PAPER_PROXIMITY,
         };
         self.params_with(size, seed, pipeline)
     }
@@ -469,7 +478,15 @@ impl ReservoirArgs {
             behavior_density,
             leak_rate: self.leak_rate,
             target_input: self.target_input.unwrap_or(default.target_input),
-            distance_cap: self.distance_cap.unwrap_or(default.distance_cap),
+            distance_cap: self.distance_cap.unwrap_or(match self.proximity {
+                Some(l) if l > 0.0 => recna::inputs::PAPER_DISTANCE_CAP,
+                _ => default.distance_cap,
+            }),
+            proximity: self.proximity.unwrap_or(if self.distance_cap.is_some() {
+                recna::inputs::PAPER_PROXIMITY
+            } else {
+                default.proximity
+            }),
         }
     }
 
@@ -568,6 +585,17 @@ mod tests {
         assert_eq!(a.train_params().output_gain, 2.0);
         assert_eq!(a.pipeline_train_params().output_gain, 2.0);
         assert_eq!(a.pipeline_train_params().contact_after, 0);
+        assert_eq!(a.pipeline_params(10, 1).proximity, 0.0, "a cap asks for the reading itself");
+        // A proximity coding reads no cap, unless a cap is asked for too,
+        // which the reservoir's check refuses.
+        let a = Cli::parse_from(["x", "--proximity", "0.05"]).params;
+        for p in [a.params(10, 1), a.pipeline_params(10, 1)] {
+            assert_eq!((p.proximity, p.distance_cap), (0.05, 1.0));
+        }
+        let a = Cli::parse_from(["x", "--proximity", "0.05", "--distance-cap", "0.35"]).params;
+        assert_eq!(a.pipeline_params(10, 1).validate().unwrap_err().field, "distance_cap");
+        let a = Cli::parse_from(["x", "--proximity", "0"]).params;
+        assert_eq!(a.pipeline_params(10, 1), ReservoirArgs::pipeline_params(&Cli::parse_from(["x"]).params, 10, 1));
     }
 
     #[derive(Parser)]

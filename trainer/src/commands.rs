@@ -584,6 +584,9 @@ pub fn export(a: &ExportArgs) -> Result<()> {
         "target_input": r.params.target_input,
         // The largest distance input (1: no cap).
         "distance_cap": r.params.distance_cap,
+        // The proximity coding's length (0: a distance input reads d;
+        // otherwise exp(-d / proximity)).
+        "proximity": r.params.proximity,
     });
     if let Some(c) = model.readout.contact {
         // The readout's term for the touch sensor (not a reservoir input).

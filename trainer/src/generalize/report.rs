@@ -190,11 +190,18 @@ fn markdown(rows: &[Row], a: &GeneralizeArgs, train: &str) -> String {
         } else {
             format!("a contact input after {k} blocked steps (`--contact-after`; the paper has none)")
         };
-        // Said only with a cap, so that a table without one reads as before.
+        // Said only with a cap or a proximity coding, so that a table without
+        // either reads as before.
         let cap = if coding.distance_cap < recna::inputs::PAPER_DISTANCE_CAP {
             format!(
                 ", its distance inputs are capped at {} (`--distance-cap`; the paper's readings go to 1)",
                 coding.distance_cap
+            )
+        } else if coding.proximity > 0.0 {
+            format!(
+                ", its distance inputs read exp(-d / {}) (`--proximity`, the teachers' near-obstacle features; the \
+                 paper's read d)",
+                coding.proximity
             )
         } else {
             String::new()
