@@ -8,8 +8,9 @@
 #   assets/models/recna-600-e1e3.json;
 # - assets/models/recna-600-dagger.json: the default pipeline (`recna fit`:
 #   the best of 5 teacher pairs records E1 demonstrations, then 5 DAgger
-#   rounds of 10 start poses each; targets read at 4, distances capped at 0.35;
-#   the readout × 1.5 with a contact input after 30 blocked steps), 600 units,
+#   rounds of 10 start poses each; targets read at 4, distances read as
+#   exp(-d / 0.05); the readout × 1.5 with a contact input after 2 blocked
+#   steps), 600 units,
 #   seed 1.
 # Re-bless the screenshot goldens afterwards (UPDATE_SNAPSHOTS=1), looking at
 # each.

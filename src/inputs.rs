@@ -28,13 +28,14 @@ pub const PAPER_TARGET_INPUT: f64 = 1.0;
 /// on the validation arenas (README, "Methods"); `recna train` and Table III
 /// keep the paper's 1.
 pub const PIPELINE_TARGET_INPUT: f64 = 4.0;
-/// The distance cap of the default generalization pipeline (`recna fit`,
-/// `recna generalize`): a reading above 0.35 (105 d.u.) reads 0.35. In E1,
+/// The distance cap of the default generalization pipeline before the
+/// proximity coding (2026-12-21; `recna fit --distance-cap 0.35` asks for
+/// it): a reading above 0.35 (105 d.u.) reads 0.35. In E1,
 /// the demonstrations' arena, 95 % of the readings are below 0.375 and 99 %
 /// below 0.5 (180 x 120 d.u.), so a reading the demonstrations never showed,
-/// a far wall across an open room, reads as a far wall of E1. Chosen on the
-/// validation arenas (README, "Methods"); `recna train` and Table III keep
-/// the paper's readings (1, no cap).
+/// a far wall across an open room, reads as a far wall of E1. It was chosen
+/// on the validation arenas (README, "Methods") and is the cap of the
+/// pipeline's models before the proximity coding.
 pub const PIPELINE_DISTANCE_CAP: f64 = 0.35;
 
 /// The distance input's cap in the paper's coding: 1, no cap (a reading
@@ -49,6 +50,15 @@ pub const PAPER_PROXIMITY: f64 = 0.0;
 /// distance input that reads exp(−d / 0.05) reads what the teachers
 /// respond to, 1 touching and all but 0 beyond 60 d.u. (e⁻⁴ = 0.018).
 pub const TEACHER_PROXIMITY: f64 = 0.05;
+
+/// The proximity length of the default generalization pipeline (`recna
+/// fit`, `recna generalize`): a distance input reads exp(−d / 0.05), as the
+/// teachers' near-obstacle features do ([`TEACHER_PROXIMITY`]), so that open
+/// floor, which E1's 45 d.u. corridors never show, reads as what the
+/// demonstrations show far off: nearly nothing. Chosen on the validation
+/// arenas, with the contact input after 2 blocked steps (README, "Methods");
+/// `recna train` and Table III keep the paper's readings.
+pub const PIPELINE_PROXIMITY: f64 = TEACHER_PROXIMITY;
 
 /// How RECNA reads its sensors: the paper's codes, or the default
 /// pipeline's (beyond the paper; README, "Methods").

@@ -65,8 +65,9 @@ pub struct ReservoirParams {
     /// (0 is touching, 1 nothing within 300 d.u.) reads as it, so that a
     /// wall farther off than any in the training arena reads as the
     /// farthest there. 1, no cap, is the paper's coding (the default here
-    /// and in model files that do not name it); `recna fit`'s pipeline caps
-    /// at [`crate::inputs::PIPELINE_DISTANCE_CAP`] (README, "Methods").
+    /// and in model files that do not name it); `recna fit`'s pipeline
+    /// capped at [`crate::inputs::PIPELINE_DISTANCE_CAP`] before it read
+    /// distances in the proximity coding (README, "Methods").
     #[serde(default = "paper_distance_cap", skip_serializing_if = "is_paper_distance_cap")]
     pub distance_cap: f64,
     /// The proximity coding's length λ (beyond the paper): a distance input

@@ -30,8 +30,11 @@
 //! readout that side. Its weight is fitted after the rest of the readout, to
 //! what the readout leaves unexplained (`w_c = Σ c (y - ŷ) / Σ c²`), so the
 //! weights of the states are the ones the fit without it gives, and the gain
-//! does not multiply it. The default pipeline uses K = 30
-//! ([`PIPELINE_CONTACT_AFTER`], chosen on the validation arenas).
+//! does not multiply it. The default pipeline uses K = 2
+//! ([`PIPELINE_CONTACT_AFTER`], chosen on the validation arenas with the
+//! proximity coding, whose robot seldom stands blocked for long in E1: at
+//! K = 30 most of its fits had no such sample, and so no contact input; K =
+//! 30 was the choice with the distance cap).
 //!
 //! The rows of M are those of both recorded stages, concatenated as in the
 //! paper. By default the state starts from x(0) = 0 at the start of each
@@ -105,7 +108,7 @@ pub const PIPELINE_OUTPUT_GAIN: f64 = 1.5;
 
 /// The contact input's K in the default pipeline (`recna fit`, `recna
 /// generalize`), chosen on the validation arenas (README, "Methods").
-pub const PIPELINE_CONTACT_AFTER: u32 = 30;
+pub const PIPELINE_CONTACT_AFTER: u32 = 2;
 
 /// Whether `gain` is the paper's readout (exactly 1: a model file then leaves
 /// the gain out).

@@ -94,9 +94,9 @@ function e1Demonstrations() {
 const stats = (page) => page.evaluate(() => window.recnaStats);
 const waitSteps = (page, n) => page.waitForFunction((n) => window.recnaStats && window.recnaStats.step >= n, n, { timeout: 60000 });
 
-function nativeHash(steps) {
+function nativeHash(steps, model = "recna-600") {
   const dir = mkdtempSync(join(tmpdir(), "recna-eval-"));
-  execFileSync(join(root, "target", "release", "recna"), ["eval", "--model", "assets/models/recna-600.json", "--arena", "assets/arenas/e1.json",
+  execFileSync(join(root, "target", "release", "recna"), ["eval", "--model", `assets/models/${model}.json`, "--arena", "assets/arenas/e1.json",
     "--seed", "1", "--steps", String(steps), "--out", dir], { cwd: root });
   const s = JSON.parse(readFileSync(join(dir, "summary.json"), "utf8"));
   rmSync(dir, { recursive: true, force: true });
@@ -153,6 +153,15 @@ for (const [backend, flags, expect] of [["webgl", [], "gl"], ["webgpu", WEBGPU, 
     assert.equal(p1, p2, "paused");
     assert.equal((await stats(page)).paused, true);
     // Another model loads.
+    await page.selectOption("#model", "100");
+    await page.waitForFunction(() => window.recnaStats.units === 100, null, { timeout: 30000 });
+    // The default pipeline's model reads distances in the proximity coding
+    // (libm's exp): the protocol's first 3,000 steps give native's bits too.
+    await page.selectOption("#model", "600-dagger");
+    await page.waitForFunction(() => window.recnaStats.units === 600, null, { timeout: 30000 });
+    await page.check("#protocol");
+    const proximity = await page.evaluate((n) => { window.recna.run_steps(n); return JSON.parse(window.recna.stats()).trajectory_hash; }, 3000);
+    assert.equal(proximity, nativeHash(3000, "recna-600-dagger"), "the default model: browser trajectory = native trajectory");
     await page.selectOption("#model", "100");
     await page.waitForFunction(() => window.recnaStats.units === 100, null, { timeout: 30000 });
     // Same run as native: the protocol with the 600-unit model, seed 1.

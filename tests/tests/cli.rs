@@ -330,8 +330,9 @@ fn extra_demonstration_arenas_are_appended() {
 
 /// The shipped models do what the README says of their seed-1 runs: the
 /// default pipeline's model (DAgger, the chosen teacher pair, targets read at
-/// 4, the contact input and the gain) is strict in E1, E2 and E3; the
-/// paper's one-shot 600-unit model is stuck in E1's first EE phase.
+/// 4, the proximity coding, the contact input and the gain) is strict in E1,
+/// E2 and E3; the paper's one-shot 600-unit model is stuck in E1's first EE
+/// phase.
 #[test]
 fn shipped_models_behave_as_documented() {
     let d = scratch("shipped");
@@ -344,9 +345,8 @@ fn shipped_models_behave_as_documented() {
         read_json(out.join("summary.json"))
     };
     // README ("Methods"): the default pipeline's model, with seed 1, is
-    // correct in all three arenas, with at most one collision in E1 and E3
-    // and three in E2.
-    for (arena, strict) in [("e1", true), ("e2", false), ("e3", true)] {
+    // correct in all three arenas, without a collision.
+    for (arena, strict) in [("e1", true), ("e2", true), ("e3", true)] {
         let s = summary("recna-600-dagger", arena);
         assert_eq!(s["correct"], true, "README: the DAgger model is correct in {arena} with seed 1: {s}");
         assert_eq!(s["strict"], strict, "README: the DAgger model's collisions in {arena} with seed 1: {s}");
@@ -506,9 +506,13 @@ fn fit_with_dagger_rounds_grows_the_data() {
     assert_eq!(m["reservoir"]["params"]["target_input"], 4.0);
     // ... and multiplies the solved readout by 1.5 (`recna train`: 1, no field).
     assert_eq!(m["training"]["output_gain"], 1.5);
-    // ... and reads the contact input after 30 blocked steps, with a finite
+    // ... and reads distances in the proximity coding (`recna train`: the
+    // reading itself, no field) ...
+    assert_eq!(m["reservoir"]["params"]["proximity"], 0.05);
+    assert!(m["reservoir"]["params"].get("distance_cap").is_none(), "no cap with the proximity coding");
+    // ... and reads the contact input after 2 blocked steps, with a finite
     // weight fitted (`recna train`: none).
-    assert_eq!(m["contact_input"]["after_steps"], 30);
+    assert_eq!(m["contact_input"]["after_steps"], 2);
     assert!(m["contact_input"]["weight"].as_f64().is_some_and(f64::is_finite), "{}", m["contact_input"]);
     // ... and which teacher pair recorded and labelled it: five candidates
     // scored in arenas 1000-1009, each printed; the chosen one recorded.

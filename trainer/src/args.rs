@@ -400,9 +400,9 @@ pub struct ReservoirArgs {
     pub target_input: Option<f64>,
     /// The largest distance input, in (0, 1] (beyond the paper): a reading
     /// above it (0 touching, 1 nothing within 300 d.u.) reads as it; 1: no
-    /// cap (the paper's coding). Default: 1 for `train` and `reproduce`, 0.35
-    /// for `fit` and `generalize` (the default pipeline, chosen on
-    /// validation).
+    /// cap (the paper's coding, the default). Without `--proximity` it asks
+    /// for the reading itself: `fit --distance-cap 0.35` is the default
+    /// pipeline before the proximity coding.
     #[arg(long, value_name = "C")]
     pub distance_cap: Option<f64>,
     /// The proximity coding's length λ in [0, 1] (beyond the paper): a
@@ -410,7 +410,9 @@ pub struct ReservoirArgs {
     /// the teachers' near-obstacle features do at λ = 0.05; 0: the reading
     /// itself (capped at `--distance-cap`). A proximity coding reads no cap,
     /// so `--distance-cap` without `--proximity` asks for the reading
-    /// itself. Default: 0 (the paper's coding).
+    /// itself. Default: 0 (the paper's coding) for `train` and `reproduce`,
+    /// 0.05 for `fit` and `generalize` (the default pipeline, chosen on
+    /// validation).
     #[arg(long, value_name = "L")]
     pub proximity: Option<f64>,
     /// Ridge factor of the least-squares solve, relative to the mean diagonal
@@ -425,7 +427,7 @@ pub struct ReservoirArgs {
     /// The readout's contact input (beyond the paper): the side of the
     /// contact once the robot has stood blocked for K steps in a row, its
     /// weight fitted after the rest; 0: none (the paper's readout). Default:
-    /// 0 for `train` and `reproduce`, 30 for `fit` and `generalize` (the
+    /// 0 for `train` and `reproduce`, 2 for `fit` and `generalize` (the
     /// default pipeline, chosen on validation).
     #[arg(long, value_name = "K")]
     pub contact_after: Option<u32>,
@@ -451,13 +453,14 @@ impl ReservoirArgs {
 
     /// [`ReservoirArgs::params`] for the default pipeline (`fit`,
     /// `generalize`): targets read at `--target-input` or
-    /// [`recna::inputs::PIPELINE_TARGET_INPUT`], distances capped at
-    /// `--distance-cap` or [`recna::inputs::PIPELINE_DISTANCE_CAP`].
+    /// [`recna::inputs::PIPELINE_TARGET_INPUT`], distances in the proximity
+    /// coding of `--proximity` or [`recna::inputs::PIPELINE_PROXIMITY`]
+    /// (`--distance-cap` alone: the reading itself, capped).
     pub fn pipeline_params(&self, size: usize, seed: u64) -> ReservoirParams {
         let pipeline = recna::inputs::InputCoding {
             target_input: recna::inputs::PIPELINE_TARGET_INPUT,
-            distance_cap: recna::inputs::PIPELINE_DISTANCE_CAP,
-            proximity: recna::inputs::PAPER_PROXIMITY,
+            distance_cap: recna::inputs::PAPER_DISTANCE_CAP,
+            proximity: recna::inputs::PIPELINE_PROXIMITY,
         };
         self.params_with(size, seed, pipeline)
     }
@@ -546,12 +549,12 @@ mod tests {
             p,
             ReservoirParams {
                 target_input: recna::inputs::PIPELINE_TARGET_INPUT,
-                distance_cap: recna::inputs::PIPELINE_DISTANCE_CAP,
+                proximity: recna::inputs::PIPELINE_PROXIMITY,
                 ..d
             }
         );
         assert_ne!(p.target_input, d.target_input);
-        assert_ne!(p.distance_cap, d.distance_cap);
+        assert_ne!(p.proximity, d.proximity);
         // ... and the readout's gain and contact input.
         let t = a.pipeline_train_params();
         assert_eq!(
@@ -594,8 +597,12 @@ mod tests {
         }
         let a = Cli::parse_from(["x", "--proximity", "0.05", "--distance-cap", "0.35"]).params;
         assert_eq!(a.pipeline_params(10, 1).validate().unwrap_err().field, "distance_cap");
-        let a = Cli::parse_from(["x", "--proximity", "0"]).params;
-        assert_eq!(a.pipeline_params(10, 1), ReservoirArgs::pipeline_params(&Cli::parse_from(["x"]).params, 10, 1));
+        // `--proximity 0`: the reading itself, uncapped; `--distance-cap`
+        // alone: the reading capped (the pipeline before the proximity coding).
+        let p = Cli::parse_from(["x", "--proximity", "0"]).params.pipeline_params(10, 1);
+        assert_eq!((p.proximity, p.distance_cap), (0.0, 1.0));
+        let p = Cli::parse_from(["x", "--distance-cap", "0.35"]).params.pipeline_params(10, 1);
+        assert_eq!((p.proximity, p.distance_cap, p.target_input), (0.0, 0.35, 4.0));
     }
 
     #[derive(Parser)]

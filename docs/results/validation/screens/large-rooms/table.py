@@ -1,11 +1,16 @@
 #!/usr/bin/env python3
-"""Prints NOTE.md's table from the screens' runs.json files (run it here):
+"""Prints NOTE.md's tables from the screens' runs.json files (run it here):
 correct, strict, collisions, stuck and the second TS phase without a capture
 over the 90 runs in the ten rooms, each screen paired run by run with
 `default` (same data seed, reservoir seed and room): gained, lost, and the
-sign test's z = (gained - lost) / sqrt(gained + lost); then E1's 9 runs."""
+sign test's z = (gained - lost) / sqrt(gained + lost); then E1's 9 runs.
+
+`python3 table.py` prints the table of rooms 2500-2509; `python3 table.py
+corner` the corner-target rooms 2600-2609 (`corner-*`, paired with
+`corner-default`, and the teachers' own row from `corner-teachers`)."""
 import json
 import math
+import sys
 
 SCREENS = [
     ("default", "the default pipeline (`scripts/screen-large-rooms.sh DIR`)"),
@@ -39,10 +44,29 @@ SCREENS = [
     ("reset-at-switch", "beyond the paper: RECNA's state goes back to zero when the behaviour changes, as each recorded stage's states start from zero in the fit (DAgger's rollouts included; `patches/reset-at-switch.patch`, `RECNA_RESET_SWITCH=1`)"),
 ]
 
+CORNER_SCREENS = [
+    ("corner-default", "the default pipeline (`ROOMS=\"2600 2609\" ROOM_FLAGS=\"--size 320x240 --target-separation 0.8\" scripts/screen-large-rooms.sh DIR`)"),
+    ("corner-teachers", "the teacher pairs themselves, the ceiling (`... --methods teachers`; the same pairs as `corner-default`'s)"),
+    ("corner-prox-0.05", "proximity coding, exp(−d / 0.05) (`patches/proximity.patch`, `RECNA_PROX=0.05`)"),
+    ("corner-size-1000", "1,000 units (`--sizes 1000`)"),
+    ("corner-policy-noise-5", "RECNA's turn plus N(0, 5°²) (`patches/policy-noise.patch`, `RECNA_POLICY_NOISE=5`)"),
+    ("corner-gain-2", "`--output-gain 2`"),
+    ("corner-prox-0.05-contact-5", "proximity coding with the contact input after 5 blocked steps (`--proximity 0.05 --contact-after 5`; made with the patch and `--contact-after 5`, the same bits)"),
+    ("corner-prox-0.05-contact-2", "the same after 2 blocked steps, the default since (`--proximity 0.05 --contact-after 2`)"),
+]
 
-def load(path):
-    runs = json.load(open(path))["runs"]
-    return {(r["data_seed"], r["reservoir_seed"], r["summary"]["arena"]): r["summary"] for r in runs}
+
+# The method a screen's row reads from its runs.json (its flags' `--methods`
+# follow the script's `dagger`, so `corner-teachers` holds both).
+METHOD = {"corner-teachers": "teachers"}
+
+
+def load(name):
+    runs = json.load(open(f"{name}/runs.json"))["runs"]
+    method = METHOD.get(name, "dagger")
+    return {
+        (r["data_seed"], r["reservoir_seed"], r["summary"]["arena"]): r["summary"] for r in runs if r["method"] == method
+    }
 
 
 def paired(new, base, keys, ok):
@@ -53,13 +77,16 @@ def paired(new, base, keys, ok):
 
 
 def main():
-    base = load("default/runs.json")
+    corner = sys.argv[1:] == ["corner"]
+    screens = CORNER_SCREENS if corner else SCREENS
+    first = screens[0][0]
+    base = load(first)
     rooms = [k for k in base if k[2].startswith("gen")]
     n = len(rooms)
-    print("| Screen | What changed | Correct | Strict | Collisions a run | Stuck | 2nd TS phase without a capture | Paired with `default`: correct; strict (gained, lost, z) | E1 correct / strict |")
+    print(f"| Screen | What changed | Correct | Strict | Collisions a run | Stuck | 2nd TS phase without a capture | Paired with `{first}`: correct; strict (gained, lost, z) | E1 correct / strict |")
     print("|---|---|---:|---:|---:|---:|---:|---|---:|")
-    for name, what in SCREENS:
-        d = load(f"{name}/runs.json")
+    for name, what in screens:
+        d = load(name)
         correct = sum(d[k]["correct"] for k in rooms)
         strict = sum(d[k]["strict"] for k in rooms)
         collisions = sum(d[k]["collisions"] for k in rooms) / n
@@ -68,7 +95,7 @@ def main():
             1 for k in rooms
             if not d[k]["correct"] and [p for p in d[k]["phases"] if p["behavior"] == "ts"][1]["captures"] == 0
         )
-        pair = "—" if name == "default" else (
+        pair = "—" if name == first else (
             f"{paired(d, base, rooms, lambda s: s['correct'])}; {paired(d, base, rooms, lambda s: s['strict'])}"
         )
         e1 = [k for k in d if k[2] == "E1"]
