@@ -177,8 +177,8 @@ mod tests {
                 assert!(near[i] < near[i - 1], "nearer reads more");
             }
         }
-        // 60 d.u. (0.2) and beyond read all but 0.
-        assert!(near[4] < 0.02 && near[16] < 1e-8, "{} {}", near[4], near[16]);
+        // 75 d.u. (0.25) and beyond read all but 0.
+        assert!(near[4] < 0.01 && near[16] < 1e-8, "{} {}", near[4], near[16]);
         let paper = input_vector(&d, &c, 1.0, InputCoding::PAPER);
         assert_eq!(paper[N_SENSORS..], near[N_SENSORS..], "colours and behaviour as before");
     }

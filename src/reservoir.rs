@@ -174,7 +174,8 @@ impl ReservoirParams {
         let c = self.distance_cap;
         check(c.is_finite() && c > 0.0 && c <= 1.0, "distance_cap", c, "in (0, 1] (1: no cap)")?;
         let l = self.proximity;
-        check(l.is_finite() && (0.0..=1.0).contains(&l), "proximity", l, "in [0, 1] (0: the reading itself)")?;
+        let in_range = l.is_finite() && (0.0..=1.0).contains(&l) && l.is_sign_positive();
+        check(in_range, "proximity", l, "in [0, 1] (0: the reading itself)")?;
         check(l == 0.0 || is_paper_distance_cap(&c), "distance_cap", c, "1 (no cap) when `proximity` is set")?;
         Ok(())
     }
@@ -418,8 +419,13 @@ impl Reservoir {
         if !is_paper_distance_cap(&p.distance_cap) {
             h.write_f64(p.distance_cap);
         }
-        // And the proximity length after the cap, only when there is one.
+        // And the proximity length after the cap, only when there is one,
+        // after its name: the two fields before it are hashed bare (as files
+        // written before it have them), so a value moved from one key to the
+        // other would hash the same; the name keeps this one from passing
+        // for either.
         if !is_paper_proximity(&p.proximity) {
+            h.write(b"proximity");
             h.write_f64(p.proximity);
         }
         h.hex()

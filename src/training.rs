@@ -32,9 +32,10 @@
 //! weights of the states are the ones the fit without it gives, and the gain
 //! does not multiply it. The default pipeline uses K = 2
 //! ([`PIPELINE_CONTACT_AFTER`], chosen on the validation arenas with the
-//! proximity coding, whose robot seldom stands blocked for long in E1: at
-//! K = 30 most of its fits had no such sample, and so no contact input; K =
-//! 30 was the choice with the distance cap).
+//! proximity coding, whose robot seldom stands blocked for long in E1: the
+//! fits looked at with K = 30 or 10 had no such sample, and so no contact
+//! input, `docs/results/validation/screens/val20/NOTE.md`; K = 30 was the
+//! choice with the distance cap).
 //!
 //! The rows of M are those of both recorded stages, concatenated as in the
 //! paper. By default the state starts from x(0) = 0 at the start of each

@@ -91,6 +91,12 @@ fn the_proximity_length_is_written_only_when_set_and_checked() {
     // A proximity coding reads no cap: a file with both is refused by name.
     let both = ReservoirParams { distance_cap: 0.35, ..params };
     assert_eq!(both.validate().unwrap_err().field, "distance_cap");
+    // Its value under another key (the cap's, read bare) fails the checksum.
+    let json = model_with(ReservoirParams { proximity: 0.35, ..params }).to_json();
+    let moved = json.replace("\"proximity\": 0.35", "\"distance_cap\": 0.35");
+    assert_ne!(moved, json);
+    let e = Model::from_json(&moved, "m.json").unwrap_err();
+    assert!(matches!(e, ModelError::Checksum { .. }), "{e}");
 }
 
 #[test]

@@ -135,8 +135,10 @@ fn bad_parameters_are_named() {
     assert_eq!(e.field, "size");
     let e = ReservoirParams { input_probability: 0.7, ..ReservoirParams::paper(10, 1) }.validate().unwrap_err();
     assert_eq!(e.field, "input_probability");
-    let e = ReservoirParams { proximity: f64::NAN, ..ReservoirParams::paper(10, 1) }.validate().unwrap_err();
-    assert_eq!(e.field, "proximity");
+    for bad in [f64::NAN, -0.0, 1.5] {
+        let e = ReservoirParams { proximity: bad, ..ReservoirParams::paper(10, 1) }.validate().unwrap_err();
+        assert_eq!(e.field, "proximity", "{bad}");
+    }
     let e = ReservoirParams { proximity: 0.05, distance_cap: 0.35, ..ReservoirParams::paper(10, 1) }.validate();
     assert_eq!(e.unwrap_err().field, "distance_cap", "a proximity coding reads no cap");
 }

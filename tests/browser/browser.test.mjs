@@ -162,6 +162,7 @@ for (const [backend, flags, expect] of [["webgl", [], "gl"], ["webgpu", WEBGPU, 
     await page.check("#protocol");
     const proximity = await page.evaluate((n) => { window.recna.run_steps(n); return JSON.parse(window.recna.stats()).trajectory_hash; }, 3000);
     assert.equal(proximity, nativeHash(3000, "recna-600-dagger"), "the default model: browser trajectory = native trajectory");
+    await page.uncheck("#protocol");
     await page.selectOption("#model", "100");
     await page.waitForFunction(() => window.recnaStats.units === 100, null, { timeout: 30000 });
     // Same run as native: the protocol with the 600-unit model, seed 1.

@@ -113,6 +113,7 @@ fn collect_train_eval_export_end_to_end() {
     assert_eq!(f["bias"].as_array().unwrap().len(), 50);
     assert_eq!(f["readout"][0].as_array().unwrap().len(), 51);
     assert_eq!(f["target_input"], 1.0, "recna train keeps the paper's colour code");
+    assert_eq!((f["distance_cap"].as_f64(), f["proximity"].as_f64()), (Some(1.0), Some(0.0)), "and the reading itself");
     let m: serde_json::Value = read_json(ms);
     assert!(m["training"].get("output_gain").is_none(), "recna train keeps the paper's readout: {}", m["training"]);
     assert!(m.get("contact_input").is_none(), "and reads no contact input");

@@ -446,7 +446,8 @@ pub struct ReservoirArgs {
 impl ReservoirArgs {
     /// The reservoir parameters for `size` units drawn from `seed`, targets
     /// read at `--target-input` or the paper's 1, distances capped at
-    /// `--distance-cap` or not at all (`train`, `reproduce`).
+    /// `--distance-cap` or not at all, or read in the proximity coding of
+    /// `--proximity` (`train`, `reproduce`).
     pub fn params(&self, size: usize, seed: u64) -> ReservoirParams {
         self.params_with(size, seed, recna::inputs::InputCoding::PAPER)
     }
@@ -481,10 +482,8 @@ impl ReservoirArgs {
             behavior_density,
             leak_rate: self.leak_rate,
             target_input: self.target_input.unwrap_or(default.target_input),
-            distance_cap: self.distance_cap.unwrap_or(match self.proximity {
-                Some(l) if l > 0.0 => recna::inputs::PAPER_DISTANCE_CAP,
-                _ => default.distance_cap,
-            }),
+            // Both defaults (the paper's, the pipeline's) read no cap.
+            distance_cap: self.distance_cap.unwrap_or(default.distance_cap),
             proximity: self.proximity.unwrap_or(if self.distance_cap.is_some() {
                 recna::inputs::PAPER_PROXIMITY
             } else {

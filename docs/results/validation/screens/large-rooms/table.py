@@ -51,7 +51,7 @@ CORNER_SCREENS = [
     ("corner-size-1000", "1,000 units (`--sizes 1000`)"),
     ("corner-policy-noise-5", "RECNA's turn plus N(0, 5°²) (`patches/policy-noise.patch`, `RECNA_POLICY_NOISE=5`)"),
     ("corner-gain-2", "`--output-gain 2`"),
-    ("corner-prox-0.05-contact-5", "proximity coding with the contact input after 5 blocked steps (`--proximity 0.05 --contact-after 5`; made with the patch and `--contact-after 5`, the same bits)"),
+    ("corner-prox-0.05-contact-5", "proximity coding with the contact input after 5 blocked steps (`--proximity 0.05 --contact-after 5`; made with the patch and `--contact-after 5`; the flags gave the same bits on the one model checked)"),
     ("corner-prox-0.05-contact-2", "the same after 2 blocked steps, the default since (`--proximity 0.05 --contact-after 2`)"),
 ]
 
