@@ -53,6 +53,9 @@ CORNER_SCREENS = [
     ("corner-gain-2", "`--output-gain 2`"),
     ("corner-prox-0.05-contact-5", "proximity coding with the contact input after 5 blocked steps (`--proximity 0.05 --contact-after 5`; made with the patch and `--contact-after 5`; the flags gave the same bits on the one model checked)"),
     ("corner-prox-0.05-contact-2", "the same after 2 blocked steps, the default since (`--proximity 0.05 --contact-after 2`)"),
+    ("corner-new-prox-0.1", "on the new default (commit `583788d`): proximity length 0.1 (`--proximity 0.1`)"),
+    ("corner-new-prox-0.03", "on the new default: proximity length 0.03 (`--proximity 0.03`)"),
+    ("corner-new-target-input-6", "on the new default: targets read at 6 (`--target-input 6`)"),
 ]
 
 
