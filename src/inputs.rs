@@ -48,7 +48,8 @@ pub const PAPER_PROXIMITY: f64 = 0.0;
 /// The proximity length of the teachers' near-obstacle features,
 /// exp(−d / 0.05) (0.05 reading units = 15 d.u.; `docs/teacher.md`): a
 /// distance input that reads exp(−d / 0.05) reads what the teachers
-/// respond to, 1 touching and all but 0 beyond 60 d.u. (e⁻⁴ = 0.018).
+/// respond to, 1 touching and all but 0 beyond 60 d.u. (e⁻⁴ = 0.018). The
+/// teachers' default `near_scale` is this constant, so the two cannot drift.
 pub const TEACHER_PROXIMITY: f64 = 0.05;
 
 /// The proximity length of the default generalization pipeline (`recna

@@ -86,7 +86,7 @@ pub struct TeacherParams {
 impl Default for TeacherParams {
     fn default() -> Self {
         Self {
-            near_scale: 0.05,
+            near_scale: crate::inputs::TEACHER_PROXIMITY,
             trace_decay: 0.9,
             baseline_decay: 0.999,
             learning_rate: 0.3,
