@@ -49,17 +49,21 @@ pub const PAPER_PROXIMITY: f64 = 0.0;
 /// exp(−d / 0.05) (0.05 reading units = 15 d.u.; `docs/teacher.md`): a
 /// distance input that reads exp(−d / 0.05) reads what the teachers
 /// respond to, 1 touching and all but 0 beyond 60 d.u. (e⁻⁴ = 0.018). The
-/// teachers' default `near_scale` is this constant, so the two cannot drift.
+/// teachers' default `near_scale` is this constant.
 pub const TEACHER_PROXIMITY: f64 = 0.05;
 
 /// The proximity length of the default generalization pipeline (`recna
-/// fit`, `recna generalize`): a distance input reads exp(−d / 0.05), as the
-/// teachers' near-obstacle features do ([`TEACHER_PROXIMITY`]), so that open
-/// floor, which E1's 45 d.u. corridors never show, reads as what the
-/// demonstrations show far off: nearly nothing. Chosen on the validation
-/// arenas, with the contact input after 2 blocked steps (README, "Methods");
-/// `recna train` and Table III keep the paper's readings.
-pub const PIPELINE_PROXIMITY: f64 = TEACHER_PROXIMITY;
+/// fit`, `recna generalize`): a distance input reads exp(−d / 0.03), the
+/// form of the teachers' near-obstacle features ([`TEACHER_PROXIMITY`]) a
+/// little shorter (9 d.u.), so that open floor, which E1's 45 d.u. corridors
+/// never show, reads as what the demonstrations show far off: nearly
+/// nothing. The coding and the contact input after 2 blocked steps were
+/// chosen on the validation arenas with λ = 0.05, then λ among 0.02, 0.03,
+/// 0.05 and 0.1: 0.03 is the one whose E1 runs are all correct with at most
+/// one collision, and its validation rows are no worse than 0.05's
+/// (README, "Methods"). `recna train` and Table III keep the paper's
+/// readings.
+pub const PIPELINE_PROXIMITY: f64 = 0.03;
 
 /// How RECNA reads its sensors: the paper's codes, or the default
 /// pipeline's (beyond the paper; README, "Methods").

@@ -509,7 +509,7 @@ fn fit_with_dagger_rounds_grows_the_data() {
     assert_eq!(m["training"]["output_gain"], 1.5);
     // ... and reads distances in the proximity coding (`recna train`: the
     // reading itself, no field) ...
-    assert_eq!(m["reservoir"]["params"]["proximity"], 0.05);
+    assert_eq!(m["reservoir"]["params"]["proximity"], 0.03);
     assert!(m["reservoir"]["params"].get("distance_cap").is_none(), "no cap with the proximity coding");
     // ... and reads the contact input after 2 blocked steps, with a finite
     // weight fitted (`recna train`: none).

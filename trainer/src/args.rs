@@ -411,7 +411,7 @@ pub struct ReservoirArgs {
     /// itself (capped at `--distance-cap`). A proximity coding reads no cap,
     /// so `--distance-cap` without `--proximity` asks for the reading
     /// itself. Default: 0 (the paper's coding) for `train` and `reproduce`,
-    /// 0.05 for `fit` and `generalize` (the default pipeline, chosen on
+    /// 0.03 for `fit` and `generalize` (the default pipeline, chosen on
     /// validation).
     #[arg(long, value_name = "L")]
     pub proximity: Option<f64>,

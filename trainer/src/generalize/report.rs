@@ -199,7 +199,7 @@ fn markdown(rows: &[Row], a: &GeneralizeArgs, train: &str) -> String {
             )
         } else if coding.proximity > 0.0 {
             format!(
-                ", its distance inputs read exp(-d / {}) (`--proximity`, the teachers' near-obstacle features; the \
+                ", its distance inputs read exp(-d / {}) (`--proximity`, the form of the teachers' near-obstacle features; the \
                  paper's read d)",
                 coding.proximity
             )

@@ -56,6 +56,7 @@ CORNER_SCREENS = [
     ("corner-new-prox-0.1", "on the new default (commit `583788d`): proximity length 0.1 (`--proximity 0.1`)"),
     ("corner-new-prox-0.03", "on the new default: proximity length 0.03 (`--proximity 0.03`)"),
     ("corner-new-target-input-6", "on the new default: targets read at 6 (`--target-input 6`)"),
+    ("corner-new-prox-0.02", "on the new default (commit `e3c3fb9`, the same pipeline): proximity length 0.02 (`--proximity 0.02`)"),
 ]
 
 
