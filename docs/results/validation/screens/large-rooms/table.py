@@ -57,6 +57,7 @@ CORNER_SCREENS = [
     ("corner-new-prox-0.03", "on the new default: proximity length 0.03 (`--proximity 0.03`)"),
     ("corner-new-target-input-6", "on the new default: targets read at 6 (`--target-input 6`)"),
     ("corner-new-prox-0.02", "on the new default (commit `e3c3fb9`, the same pipeline): proximity length 0.02 (`--proximity 0.02`)"),
+    ("corner-new-latch-prox-0.02", "proximity length 0.02 with the contact input's side latched for the blocked streak (`patches/latch.patch`, `RECNA_LATCH=1 ... --proximity 0.02`; commit `7bfb94d`)"),
 ]
 
 
