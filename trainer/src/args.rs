@@ -401,8 +401,8 @@ pub struct ReservoirArgs {
     /// The largest distance input, in (0, 1] (beyond the paper): a reading
     /// above it (0 touching, 1 nothing within 300 d.u.) reads as it; 1: no
     /// cap (the paper's coding, the default). Without `--proximity` it asks
-    /// for the reading itself: `fit --distance-cap 0.35` is the default
-    /// pipeline before the proximity coding.
+    /// for the reading itself: `fit --distance-cap 0.35 --contact-after 30`
+    /// is the default pipeline before the proximity coding.
     #[arg(long, value_name = "C")]
     pub distance_cap: Option<f64>,
     /// The proximity coding's length λ in [0, 1] (beyond the paper): a
