@@ -9,8 +9,8 @@
 # - assets/models/recna-600-dagger.json: the default pipeline (`recna fit`:
 #   the best of 5 teacher pairs records E1 demonstrations, then 5 DAgger
 #   rounds of 10 start poses each; targets read at 4, distances read as
-#   exp(-d / 0.03); the readout × 1.5 with a contact input after 2 blocked
-#   steps), 600 units,
+#   exp(-d / 0.02); the readout × 1.5 with a contact input after 2 blocked
+#   steps, the side the streak began with), 600 units,
 #   seed 1.
 # Re-bless the screenshot goldens afterwards (UPDATE_SNAPSHOTS=1), looking at
 # each.

@@ -225,7 +225,7 @@ impl Dataset {
             Some(h) if h == header_before_touch() => N_COLUMNS - 2,
             _ => return Err(DatasetError::Header { file: file.into(), expected }),
         };
-        let mut samples = Vec::new();
+        let mut samples: Vec<Sample> = Vec::new();
         for (n, line) in lines.enumerate() {
             let line_no = n + 2;
             if line.trim().is_empty() {
@@ -299,7 +299,20 @@ impl Dataset {
                         format!("side {side} with {blocked_steps} blocked steps (0 exactly when not blocked)"),
                     ));
                 }
-                Touch { blocked_steps, side }
+                // The streak's first side, as the world kept it: carried from
+                // the row before when this row goes on that row's streak.
+                let streak_side = match samples.last() {
+                    Some(prev)
+                        if blocked_steps > 1
+                            && prev.step + 1 == step
+                            && prev.behavior == behavior
+                            && prev.touch.blocked_steps + 1 == blocked_steps =>
+                    {
+                        prev.touch.streak_side
+                    }
+                    _ => side,
+                };
+                Touch { blocked_steps, side, streak_side }
             } else {
                 Touch::default()
             };
@@ -398,7 +411,8 @@ mod tests {
                 captured: t % 7 == 0,
                 collided: t % 5 == 0,
                 touch: if t % 4 == 0 {
-                    Touch { blocked_steps: t as u32 + 1, side: [-1, 1][t as usize % 8 / 4] }
+                    let side = [-1, 1][t as usize % 8 / 4];
+                    Touch { blocked_steps: t as u32 + 1, side, streak_side: side }
                 } else {
                     Touch::default()
                 },
@@ -438,6 +452,48 @@ mod tests {
         assert!(touches(&back).iter().any(|t| t.side == -1) && touches(&back).iter().any(|t| t.side == 1));
     }
 
+    /// The CSV writes the last step's side; loading carries a streak's first
+    /// side along its rows as the world kept it (a streak that the file
+    /// enters already blocked starts at its first row), and a gap in the
+    /// steps or a new behaviour starts a new streak.
+    #[test]
+    fn loading_carries_a_streaks_first_side_along_its_rows() {
+        // (step, behaviour, blocked steps, last side) and the streak's side.
+        let rows = [
+            (0, 0, 0, 0, 0),
+            (1, 0, 1, 1, 1),
+            (2, 0, 2, -1, 1),
+            (3, 0, 3, 1, 1),
+            (4, 0, 4, -1, 1),
+            (5, 0, 0, 0, 0),
+            (6, 0, 1, -1, -1),
+            (7, 0, 2, 1, -1),
+            (9, 0, 4, 1, 1),
+            (10, 1, 5, -1, -1),
+            (11, 1, 6, 1, -1),
+        ];
+        let samples = rows
+            .iter()
+            .map(|&(step, behavior, blocked_steps, side, _)| Sample {
+                step,
+                behavior,
+                distance: [0.5; N_SENSORS],
+                colour: [0.0; N_SENSORS],
+                turn_deg: 0.0,
+                x: 0.0,
+                y: 0.0,
+                heading_deg: 0.0,
+                captured: false,
+                collided: false,
+                touch: Touch { blocked_steps, side, streak_side: side },
+            })
+            .collect();
+        let back = Dataset::from_csv(&Dataset { samples }.to_csv(), "t.csv").unwrap();
+        let got: Vec<(i8, i8)> = back.samples.iter().map(|s| (s.touch.side, s.touch.streak_side)).collect();
+        let want: Vec<(i8, i8)> = rows.iter().map(|r| (r.3, r.4)).collect();
+        assert_eq!(got, want);
+    }
+
     /// A file from before the touch columns loads with the touch sensor at
     /// 0; a touch column that is not a count, or a side that does not match
     /// the count, is refused by line and column.
@@ -456,7 +512,7 @@ mod tests {
         assert_eq!(d.samples[0].touch, Touch::default());
         assert!(d.samples[0].collided);
         let new = |touch: &str| Dataset::from_csv(&format!("{}\n{}\n", header(), row(touch)), "new.csv");
-        assert_eq!(new(",7,-1").unwrap().samples[0].touch, Touch { blocked_steps: 7, side: -1 });
+        assert_eq!(new(",7,-1").unwrap().samples[0].touch, Touch { blocked_steps: 7, side: -1, streak_side: -1 });
         for (touch, field) in
             [(",x,0", "blocked"), (",-2,0", "blocked"), (",3,2", "contact"), (",3,0", "contact"), (",0,1", "contact")]
         {

@@ -53,17 +53,19 @@ pub const PAPER_PROXIMITY: f64 = 0.0;
 pub const TEACHER_PROXIMITY: f64 = 0.05;
 
 /// The proximity length of the default generalization pipeline (`recna
-/// fit`, `recna generalize`): a distance input reads exp(−d / 0.03), the
-/// form of the teachers' near-obstacle features ([`TEACHER_PROXIMITY`]) a
-/// little shorter (9 d.u.), so that open floor, which E1's 45 d.u. corridors
-/// never show, reads as what the demonstrations show far off: nearly
-/// nothing. The coding and the contact input after 2 blocked steps were
-/// chosen on the validation arenas with λ = 0.05, then λ among 0.02, 0.03,
-/// 0.05 and 0.1: 0.03 is the one whose E1 runs are all correct with at most
-/// one collision, and its validation rows are no worse than 0.05's
-/// (README, "Methods"). `recna train` and Table III keep the paper's
-/// readings.
-pub const PIPELINE_PROXIMITY: f64 = 0.03;
+/// fit`, `recna generalize`): a distance input reads exp(−d / 0.02), the
+/// form of the teachers' near-obstacle features ([`TEACHER_PROXIMITY`])
+/// shorter (6 d.u.), so that open floor, which E1's 45 d.u. corridors never
+/// show, reads as what the demonstrations show far off: nearly nothing. The
+/// coding and the contact input after 2 blocked steps were chosen on the
+/// validation arenas with λ = 0.05, then λ among 0.02, 0.03, 0.05 and 0.1
+/// (0.03, the one whose E1 runs were all correct with at most one
+/// collision), then 0.02 with the contact input reading the blocked
+/// streak's first side ([`crate::training::PIPELINE_CONTACT_SIDE`]), which
+/// frees 0.02's one E1 run pinned in a corner and is the best of them on
+/// validation (README, "Methods"). `recna train` and Table III keep the
+/// paper's readings.
+pub const PIPELINE_PROXIMITY: f64 = 0.02;
 
 /// How RECNA reads its sensors: the paper's codes, or the default
 /// pipeline's (beyond the paper; README, "Methods").

@@ -7,7 +7,7 @@ use crate::controller::{Behavior, Controller};
 use crate::inputs::InputCoding;
 use crate::reservoir::{Reservoir, N_INPUTS};
 use crate::rng::Rng;
-use crate::robot::SensorFrame;
+use crate::robot::{ContactSide, SensorFrame};
 use crate::split_update::SplitUpdate;
 use crate::training::Readout;
 
@@ -26,6 +26,8 @@ pub struct Recna {
     bias: f32,
     /// The contact input's K and weight, if the readout reads one.
     contact: Option<(u32, f32)>,
+    /// Which side the contact input reads.
+    contact_side: ContactSide,
     /// The contact input of the frame last stepped on.
     contact_now: f32,
     state: Vec<f32>,
@@ -81,6 +83,7 @@ impl Recna {
             readout: readout.weights[..n].iter().map(|&w| w as f32).collect(),
             bias: readout.weights[n] as f32,
             contact: readout.contact.map(|c| (c.after_steps, c.weight as f32)),
+            contact_side: readout.contact.map_or(ContactSide::Step, |c| c.side),
             contact_now: 0.0,
             state: reservoir.zero_state(),
             scratch: Vec::new(),
@@ -239,7 +242,7 @@ impl Recna {
     /// Takes the contact input of `frame` for the next output.
     fn read_contact(&mut self, frame: &SensorFrame) {
         if let Some((after_steps, _)) = self.contact {
-            self.contact_now = frame.touch.contact_input(after_steps);
+            self.contact_now = frame.touch.contact_input(after_steps, self.contact_side);
         }
     }
 

@@ -76,7 +76,8 @@ pub struct SensorFrame {
 }
 
 /// The touch sensor: how many steps in a row the robot has been blocked, and
-/// on which side of its heading the contact of the last blocked step was.
+/// on which side of its heading the contact of the last blocked step, and of
+/// the streak's first, was.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Touch {
     /// Consecutive blocked steps up to this frame (0: the last step moved).
@@ -84,18 +85,55 @@ pub struct Touch {
     /// +1 for a contact on the left (bearing ≥ 0), -1 on the right; 0 when
     /// `blocked_steps` is 0.
     pub side: i8,
+    /// The side of the first blocked step of this streak (0 when
+    /// `blocked_steps` is 0). In a corner `side` can flip from one wall to
+    /// the other at every step; this one holds.
+    pub streak_side: i8,
+}
+
+/// Which side a readout's contact input reads (beyond the paper).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ContactSide {
+    /// The side of the last blocked step's contact (the readout before
+    /// 2026-12-21, late, and the default).
+    #[default]
+    Step,
+    /// The side of the blocked streak's first contact, held while the robot
+    /// stays blocked.
+    Streak,
+}
+
+impl ContactSide {
+    /// Whether this is the default, [`ContactSide::Step`] (model files leave
+    /// it out).
+    pub fn is_step(&self) -> bool {
+        *self == ContactSide::Step
+    }
 }
 
 impl Touch {
     /// The contact input a readout with `after_steps` reads: the contact's
-    /// side once the robot has been blocked for at least `after_steps` steps
-    /// in a row, else 0 (and always 0 for `after_steps` = 0: no contact
-    /// input).
-    pub fn contact_input(self, after_steps: u32) -> f32 {
+    /// side (of the last blocked step, or of the streak's first) once the
+    /// robot has been blocked for at least `after_steps` steps in a row, else
+    /// 0 (and always 0 for `after_steps` = 0: no contact input).
+    pub fn contact_input(self, after_steps: u32, side: ContactSide) -> f32 {
         if after_steps > 0 && self.blocked_steps >= after_steps {
-            f32::from(self.side)
+            f32::from(match side {
+                ContactSide::Step => self.side,
+                ContactSide::Streak => self.streak_side,
+            })
         } else {
             0.0
+        }
+    }
+
+    /// The sensor after one more blocked step whose contact is on `side`.
+    pub fn blocked_again(self, side: i8) -> Touch {
+        Touch {
+            blocked_steps: self.blocked_steps.saturating_add(1),
+            side,
+            streak_side: if self.blocked_steps > 0 { self.streak_side } else { side },
         }
     }
 }

@@ -35,7 +35,12 @@
 //! proximity coding, whose robot seldom stands blocked for long in E1: the
 //! fits looked at with K = 30 or 10 had no such sample, and so no contact
 //! input, `docs/results/validation/screens/val20/NOTE.md`; K = 30 was the
-//! choice with the distance cap).
+//! choice with the distance cap). `TrainParams::contact_side` picks the side
+//! c reads: the last blocked step's contact (the default), or the blocked
+//! streak's first, held while the robot stays blocked (in a corner the
+//! last step's side can flip from wall to wall at every step); the default
+//! pipeline reads the streak's ([`PIPELINE_CONTACT_SIDE`], chosen on the
+//! validation arenas: README, "Methods").
 //!
 //! The rows of M are those of both recorded stages, concatenated as in the
 //! paper. By default the state starts from x(0) = 0 at the start of each
@@ -51,6 +56,7 @@
 use crate::dataset::{Dataset, Sample};
 use crate::inputs::InputCoding;
 use crate::reservoir::{Reservoir, N_INPUTS};
+use crate::robot::ContactSide;
 use serde::{Deserialize, Serialize};
 
 /// Rows of states multiplied at a time.
@@ -93,6 +99,11 @@ pub struct TrainParams {
     /// [`PIPELINE_CONTACT_AFTER`].
     #[serde(default)]
     pub contact_after: u32,
+    /// Which side the contact input reads: the last blocked step's contact
+    /// (the default) or the blocked streak's first
+    /// ([`crate::robot::ContactSide`]).
+    #[serde(default, skip_serializing_if = "ContactSide::is_step")]
+    pub contact_side: ContactSide,
 }
 
 fn yes() -> bool {
@@ -110,6 +121,11 @@ pub const PIPELINE_OUTPUT_GAIN: f64 = 1.5;
 /// The contact input's K in the default pipeline (`recna fit`, `recna
 /// generalize`), chosen on the validation arenas (README, "Methods").
 pub const PIPELINE_CONTACT_AFTER: u32 = 2;
+
+/// The side the default pipeline's contact input reads: the blocked
+/// streak's first, chosen on the validation arenas with the proximity
+/// length 0.02 ([`crate::inputs::PIPELINE_PROXIMITY`]; README, "Methods").
+pub const PIPELINE_CONTACT_SIDE: ContactSide = ContactSide::Streak;
 
 /// Whether `gain` is the paper's readout (exactly 1: a model file then leaves
 /// the gain out).
@@ -135,6 +151,7 @@ impl Default for TrainParams {
             single_thread: false,
             output_gain: 1.0,
             contact_after: 0,
+            contact_side: ContactSide::Step,
         }
     }
 }
@@ -259,7 +276,7 @@ pub fn data_warnings(data: &Dataset, params: &TrainParams, units: usize) -> Vec<
         }
     }
     let k = params.contact_after;
-    if k > 0 && data.samples.iter().all(|s| s.touch.contact_input(k) == 0.0) {
+    if k > 0 && data.samples.iter().all(|s| s.touch.contact_input(k, params.contact_side) == 0.0) {
         warnings.push(DataWarning::NoContact { after_steps: k });
     }
     let samples: usize =
@@ -290,6 +307,10 @@ pub struct ContactWeight {
     pub after_steps: u32,
     /// The weight, in readout units (× 15° for degrees).
     pub weight: f64,
+    /// The side it reads: the last blocked step's contact (the default,
+    /// left out of model files) or the streak's first.
+    #[serde(default, skip_serializing_if = "ContactSide::is_step")]
+    pub side: ContactSide,
 }
 
 impl Readout {
@@ -477,6 +498,7 @@ struct Accumulator<'a> {
     samples: &'a [Sample],
     washout: usize,
     contact_after: u32,
+    contact_side: ContactSide,
 }
 
 impl<'a> Accumulator<'a> {
@@ -489,6 +511,7 @@ impl<'a> Accumulator<'a> {
             samples,
             washout: params.washout,
             contact_after: params.contact_after,
+            contact_side: params.contact_side,
         }
     }
 
@@ -501,7 +524,7 @@ impl<'a> Accumulator<'a> {
         self.block.extend_from_slice(x);
         self.block.push(1.0);
         let y = self.samples[t].turn_deg / TURN_SCALE_DEG;
-        let c = self.samples[t].touch.contact_input(self.contact_after);
+        let c = self.samples[t].touch.contact_input(self.contact_after, self.contact_side);
         if c != 0.0 {
             self.normal.add_contact(c, &self.block[start..], y);
         }
@@ -672,7 +695,7 @@ fn solved(total: &Normal, params: &TrainParams) -> Result<(Readout, FitReport), 
     }
     if params.contact_after > 0 {
         let weight = total.contact_weight(&readout.weights);
-        readout.contact = Some(ContactWeight { after_steps: params.contact_after, weight });
+        readout.contact = Some(ContactWeight { after_steps: params.contact_after, weight, side: params.contact_side });
     }
     if !is_paper_output_gain(gain) {
         for w in &mut readout.weights {

@@ -167,10 +167,7 @@ impl World {
             out.collided = !self.in_contact;
             let bearing = self.bearing_to(self.closest_obstacle_point(ahead));
             out.contact_bearing_rad = Some(bearing);
-            self.touch = Touch {
-                blocked_steps: self.touch.blocked_steps.saturating_add(1),
-                side: if bearing >= 0.0 { 1 } else { -1 },
-            };
+            self.touch = self.touch.blocked_again(if bearing >= 0.0 { 1 } else { -1 });
             if out.collided {
                 self.collisions += 1;
             }

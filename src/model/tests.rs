@@ -298,6 +298,21 @@ fn dagger_rounds_are_recorded_and_checked() {
     // In a version 1 file: `version_1_files_still_load`.
 }
 
+/// `m` with its readout reading `contact` as well.
+fn with_contact(m: &Model, contact: crate::training::ContactWeight) -> Model {
+    let readout = Readout { weights: m.readout.weights.clone(), contact: Some(contact) };
+    let fit = FitReport { samples: 10, nmse: 0.5, ridge_used: 0.1 };
+    Model::trained(
+        m.reservoir.clone(),
+        readout,
+        &fit,
+        &TrainParams::default(),
+        TrainingSource::default(),
+        0.1,
+        "00".into(),
+    )
+}
+
 /// A readout with a contact input writes it, reads it back and runs it: the
 /// turn moves by weight × side once the robot has been blocked K steps in a
 /// row, and not before; a K of 0, a weight that is not a number or an
@@ -307,29 +322,19 @@ fn dagger_rounds_are_recorded_and_checked() {
 fn the_contact_input_round_trips_runs_and_is_checked() {
     use crate::controller::{Behavior, Controller};
     use crate::recna::Recna;
-    use crate::robot::{Hit, SensorFrame, Touch, N_SENSORS};
+    use crate::robot::{ContactSide, Hit, SensorFrame, Touch, N_SENSORS};
     use crate::training::ContactWeight;
     assert!(!model().to_json().contains("contact_input"), "the paper's readout leaves it out");
     let m = model();
-    let contact = ContactWeight { after_steps: 3, weight: -0.25 };
-    let readout = Readout { weights: m.readout.weights.clone(), contact: Some(contact) };
-    let fit = FitReport { samples: 10, nmse: 0.5, ridge_used: 0.1 };
-    let with = Model::trained(
-        m.reservoir.clone(),
-        readout,
-        &fit,
-        &TrainParams::default(),
-        TrainingSource::default(),
-        0.1,
-        "00".into(),
-    );
+    let contact = ContactWeight { after_steps: 3, weight: -0.25, side: ContactSide::Step };
+    let with = with_contact(&m, contact);
     let back = Model::from_json(&with.to_json(), "m.json").unwrap();
     assert_eq!(back.readout.contact, Some(contact));
     assert_eq!(back.file.contact_input, Some(contact));
     let frame = |blocked_steps: u32| SensorFrame {
         distance: [0.5; N_SENSORS],
         hit: [Hit::Nothing; N_SENSORS],
-        touch: Touch { blocked_steps, side: if blocked_steps > 0 { 1 } else { 0 } },
+        touch: Touch { blocked_steps, side: i8::from(blocked_steps > 0), streak_side: i8::from(blocked_steps > 0) },
     };
     for blocked in [0, 2, 3, 40] {
         let (mut plain, mut touched) =
@@ -348,4 +353,38 @@ fn the_contact_input_round_trips_runs_and_is_checked() {
     assert!(edited_contact(&|v| v["contact_input"]["weight"] = "x".into()).contains("contact_input"));
     let e = edited_contact(&|v| v["contact_input"]["k"] = 1.into());
     assert!(e.contains("contact_input") && e.contains("unknown field"), "{e}");
+    assert!(!with.to_json().contains("\"side\""), "the last step's side is the default, left out");
+    let e = edited_contact(&|v| v["contact_input"]["side"] = "first".into());
+    assert!(e.contains("contact_input") && e.contains("first"), "{e}");
+}
+
+/// A contact input that reads the streak's first side writes `"side":
+/// "streak"`, reads it back, and in a corner whose last contact is on the
+/// other side turns by the streak's side, where the default turns by the
+/// last step's.
+#[test]
+fn a_streak_side_contact_input_reads_the_streaks_first_side() {
+    use crate::controller::{Behavior, Controller};
+    use crate::recna::Recna;
+    use crate::robot::{ContactSide, Hit, SensorFrame, Touch, N_SENSORS};
+    use crate::training::ContactWeight;
+    let m = model();
+    let with_side = |side| {
+        let file = with_contact(&m, ContactWeight { after_steps: 3, weight: -0.25, side }).to_json();
+        (Model::from_json(&file, "m.json").unwrap(), file)
+    };
+    let (streak, file) = with_side(ContactSide::Streak);
+    assert!(file.contains("\"side\": \"streak\""), "{file}");
+    assert_eq!(streak.readout.contact.map(|c| c.side), Some(ContactSide::Streak));
+    let (step, _) = with_side(ContactSide::Step);
+    // Blocked 5 steps: the streak began on the left, the last contact is on the right.
+    let frame = SensorFrame {
+        distance: [0.5; N_SENSORS],
+        hit: [Hit::Nothing; N_SENSORS],
+        touch: Touch { blocked_steps: 5, side: -1, streak_side: 1 },
+    };
+    let run = |m: &Model| Recna::new(m.reservoir.clone(), &m.readout).act(&frame, Behavior::Ee);
+    let plain = Recna::new(m.reservoir.clone(), &m.readout).act(&frame, Behavior::Ee);
+    assert!((run(&streak) - plain - (-0.25 * 15.0)).abs() < 1e-4, "the streak's side, +1");
+    assert!((run(&step) - plain - (0.25 * 15.0)).abs() < 1e-4, "the last step's side, -1");
 }

@@ -1,7 +1,7 @@
 use super::*;
 use crate::reservoir::ReservoirParams;
 use crate::rng::Rng;
-use crate::robot::N_SENSORS;
+use crate::robot::{ContactSide, N_SENSORS};
 
 /// A small synthetic dataset whose turn is a known function of the inputs.
 fn synthetic(n: usize, seed: u64) -> Dataset {
@@ -59,7 +59,15 @@ fn qr_least_squares(rows: &[(Vec<f64>, f64)]) -> Vec<f64> {
 }
 
 fn params(ridge: f64, washout: usize, reset_each_stage: bool) -> TrainParams {
-    TrainParams { ridge, washout, reset_each_stage, single_thread: false, output_gain: 1.0, contact_after: 0 }
+    TrainParams {
+        ridge,
+        washout,
+        reset_each_stage,
+        single_thread: false,
+        output_gain: 1.0,
+        contact_after: 0,
+        contact_side: ContactSide::Step,
+    }
 }
 
 #[test]
@@ -272,7 +280,7 @@ fn with_blocked_stretches(mut data: Dataset) -> Dataset {
     for (t, s) in data.samples.iter_mut().enumerate() {
         if t % 400 < 40 {
             let side = if t / 400 % 2 == 0 { 1 } else { -1 };
-            s.touch = crate::robot::Touch { blocked_steps: (t % 400) as u32 + 1, side };
+            s.touch = crate::robot::Touch { blocked_steps: (t % 400) as u32 + 1, side, streak_side: side };
             s.turn_deg = -12.0 * f64::from(side);
         }
     }
@@ -297,7 +305,7 @@ fn the_contact_weight_fits_what_the_states_leave() {
     assert_eq!(c.after_steps, 10);
     let (mut num, mut den) = (0.0, 0.0);
     for ((m, y), s) in rows_of_m(&r, &data, true, 0).iter().zip(&data.samples) {
-        let v = f64::from(s.touch.contact_input(10));
+        let v = f64::from(s.touch.contact_input(10, ContactSide::Step));
         if v != 0.0 {
             let fitted: f64 = m.iter().zip(&readout.weights).map(|(a, b)| a * b).sum();
             (num, den) = (num + v * (y - fitted), den + v * v);
@@ -309,6 +317,41 @@ fn the_contact_weight_fits_what_the_states_leave() {
     let (gained, _) = train(&r, &data, &TrainParams { output_gain: 2.0, ..with }).unwrap();
     assert_eq!(gained.contact, readout.contact);
     assert_eq!(gained.weights[7].to_bits(), (readout.weights[7] * 2.0).to_bits());
+}
+
+/// With `ContactSide::Streak` the contact input reads the streak's first
+/// side: in stretches whose last side flips at every step while the labels
+/// turn away from the first contact, its weight is the least-squares fit of
+/// those inputs (the states' weights unchanged) and turns away; the last
+/// step's side explains nothing there.
+#[test]
+fn a_streak_side_contact_input_fits_the_streaks_first_side() {
+    let mut data = with_blocked_stretches(synthetic(2000, 8));
+    for (t, s) in data.samples.iter_mut().enumerate() {
+        if s.touch.blocked_steps > 0 {
+            s.touch.side = if t % 2 == 0 { 1 } else { -1 };
+        }
+    }
+    let r = Reservoir::generate(ReservoirParams::recna(30, 3)).unwrap();
+    let step = TrainParams { contact_after: 10, ..params(0.02, 0, true) };
+    let streak = TrainParams { contact_side: ContactSide::Streak, ..step };
+    let (by_step, _) = train(&r, &data, &step).unwrap();
+    let (by_streak, _) = train(&r, &data, &streak).unwrap();
+    assert_eq!(by_streak.weights, by_step.weights);
+    let c = by_streak.contact.expect("a contact input");
+    assert_eq!(c.side, ContactSide::Streak);
+    let (mut num, mut den) = (0.0, 0.0);
+    for ((m, y), s) in rows_of_m(&r, &data, true, 0).iter().zip(&data.samples) {
+        let v = f64::from(s.touch.contact_input(10, ContactSide::Streak));
+        if v != 0.0 {
+            let fitted: f64 = m.iter().zip(&by_streak.weights).map(|(a, b)| a * b).sum();
+            (num, den) = (num + v * (y - fitted), den + v * v);
+        }
+    }
+    assert!((c.weight - num / den).abs() < 1e-9, "{} against {}", c.weight, num / den);
+    assert!(c.weight < -0.3, "turns away from the first contact: {}", c.weight);
+    let flipping = by_step.contact.unwrap().weight;
+    assert!(flipping.abs() < c.weight.abs() / 4.0, "the flipping side explains little: {flipping}");
 }
 
 /// Shares of a fit, harvested apart and finished together (in any order,

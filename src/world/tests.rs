@@ -167,7 +167,7 @@ fn same_seed_same_noise_bits() {
 /// the contact; a step that moves, or a new pose, clears it.
 #[test]
 fn the_touch_sensor_counts_blocked_steps_and_names_the_side() {
-    use crate::robot::Touch;
+    use crate::robot::{ContactSide, Touch};
     // 3.2 d.u. from the wall at x = 100 (body radius 3, steps of 0.28).
     let at = |heading_deg: f64| Pose { position: Vec2::new(96.8, 50.0), heading_rad: heading_deg.to_radians() };
     for (heading, side) in [(10.0, -1), (-10.0, 1)] {
@@ -176,10 +176,11 @@ fn the_touch_sensor_counts_blocked_steps_and_names_the_side() {
         assert_eq!(w.sense_exact().touch, Touch::default());
         for k in 1..=3 {
             assert!(w.step(0.0).blocked);
-            assert_eq!(w.sense_exact().touch, Touch { blocked_steps: k, side }, "heading {heading}");
+            assert_eq!(w.sense_exact().touch, Touch { blocked_steps: k, side, streak_side: side }, "heading {heading}");
         }
         let t = w.sense().touch;
-        assert_eq!((t.contact_input(3), t.contact_input(4), t.contact_input(0)), (f32::from(side), 0.0, 0.0));
+        let c = |k| t.contact_input(k, ContactSide::Step);
+        assert_eq!((c(3), c(4), c(0)), (f32::from(side), 0.0, 0.0));
         // Turning away until a step moves clears it.
         let turn = -15.0 * f64::from(side);
         while w.step(turn).blocked {}
@@ -191,4 +192,29 @@ fn the_touch_sensor_counts_blocked_steps_and_names_the_side() {
         let w = w.with_pose(at(heading)).unwrap();
         assert_eq!(w.sense_exact().touch, Touch::default());
     }
+}
+
+/// Pressed into a corner, the last step's contact flips from one wall to the
+/// other as the robot turns back and forth; the streak's first side holds
+/// until a step moves.
+#[test]
+fn in_a_corner_the_streaks_first_side_holds_while_the_last_one_flips() {
+    use crate::robot::{ContactSide, Touch};
+    // 3.1 d.u. from the walls at x = 100 and y = 100, facing 55° (up and to
+    // the right, nearer the top wall's normal): the top wall is on the left.
+    let pose = Pose { position: Vec2::new(96.9, 96.9), heading_rad: 55f64.to_radians() };
+    let mut w = World::new(square(), noiseless(), 1).unwrap().with_pose(pose).unwrap();
+    let mut sides = Vec::new();
+    for turn in [0.0, -20.0, 20.0, -20.0] {
+        assert!(w.step(turn).blocked, "turn {turn}");
+        let t = w.sense_exact().touch;
+        assert_eq!(t.streak_side, 1, "the streak began against the top wall: {t:?}");
+        assert_eq!(t.contact_input(1, ContactSide::Streak), 1.0);
+        assert_eq!(t.contact_input(1, ContactSide::Step), f32::from(t.side));
+        sides.push(t.side);
+    }
+    assert_eq!(sides, [1, -1, 1, -1], "the last contact flips between the walls");
+    // Turning away until a step moves clears it; the next streak starts anew.
+    while w.step(-15.0).blocked {}
+    assert_eq!(w.sense_exact().touch, Touch::default());
 }

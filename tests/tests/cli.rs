@@ -331,9 +331,9 @@ fn extra_demonstration_arenas_are_appended() {
 
 /// The shipped models do what the README says of their seed-1 runs: the
 /// default pipeline's model (DAgger, the chosen teacher pair, targets read at
-/// 4, the proximity coding, the contact input and the gain) is strict in E1,
-/// E2 and E3; the paper's one-shot 600-unit model is stuck in E1's first EE
-/// phase.
+/// 4, the proximity coding, the contact input and the gain) is strict in E1
+/// and E3 and misses E2's second TS phase; the paper's one-shot 600-unit
+/// model is stuck in E1's first EE phase.
 #[test]
 fn shipped_models_behave_as_documented() {
     let d = scratch("shipped");
@@ -346,12 +346,23 @@ fn shipped_models_behave_as_documented() {
         read_json(out.join("summary.json"))
     };
     // README ("Methods"): the default pipeline's model, with seed 1, is
-    // correct in all three arenas, without a collision.
-    for (arena, strict) in [("e1", true), ("e2", true), ("e3", true)] {
+    // correct in E1 and E3 without a collision; in E2 it misses the targets
+    // for the whole second TS phase (as 5 of the test row's 30 E2 runs do).
+    for arena in ["e1", "e3"] {
         let s = summary("recna-600-dagger", arena);
-        assert_eq!(s["correct"], true, "README: the DAgger model is correct in {arena} with seed 1: {s}");
-        assert_eq!(s["strict"], strict, "README: the DAgger model's collisions in {arena} with seed 1: {s}");
+        assert_eq!((&s["correct"], &s["strict"]), (&true.into(), &true.into()), "README: {arena} with seed 1: {s}");
+        assert_eq!(s["collisions"], 0, "README: {arena} with seed 1: {s}");
     }
+    let s = summary("recna-600-dagger", "e2");
+    assert_eq!((&s["correct"], &s["collisions"]), (&false.into(), &0.into()), "README: E2 with seed 1: {s}");
+    let ts: Vec<u64> = s["phases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|p| p["behavior"] == "ts")
+        .map(|p| p["captures"].as_u64().unwrap())
+        .collect();
+    assert_eq!((ts[0] > 0, ts[1]), (true, 0), "README: E2's second TS phase without a capture: {s}");
     // README (Results): the paper's one-shot fit of data seed 1 with the
     // teachers of 2026-12-21 gets stuck against a wall in the first EE phase
     // in E1, and captures in both TS phases.
@@ -509,12 +520,15 @@ fn fit_with_dagger_rounds_grows_the_data() {
     assert_eq!(m["training"]["output_gain"], 1.5);
     // ... and reads distances in the proximity coding (`recna train`: the
     // reading itself, no field) ...
-    assert_eq!(m["reservoir"]["params"]["proximity"], 0.03);
+    assert_eq!(m["reservoir"]["params"]["proximity"], 0.02);
     assert!(m["reservoir"]["params"].get("distance_cap").is_none(), "no cap with the proximity coding");
     // ... and reads the contact input after 2 blocked steps, with a finite
     // weight fitted (`recna train`: none).
     assert_eq!(m["contact_input"]["after_steps"], 2);
     assert!(m["contact_input"]["weight"].as_f64().is_some_and(f64::is_finite), "{}", m["contact_input"]);
+    // ... of the side the blocked streak began with (`recna train`: the last
+    // step's, no field).
+    assert_eq!(m["contact_input"]["side"], "streak");
     // ... and which teacher pair recorded and labelled it: five candidates
     // scored in arenas 1000-1009, each printed; the chosen one recorded.
     let choice = &m["training"]["teacher_choice"];

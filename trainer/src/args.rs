@@ -372,6 +372,15 @@ fn parse_output_gain(s: &str) -> Result<f64, String> {
     recna::training::check_output_gain(g).map(|()| g).map_err(|why| format!("output_gain = {why}"))
 }
 
+fn parse_contact_side(s: &str) -> Result<recna::robot::ContactSide, String> {
+    use recna::robot::ContactSide;
+    match s {
+        "step" => Ok(ContactSide::Step),
+        "streak" => Ok(ContactSide::Streak),
+        other => Err(format!("`{other}` is not `step` or `streak`")),
+    }
+}
+
 /// Reservoir and training options shared by `train` and `reproduce`.
 #[derive(clap::Args, Clone, Debug)]
 pub struct ReservoirArgs {
@@ -411,7 +420,7 @@ pub struct ReservoirArgs {
     /// itself (capped at `--distance-cap`). A proximity coding reads no cap,
     /// so `--distance-cap` without `--proximity` asks for the reading
     /// itself. Default: 0 (the paper's coding) for `train` and `reproduce`,
-    /// 0.03 for `fit` and `generalize` (the default pipeline, chosen on
+    /// 0.02 for `fit` and `generalize` (the default pipeline, chosen on
     /// validation).
     #[arg(long, value_name = "L")]
     pub proximity: Option<f64>,
@@ -431,6 +440,14 @@ pub struct ReservoirArgs {
     /// default pipeline, chosen on validation).
     #[arg(long, value_name = "K")]
     pub contact_after: Option<u32>,
+    /// Which side the contact input reads (beyond the paper): `step`, the
+    /// last blocked step's contact, or `streak`, the side of the blocked
+    /// streak's first contact, held while the robot stays blocked (in a
+    /// corner the last step's side can flip from wall to wall). Default:
+    /// `step` for `train` and `reproduce`, `streak` for `fit` and
+    /// `generalize` (the default pipeline, chosen on validation).
+    #[arg(long, value_name = "SIDE", value_parser = parse_contact_side)]
+    pub contact_side: Option<recna::robot::ContactSide>,
     /// Samples left out of the fit at the start of each run of the state.
     #[arg(long, default_value_t = TrainParams::default().washout)]
     pub washout: usize,
@@ -500,13 +517,15 @@ impl ReservoirArgs {
     }
 
     /// [`ReservoirArgs::train_params`] for the default pipeline (`fit`,
-    /// `generalize`): the flags or [`recna::training::PIPELINE_OUTPUT_GAIN`]
-    /// and [`recna::training::PIPELINE_CONTACT_AFTER`].
+    /// `generalize`): the flags or [`recna::training::PIPELINE_OUTPUT_GAIN`],
+    /// [`recna::training::PIPELINE_CONTACT_AFTER`] and
+    /// [`recna::training::PIPELINE_CONTACT_SIDE`].
     pub fn pipeline_train_params(&self) -> TrainParams {
-        use recna::training::{PIPELINE_CONTACT_AFTER, PIPELINE_OUTPUT_GAIN};
+        use recna::training::{PIPELINE_CONTACT_AFTER, PIPELINE_CONTACT_SIDE, PIPELINE_OUTPUT_GAIN};
         self.train_params_with(TrainParams {
             output_gain: PIPELINE_OUTPUT_GAIN,
             contact_after: PIPELINE_CONTACT_AFTER,
+            contact_side: PIPELINE_CONTACT_SIDE,
             ..TrainParams::default()
         })
     }
@@ -518,6 +537,7 @@ impl ReservoirArgs {
             reset_each_stage: !self.continuous_state,
             output_gain: self.output_gain.unwrap_or(defaults.output_gain),
             contact_after: self.contact_after.unwrap_or(defaults.contact_after),
+            contact_side: self.contact_side.unwrap_or(defaults.contact_side),
             ..defaults
         }
     }
@@ -561,6 +581,7 @@ mod tests {
             TrainParams {
                 output_gain: recna::training::PIPELINE_OUTPUT_GAIN,
                 contact_after: recna::training::PIPELINE_CONTACT_AFTER,
+                contact_side: recna::training::PIPELINE_CONTACT_SIDE,
                 ..TrainParams::default()
             }
         );
@@ -602,6 +623,22 @@ mod tests {
         assert_eq!((p.proximity, p.distance_cap), (0.0, 1.0));
         let p = Cli::parse_from(["x", "--distance-cap", "0.35"]).params.pipeline_params(10, 1);
         assert_eq!((p.proximity, p.distance_cap, p.target_input), (0.0, 0.35, 4.0));
+        // The pipeline's contact input reads the streak's first side, train's
+        // the last step's; the flag sets either; other words are refused.
+        use recna::robot::ContactSide;
+        let a = Cli::parse_from(["x"]).params;
+        assert_eq!(
+            (a.train_params().contact_side, a.pipeline_train_params().contact_side),
+            (ContactSide::Step, ContactSide::Streak)
+        );
+        let a = Cli::parse_from(["x", "--contact-side", "step"]).params;
+        assert_eq!(a.pipeline_train_params().contact_side, ContactSide::Step);
+        let a = Cli::parse_from(["x", "--contact-side", "streak"]).params;
+        assert_eq!(
+            (a.train_params().contact_side, a.pipeline_train_params().contact_side),
+            (ContactSide::Streak, ContactSide::Streak)
+        );
+        assert!(Cli::try_parse_from(["x", "--contact-side", "first"]).is_err());
     }
 
     #[derive(Parser)]

@@ -187,6 +187,11 @@ fn markdown(rows: &[Row], a: &GeneralizeArgs, train: &str) -> String {
         let also = if also.is_empty() { String::new() } else { format!("; {}", also.join(", ")) };
         let contact = if k == 0 {
             "no contact input (`--contact-after 0`, the paper's readout)".to_string()
+        } else if t.contact_side == recna::robot::ContactSide::Streak {
+            format!(
+                "a contact input after {k} blocked steps, the side of the streak's first contact (`--contact-after`, \
+                 `--contact-side streak`; the paper has none)"
+            )
         } else {
             format!("a contact input after {k} blocked steps (`--contact-after`; the paper has none)")
         };

@@ -250,7 +250,8 @@ fn the_header_shows_the_blocked_count_for_a_contact_input() {
         let labels = build(&a, (960, 540)).labels;
         labels.into_iter().find(|l| l.text.starts_with("step ")).expect("the header").text
     };
-    let contact = recna::training::ContactWeight { after_steps: 30, weight: -0.5 };
+    let contact =
+        recna::training::ContactWeight { after_steps: 30, weight: -0.5, side: recna::robot::ContactSide::Step };
     let with = header(Some(contact));
     assert!(with.ends_with("   blocked 5 (contact input from 30)"), "{with}");
     let without = header(None);
