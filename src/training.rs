@@ -355,11 +355,36 @@ struct Normal {
     cc: f64,
 }
 
+/// An `n1` × `n1` matrix of zeros whose lower triangle's pages are
+/// written before anything reads them. A large `vec![0.0; len]` is fresh
+/// pages, which the kernel maps to its shared zero page on the first read,
+/// so the first `+=` of the Gram kernels on each page would fault again,
+/// copy it and, in a process with more threads, interrupt the other cores
+/// to flush their TLBs (3 % of `recna train`'s samples under `perf`).
+/// Writing one zero a page of each row's lower part takes one fault a page;
+/// the upper triangle's pages stay untouched until the sums are mirrored
+/// (writing them all would add 13 MB to the peak at 2,000 units).
+fn lower_triangle_written(n1: usize) -> Vec<f64> {
+    /// `f64`s a 4 KiB page holds.
+    const PAGE: usize = 512;
+    let mut g = vec![0.0; n1 * n1];
+    for i in 0..n1 {
+        let row = &mut g[i * n1..=i * n1 + i];
+        let last = row.len() - 1;
+        for j in (0..row.len()).step_by(PAGE).chain([last]) {
+            // SAFETY: j < row.len(). Volatile, so that the store of a zero
+            // into memory the allocator returned zeroed is not removed.
+            unsafe { std::ptr::write_volatile(&mut row[j], 0.0) };
+        }
+    }
+    g
+}
+
 impl Normal {
     fn new(n1: usize) -> Self {
         Self {
             n1,
-            gram: vec![0.0; n1 * n1],
+            gram: lower_triangle_written(n1),
             my: vec![0.0; n1],
             yy: 0.0,
             y_sum: 0.0,
@@ -370,34 +395,32 @@ impl Normal {
         }
     }
 
-    /// Adds a row `m` (with its 1) whose contact input is `c` (not 0) and
+    /// Adds the row m = (`x`, 1) whose contact input is `c` (not 0) and
     /// target `y` to the contact input's sums.
-    fn add_contact(&mut self, c: f32, m: &[f32], y: f64) {
+    fn add_contact(&mut self, c: f32, x: &[f32], y: f64) {
         let c = f64::from(c);
-        for (a, &v) in self.cm.iter_mut().zip(m) {
+        for (a, v) in self.cm.iter_mut().zip(x.iter().copied().chain([1.0])) {
             *a += c * f64::from(v);
         }
         self.cy += c * y;
         self.cc += c * c;
     }
 
-    /// Adds `rows` rows of `block` (row-major, `n1` columns) with targets `y`.
-    /// Only the lower triangle of MᵀM is accumulated (see [`Normal::mirror`]),
-    /// in a fixed order on every target (`gram`).
-    fn add_block(&mut self, block: &[f32], y: &[f64], packed: &mut Vec<f32>) {
-        let n1 = self.n1;
-        let rows = y.len();
-        assert!(block.len() == rows * n1);
-        gram::add_lower_gram(block, rows, n1, &mut self.gram, packed);
-        for (r, &yr) in y.iter().enumerate() {
-            let row = &block[r * n1..(r + 1) * n1];
-            for (m, &v) in self.my.iter_mut().zip(row) {
-                *m += f64::from(v) * yr;
-            }
-            self.yy += yr * yr;
-            self.y_sum += yr;
+    /// Adds the row m = (`x`, 1) with target `y` to Mᵀy and the targets'
+    /// sums; its MᵀM comes with its block's ([`Normal::add_gram`]).
+    fn add_row(&mut self, x: &[f32], y: f64) {
+        for (m, v) in self.my.iter_mut().zip(x.iter().copied().chain([1.0])) {
+            *m += f64::from(v) * y;
         }
-        self.rows += rows;
+        self.yy += y * y;
+        self.y_sum += y;
+        self.rows += 1;
+    }
+
+    /// Adds the lower triangle of a block's MᵀM (see [`Normal::mirror`]),
+    /// in a fixed order on every target ([`gram`]), and empties the block.
+    fn add_gram(&mut self, block: &mut gram::PackedBlock) {
+        block.add_lower_gram_and_clear(&mut self.gram);
     }
 
     /// Adds another accumulation (all of it: both triangles).
@@ -492,9 +515,7 @@ impl Normal {
 #[derive(Clone)]
 struct Accumulator<'a> {
     normal: Normal,
-    block: Vec<f32>,
-    ys: Vec<f64>,
-    tmp: Vec<f32>,
+    block: gram::PackedBlock,
     samples: &'a [Sample],
     washout: usize,
     contact_after: u32,
@@ -505,9 +526,7 @@ impl<'a> Accumulator<'a> {
     fn new(n1: usize, samples: &'a [Sample], params: &TrainParams) -> Self {
         Self {
             normal: Normal::new(n1),
-            block: Vec::with_capacity(BLOCK_ROWS * n1),
-            ys: Vec::with_capacity(BLOCK_ROWS),
-            tmp: Vec::new(),
+            block: gram::PackedBlock::new(n1, BLOCK_ROWS),
             samples,
             washout: params.washout,
             contact_after: params.contact_after,
@@ -520,25 +539,21 @@ impl<'a> Accumulator<'a> {
         if t < self.washout {
             return;
         }
-        let start = self.block.len();
-        self.block.extend_from_slice(x);
-        self.block.push(1.0);
+        self.block.push(x, 1.0);
         let y = self.samples[t].turn_deg / TURN_SCALE_DEG;
         let c = self.samples[t].touch.contact_input(self.contact_after, self.contact_side);
         if c != 0.0 {
-            self.normal.add_contact(c, &self.block[start..], y);
+            self.normal.add_contact(c, x, y);
         }
-        self.ys.push(y);
-        if self.ys.len() == BLOCK_ROWS {
+        self.normal.add_row(x, y);
+        if self.block.rows() == BLOCK_ROWS {
             self.flush();
         }
     }
 
     fn flush(&mut self) {
-        if !self.ys.is_empty() {
-            self.normal.add_block(&self.block, &self.ys, &mut self.tmp);
-            self.block.clear();
-            self.ys.clear();
+        if self.block.rows() > 0 {
+            self.normal.add_gram(&mut self.block);
         }
     }
 

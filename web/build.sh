@@ -31,7 +31,14 @@ module() {
   mkdir -p "$dist/$out"
   wasm-bindgen --target web --no-typescript --out-dir "$dist/$out" "$target_dir/wasm32-unknown-unknown/web/recna_viewer.wasm"
   if [ -x web/node_modules/.bin/wasm-opt ]; then
-    web/node_modules/.bin/wasm-opt -Oz --strip-debug --strip-producers --enable-simd --enable-bulk-memory --enable-nontrapping-float-to-int --enable-sign-ext --enable-mutable-globals \
+    # --optimize-added-constants-propagate folds a pointer's constant
+    # offsets into the loads' and stores' offset fields (V8 then addresses
+    # each in one instruction, not an add and a load); --low-memory-unused
+    # is its premise, that nothing lives in the first 1 KiB (Rust's stack
+    # comes first, growing down from 1 MiB, so only a stack within 1 KiB of
+    # overflowing would reach it). The same arithmetic on the same values,
+    # so the same bits (the browser tests compare them with native).
+    web/node_modules/.bin/wasm-opt -Oz --low-memory-unused --optimize-added-constants-propagate --strip-debug --strip-producers --enable-simd --enable-bulk-memory --enable-nontrapping-float-to-int --enable-sign-ext --enable-mutable-globals \
       "$dist/$out/recna_viewer_bg.wasm" -o "$dist/$out/recna_viewer_bg.opt.wasm"
     mv "$dist/$out/recna_viewer_bg.opt.wasm" "$dist/$out/recna_viewer_bg.wasm"
   fi

@@ -1,9 +1,9 @@
 //! The reservoir's matrix-vector products, W x for one state or for two
 //! at once, in a fixed layout of 16 lanes: each row's products are summed
 //! lane by lane over 16-float chunks (multiply, then add: never fused) and
-//! the lanes reduced pairwise in a fixed order. The AVX-512, AVX2 and
-//! portable kernels (the last is what wasm runs) follow that layout exactly,
-//! so every one gives the same bits.
+//! the lanes reduced pairwise in a fixed order. The AVX-512, AVX2, wasm
+//! simd128 and portable kernels follow that layout exactly, so every one
+//! gives the same bits.
 
 use super::LANES;
 
@@ -234,86 +234,135 @@ pub(super) fn matvec_pair_avx2(w: &[f32], stride: usize, n: usize, x: [&[f32]; 2
     }
 }
 
-/// Rows the wasm kernel processes together (independent accumulator chains;
-/// each row's own sum order is unchanged).
+/// `R` rows (from `w`) times `S` states of the wasm kernels, over lanes
+/// `4 q0 .. 4 (q0 + QN)` only: each lane's sum over the 16-float chunks in
+/// order, as in every kernel. Splitting a row's 16 lanes over passes
+/// changes no sum (a lane's products never meet another lane's before the
+/// reduction) and lets one load of x serve `R` rows, one load of W `S`
+/// states, within 8 accumulators (a browser's x86-64 code has 16 SIMD
+/// registers). Loads, not arithmetic, bound these kernels: 2 rows of one
+/// state in halves, and 4 rows of two states in quarters, were the fastest
+/// shapes measured (node 20's V8, 600 units: 15 % and 45 % faster than whole
+/// rows).
+///
+/// # Safety
+///
+/// Rows `0..R` of `w` (`stride` floats apart) and every state in `x` hold
+/// `stride` floats, `stride` a multiple of 16, and `q0 + QN <= 4`.
 #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
-const WASM_ROWS: usize = 2;
-
-/// The matrix-vector product in wasm's 128-bit SIMD: 16 lanes as four
-/// `f32x4` accumulators a row, reduced as [`reduce_lanes`] does (lanes k and
-/// k + 8, then k and k + 4, then (0 + 2) + (1 + 3)): the same bits as every
-/// other kernel.
-#[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
-fn matvec_simd128(w: &[f32], stride: usize, n: usize, x: &[f32], out: &mut [f32]) {
+#[inline(always)]
+unsafe fn lanes_simd128<const R: usize, const S: usize, const QN: usize>(
+    w: *const f32,
+    stride: usize,
+    x: [*const f32; S],
+    q0: usize,
+) -> [[[std::arch::wasm32::v128; QN]; S]; R] {
     use std::arch::wasm32::*;
-    assert!(w.len() >= n * stride && x.len() >= stride && out.len() >= n && stride.is_multiple_of(LANES));
-    let reduce = |a: &[v128; 4]| -> f32 {
-        let a4 = f32x4_add(f32x4_add(a[0], a[2]), f32x4_add(a[1], a[3]));
-        (f32x4_extract_lane::<0>(a4) + f32x4_extract_lane::<2>(a4))
-            + (f32x4_extract_lane::<1>(a4) + f32x4_extract_lane::<3>(a4))
-    };
-    let mut i = 0;
-    while i < n {
-        let rows = WASM_ROWS.min(n - i);
-        let mut acc = [[f32x4_splat(0.0); 4]; WASM_ROWS];
-        for c in (0..stride).step_by(LANES) {
-            // SAFETY: c + 16 <= stride, so the 16 floats at c are inside `x`
-            // and inside each row i + r < n of `w` (asserted above); wasm
-            // loads need no alignment.
-            unsafe {
-                let xp = x.as_ptr().add(c);
-                let xv = [0, 4, 8, 12].map(|q| v128_load(xp.add(q) as *const v128));
-                for (r, a) in acc.iter_mut().enumerate().take(rows) {
-                    let wp = w.as_ptr().add((i + r) * stride + c);
-                    for q in 0..4 {
-                        let m = v128_load(wp.add(4 * q) as *const v128);
-                        a[q] = f32x4_add(a[q], f32x4_mul(m, xv[q]));
-                    }
+    let mut acc = [[[f32x4_splat(0.0); QN]; S]; R];
+    let mut c = 0;
+    while c < stride {
+        let at = c + 4 * q0;
+        // SAFETY (all loads): `at + 4 QN <= c + 16 <= stride`, inside every
+        // row and state (the caller's contract); wasm loads need no alignment.
+        let xv: [[v128; QN]; S] =
+            std::array::from_fn(|s| std::array::from_fn(|k| unsafe { v128_load(x[s].add(at + 4 * k) as *const v128) }));
+        for (r, acc_r) in acc.iter_mut().enumerate() {
+            let wp = unsafe { w.add(r * stride + at) };
+            for k in 0..QN {
+                let m = unsafe { v128_load(wp.add(4 * k) as *const v128) };
+                for (a, xs) in acc_r.iter_mut().zip(&xv) {
+                    a[k] = f32x4_add(a[k], f32x4_mul(m, xs[k]));
                 }
             }
         }
-        for (r, a) in acc.iter().enumerate().take(rows) {
-            out[i + r] = reduce(a);
+        c += LANES;
+    }
+    acc
+}
+
+/// [`reduce_lanes`] of a row's four `f32x4` (lanes k and k + 8, then k and
+/// k + 4, then (0 + 2) + (1 + 3)).
+#[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+#[inline(always)]
+fn reduce_simd128(a: &[std::arch::wasm32::v128; 4]) -> f32 {
+    use std::arch::wasm32::*;
+    let a4 = f32x4_add(f32x4_add(a[0], a[2]), f32x4_add(a[1], a[3]));
+    (f32x4_extract_lane::<0>(a4) + f32x4_extract_lane::<2>(a4))
+        + (f32x4_extract_lane::<1>(a4) + f32x4_extract_lane::<3>(a4))
+}
+
+/// `R` rows from row `i` times `S` states of W x in wasm's 128-bit SIMD,
+/// their 16 lanes in passes of `QN` quarters ([`lanes_simd128`]), reduced.
+///
+/// # Safety
+///
+/// As [`lanes_simd128`], for rows `i..i + R`.
+#[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+#[inline(always)]
+unsafe fn rows_simd128<const R: usize, const S: usize, const QN: usize>(
+    w: &[f32],
+    stride: usize,
+    i: usize,
+    x: [&[f32]; S],
+) -> [[f32; S]; R] {
+    let mut full = [[[std::arch::wasm32::f32x4_splat(0.0); 4]; S]; R];
+    for q0 in (0..4).step_by(QN) {
+        // SAFETY: the caller's contract; q0 + QN <= 4 as QN divides 4.
+        let part = unsafe { lanes_simd128::<R, S, QN>(w.as_ptr().add(i * stride), stride, x.map(|x| x.as_ptr()), q0) };
+        for (full_r, part_r) in full.iter_mut().zip(&part) {
+            for (f, p) in full_r.iter_mut().zip(part_r) {
+                f[q0..q0 + QN].copy_from_slice(p);
+            }
         }
-        i += rows;
+    }
+    full.map(|r| r.map(|a| reduce_simd128(&a)))
+}
+
+/// W x for `S` states in wasm's 128-bit SIMD: `R` rows at a time in passes
+/// of `QN` lane quarters, the last rows one at a time; each product sums
+/// and reduces as every other kernel does, so the bits are theirs.
+#[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+fn matvec_states_simd128<const R: usize, const S: usize, const QN: usize>(
+    w: &[f32],
+    stride: usize,
+    n: usize,
+    x: [&[f32]; S],
+    mut out: [&mut [f32]; S],
+) {
+    const { assert!(4 % QN == 0) };
+    assert!(w.len() >= n * stride && stride.is_multiple_of(LANES));
+    assert!(x.iter().all(|x| x.len() >= stride) && out.iter().all(|o| o.len() >= n));
+    let mut i = 0;
+    while i < n {
+        // SAFETY: rows i..i + R (or i) are below n, so inside `w`, and every
+        // state holds `stride` floats (asserted above).
+        let rows: &[[f32; S]] = if n - i >= R {
+            &unsafe { rows_simd128::<R, S, QN>(w, stride, i, x) }
+        } else {
+            &unsafe { rows_simd128::<1, S, 4>(w, stride, i, x) }
+        };
+        for (r, sums) in rows.iter().enumerate() {
+            for (o, &v) in out.iter_mut().zip(sums) {
+                o[i + r] = v;
+            }
+        }
+        i += rows.len();
     }
 }
 
+/// The matrix-vector product in wasm's 128-bit SIMD: 2 rows at a time, in
+/// two passes of 8 lanes.
+#[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+fn matvec_simd128(w: &[f32], stride: usize, n: usize, x: &[f32], out: &mut [f32]) {
+    matvec_states_simd128::<2, 1, 2>(w, stride, n, [x], [out]);
+}
+
 /// Two matrix-vector products in wasm's 128-bit SIMD sharing each load of
-/// W (the harvest of two stages side by side), one row at a time (eight
-/// accumulators); each product sums and reduces exactly as
-/// [`matvec_simd128`] does.
+/// W (the harvest of two stages side by side): 4 rows at a time, in four
+/// passes of 4 lanes.
 #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
 fn matvec_pair_simd128(w: &[f32], stride: usize, n: usize, x: [&[f32]; 2], out: [&mut [f32]; 2]) {
-    use std::arch::wasm32::*;
-    assert!(w.len() >= n * stride && stride.is_multiple_of(LANES));
-    assert!(x.iter().all(|x| x.len() >= stride) && out.iter().all(|o| o.len() >= n));
-    let reduce = |a: &[v128; 4]| -> f32 {
-        let a4 = f32x4_add(f32x4_add(a[0], a[2]), f32x4_add(a[1], a[3]));
-        (f32x4_extract_lane::<0>(a4) + f32x4_extract_lane::<2>(a4))
-            + (f32x4_extract_lane::<1>(a4) + f32x4_extract_lane::<3>(a4))
-    };
-    let [out0, out1] = out;
-    for i in 0..n {
-        let mut acc = [[f32x4_splat(0.0); 4]; 2];
-        for c in (0..stride).step_by(LANES) {
-            // SAFETY: c + 16 <= stride, so the 16 floats at c are inside both
-            // states and inside row i < n of `w` (asserted above); wasm loads
-            // need no alignment.
-            unsafe {
-                let wp = w.as_ptr().add(i * stride + c);
-                for q in 0..4 {
-                    let m = v128_load(wp.add(4 * q) as *const v128);
-                    for (a, xs) in acc.iter_mut().zip(x) {
-                        let xv = v128_load(xs.as_ptr().add(c + 4 * q) as *const v128);
-                        a[q] = f32x4_add(a[q], f32x4_mul(m, xv));
-                    }
-                }
-            }
-        }
-        out0[i] = reduce(&acc[0]);
-        out1[i] = reduce(&acc[1]);
-    }
+    matvec_states_simd128::<4, 2, 1>(w, stride, n, x, out);
 }
 
 /// Rows the four-state AVX-512 kernel processes together: 4 rows x 4

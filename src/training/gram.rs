@@ -8,9 +8,10 @@
 //! multiply-add on one machine and not on another, and block the sum by its
 //! own cache sizes).
 //!
-//! The block is first packed by panels of [`PANEL`] columns (row after row,
-//! zero beyond the last column), so that every kernel reads both factors of
-//! a tile contiguously.
+//! The block is packed by panels of [`PANEL`] columns (row after row, zero
+//! beyond the last column), so that every kernel reads both factors of a
+//! tile contiguously: as the rows arrive ([`PackedBlock`], what training
+//! uses), or, in the tests, from a row-major block.
 
 /// Columns of a panel: 16 lanes, one AVX-512 register, two AVX2, four
 /// simd128.
@@ -21,7 +22,8 @@ const PANEL: usize = 16;
 const SPARE_PANELS: usize = 1;
 
 /// Packs `rows` rows of `block` (row-major, `n1` columns) by panels; panel
-/// p's row r starts at `(p * rows + r) * PANEL`.
+/// p's row r starts at `(p * rows + r) * PANEL` (the tests' way in).
+#[cfg(test)]
 fn pack(block: &[f32], rows: usize, n1: usize, packed: &mut Vec<f32>) {
     let panels = n1.div_ceil(PANEL) + SPARE_PANELS;
     packed.clear();
@@ -31,6 +33,55 @@ fn pack(block: &[f32], rows: usize, n1: usize, packed: &mut Vec<f32>) {
             let at = (p * rows + r) * PANEL;
             packed[at..at + chunk.len()].copy_from_slice(chunk);
         }
+    }
+}
+
+/// Up to `capacity` rows of M (`n1` columns: a state and its 1), packed by
+/// panels as they arrive: panel p's row r starts at `(p * capacity + r) *
+/// PANEL`. Training fills one and adds its Gram matrix every `capacity`
+/// rows, with no row-major copy (which, beside W and the packed one,
+/// would not leave W's share in a core's 2 MiB L2 at 600 units).
+#[derive(Clone)]
+pub(super) struct PackedBlock {
+    data: Vec<f32>,
+    n1: usize,
+    capacity: usize,
+    rows: usize,
+}
+
+impl PackedBlock {
+    /// An empty block (zeros: lanes past column n1 - 1, and the spare
+    /// panel, are never written, so they stay zero).
+    pub(super) fn new(n1: usize, capacity: usize) -> PackedBlock {
+        assert!(n1 > 0 && capacity > 0);
+        let panels = n1.div_ceil(PANEL) + SPARE_PANELS;
+        PackedBlock { data: vec![0.0; panels * capacity * PANEL], n1, capacity, rows: 0 }
+    }
+
+    /// Rows held.
+    pub(super) fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// Appends the row `x` followed by `last` (n1 values in all).
+    pub(super) fn push(&mut self, x: &[f32], last: f32) {
+        assert!(x.len() + 1 == self.n1 && self.rows < self.capacity);
+        let r = self.rows;
+        for (p, chunk) in x.chunks(PANEL).enumerate() {
+            let at = (p * self.capacity + r) * PANEL;
+            self.data[at..at + chunk.len()].copy_from_slice(chunk);
+        }
+        let j = self.n1 - 1;
+        self.data[((j / PANEL) * self.capacity + r) * PANEL + j % PANEL] = last;
+        self.rows += 1;
+    }
+
+    /// Adds the lower triangle of the held rows' BᵀB to `gram` (`n1` ×
+    /// `n1`, row-major), with [`add_lower_gram`]'s bits, and empties the
+    /// block.
+    pub(super) fn add_lower_gram_and_clear(&mut self, gram: &mut [f64]) {
+        add_packed(&self.data, self.rows, self.capacity, self.n1, gram);
+        self.rows = 0;
     }
 }
 
@@ -46,8 +97,8 @@ fn tiles<const MR: usize, const NQ: usize>(n1: usize) -> impl Iterator<Item = (u
     })
 }
 
-/// Where a tile's factors start in the packed block (`len` floats, `rows`
-/// rows): its `MR` row factors (lanes `i0 % PANEL..` of panel `i0 / PANEL`)
+/// Where a tile's factors start in the packed block (`len` floats, shaped
+/// `shape`): its `MR` row factors (lanes `i0 % PANEL..` of panel `i0 / PANEL`)
 /// and its `NQ` column panels (`q0..q0 + NQ`). Asserts that every read of the
 /// tile lies inside the block: row r < rows of the row panel at lanes
 /// i0 % PANEL + m < PANEL (`MR` divides `PANEL`), and of panels up to
@@ -56,14 +107,25 @@ fn tiles<const MR: usize, const NQ: usize>(n1: usize) -> impl Iterator<Item = (u
 fn tile_starts<const MR: usize, const NQ: usize>(
     i0: usize,
     q0: usize,
-    rows: usize,
+    shape: Packed,
     len: usize,
 ) -> (usize, [usize; NQ]) {
-    let a_at = (i0 / PANEL) * rows * PANEL + i0 % PANEL;
-    let b_at: [usize; NQ] = std::array::from_fn(|k| (q0 + k) * rows * PANEL);
+    let Packed { rows, panel_rows, .. } = shape;
+    let a_at = (i0 / PANEL) * panel_rows * PANEL + i0 % PANEL;
+    let b_at: [usize; NQ] = std::array::from_fn(|k| (q0 + k) * panel_rows * PANEL);
+    assert!(rows <= panel_rows);
     assert!(a_at + (rows - 1) * PANEL + MR <= len);
     assert!(b_at[NQ - 1] + rows * PANEL <= len);
     (a_at, b_at)
+}
+
+/// The shape of a packed block: `rows` rows held, panels `panel_rows` rows
+/// apart, `n1` columns.
+#[derive(Clone, Copy)]
+struct Packed {
+    rows: usize,
+    panel_rows: usize,
+    n1: usize,
 }
 
 /// A tile's sums, `MR` rows of G by `NQ` panels of columns, added to `gram`
@@ -94,41 +156,55 @@ fn store<const MR: usize, const NQ: usize>(
 /// Adds the lower triangle of BᵀB to `gram` (`n1` × `n1`, row-major), B
 /// being `rows` rows of `block` (row-major, `n1` columns), on the widest SIMD
 /// the CPU has (every kernel the same bits). `packed` is scratch space.
-pub(super) fn add_lower_gram(block: &[f32], rows: usize, n1: usize, gram: &mut [f64], packed: &mut Vec<f32>) {
+#[cfg(test)]
+fn add_lower_gram(block: &[f32], rows: usize, n1: usize, gram: &mut [f64], packed: &mut Vec<f32>) {
     assert!(block.len() >= rows * n1 && gram.len() == n1 * n1);
     if rows == 0 || n1 == 0 {
         return;
     }
     pack(block, rows, n1, packed);
+    add_packed(packed, rows, rows, n1, gram);
+}
+
+/// Adds the lower triangle of BᵀB to `gram`, B being the first `rows` rows
+/// of a block packed with panels `panel_rows` rows apart, on the widest SIMD
+/// the CPU has (every kernel the same bits).
+fn add_packed(packed: &[f32], rows: usize, panel_rows: usize, n1: usize, gram: &mut [f64]) {
+    assert!(gram.len() == n1 * n1);
+    if rows == 0 || n1 == 0 {
+        return;
+    }
+    let shape = Packed { rows, panel_rows, n1 };
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the CPU supports AVX-512F, checked just above.
-            return unsafe { gram_avx512(packed, rows, n1, gram) };
+            return unsafe { gram_avx512(packed, shape, gram) };
         }
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2, checked just above.
-            return unsafe { gram_avx2(packed, rows, n1, gram) };
+            return unsafe { gram_avx2(packed, shape, gram) };
         }
     }
     #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
-    return gram_simd128(packed, rows, n1, gram);
+    return gram_simd128(packed, shape, gram);
     #[allow(unreachable_code)]
-    gram_portable(packed, rows, n1, gram);
+    gram_portable(packed, shape, gram);
 }
 
 /// The portable kernel: the tiles' sums lane by lane (what targets without
 /// a kernel of their own run).
-fn gram_portable(packed: &[f32], rows: usize, n1: usize, gram: &mut [f64]) {
-    gram_portable_tiles::<4>(packed, rows, n1, gram)
+fn gram_portable(packed: &[f32], shape: Packed, gram: &mut [f64]) {
+    gram_portable_tiles::<4>(packed, shape, gram)
 }
 
 /// [`gram_portable`] in tiles of `MR` rows of G (the tests also run the
 /// tilings of the wasm kernel, 2 rows, and of AVX-512, 8, here).
-fn gram_portable_tiles<const MR: usize>(packed: &[f32], rows: usize, n1: usize, gram: &mut [f64]) {
+fn gram_portable_tiles<const MR: usize>(packed: &[f32], shape: Packed, gram: &mut [f64]) {
+    let Packed { rows, n1, .. } = shape;
     for (i0, q0) in tiles::<MR, 1>(n1) {
         let mut acc = [[[0.0f32; PANEL]; 1]; MR];
-        let (a_at, [b_at]) = tile_starts::<MR, 1>(i0, q0, rows, packed.len());
+        let (a_at, [b_at]) = tile_starts::<MR, 1>(i0, q0, shape, packed.len());
         let (a_src, b_src) = (&packed[a_at..], &packed[b_at..]);
         for r in 0..rows {
             let a = &a_src[r * PANEL..][..MR];
@@ -151,12 +227,13 @@ const AVX512_ROWS: usize = 8;
 /// The AVX-512 kernel: one register a panel.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-fn gram_avx512(packed: &[f32], rows: usize, n1: usize, gram: &mut [f64]) {
+fn gram_avx512(packed: &[f32], shape: Packed, gram: &mut [f64]) {
     use std::arch::x86_64::*;
+    let Packed { rows, n1, .. } = shape;
     const MR: usize = AVX512_ROWS;
     const NQ: usize = 2;
     for (i0, q0) in tiles::<MR, NQ>(n1) {
-        let (a_at, b_at) = tile_starts::<MR, NQ>(i0, q0, rows, packed.len());
+        let (a_at, b_at) = tile_starts::<MR, NQ>(i0, q0, shape, packed.len());
         let mut acc = [[_mm512_setzero_ps(); NQ]; MR];
         let p = packed.as_ptr();
         for r in 0..rows {
@@ -184,11 +261,12 @@ fn gram_avx512(packed: &[f32], rows: usize, n1: usize, gram: &mut [f64]) {
 /// the 16 registers).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn gram_avx2(packed: &[f32], rows: usize, n1: usize, gram: &mut [f64]) {
+fn gram_avx2(packed: &[f32], shape: Packed, gram: &mut [f64]) {
     use std::arch::x86_64::*;
+    let Packed { rows, n1, .. } = shape;
     const MR: usize = 4;
     for (i0, q0) in tiles::<MR, 1>(n1) {
-        let (a_at, [b_at]) = tile_starts::<MR, 1>(i0, q0, rows, packed.len());
+        let (a_at, [b_at]) = tile_starts::<MR, 1>(i0, q0, shape, packed.len());
         let mut acc = [[_mm256_setzero_ps(); 2]; MR];
         let p = packed.as_ptr();
         for r in 0..rows {
@@ -221,11 +299,12 @@ const SIMD128_ROWS: usize = 2;
 
 /// The wasm kernel: four `f32x4` a panel.
 #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
-fn gram_simd128(packed: &[f32], rows: usize, n1: usize, gram: &mut [f64]) {
+fn gram_simd128(packed: &[f32], shape: Packed, gram: &mut [f64]) {
     use std::arch::wasm32::*;
+    let Packed { rows, n1, .. } = shape;
     const MR: usize = SIMD128_ROWS;
     for (i0, q0) in tiles::<MR, 1>(n1) {
-        let (a_at, [b_at]) = tile_starts::<MR, 1>(i0, q0, rows, packed.len());
+        let (a_at, [b_at]) = tile_starts::<MR, 1>(i0, q0, shape, packed.len());
         let mut acc = [[f32x4_splat(0.0); 4]; MR];
         let p = packed.as_ptr();
         for r in 0..rows {
@@ -274,7 +353,7 @@ mod tests {
         (0..rows * n1).map(|_| (2.0 * rng.uniform() - 1.0) as f32).collect()
     }
 
-    type Kernel = fn(&[f32], usize, usize, &mut [f64]);
+    type Kernel = fn(&[f32], Packed, &mut [f64]);
 
     /// Every kernel this CPU can run, by name.
     fn kernels() -> Vec<(&'static str, Kernel)> {
@@ -287,11 +366,11 @@ mod tests {
         {
             if std::arch::is_x86_feature_detected!("avx512f") {
                 // SAFETY: the CPU supports AVX-512F, checked just above.
-                k.push(("avx512", |p, r, n, g| unsafe { gram_avx512(p, r, n, g) }));
+                k.push(("avx512", |p, b, g| unsafe { gram_avx512(p, b, g) }));
             }
             if std::arch::is_x86_feature_detected!("avx2") {
                 // SAFETY: the CPU supports AVX2, checked just above.
-                k.push(("avx2", |p, r, n, g| unsafe { gram_avx2(p, r, n, g) }));
+                k.push(("avx2", |p, b, g| unsafe { gram_avx2(p, b, g) }));
             }
         }
         k
@@ -306,7 +385,7 @@ mod tests {
                 let mut packed = Vec::new();
                 pack(&b, rows, n1, &mut packed);
                 let mut got = vec![0.0; n1 * n1];
-                kernel(&packed, rows, n1, &mut got);
+                kernel(&packed, Packed { rows, panel_rows: rows, n1 }, &mut got);
                 for i in 0..n1 {
                     for j in 0..n1 {
                         let (g, w) = (got[i * n1 + j], want[i * n1 + j]);
@@ -333,6 +412,46 @@ mod tests {
                 let expect = if j <= i { 1.0 + want[i * n1 + j] } else { 1.0 };
                 assert_eq!(g[i * n1 + j], expect, "entry ({i}, {j})");
             }
+        }
+    }
+
+    /// Rows packed as they arrive, in blocks of `capacity` (the last one
+    /// part full, the block reused after each sum), give the bits of each
+    /// block packed from its row-major rows, on every kernel.
+    #[test]
+    fn a_block_packed_as_rows_arrive_gives_the_packed_copys_bits() {
+        for (total, n1, capacity) in [(1, 1, 4), (9, 17, 4), (600, 37, 256), (300, 16, 256), (70, 101, 32)] {
+            let m = block(total, n1, (total * 7 + n1) as u64);
+            let mut want = vec![0.0; n1 * n1];
+            let mut scratch = Vec::new();
+            for rows in m.chunks(capacity * n1) {
+                add_lower_gram(rows, rows.len() / n1, n1, &mut want, &mut scratch);
+            }
+            for (name, kernel) in kernels() {
+                let mut b = PackedBlock::new(n1, capacity);
+                let mut got = vec![0.0; n1 * n1];
+                for (r, row) in m.chunks_exact(n1).enumerate() {
+                    b.push(&row[..n1 - 1], row[n1 - 1]);
+                    if b.rows() == capacity || r + 1 == total {
+                        kernel(&b.data, Packed { rows: b.rows, panel_rows: capacity, n1 }, &mut got);
+                        b.rows = 0;
+                    }
+                }
+                assert!(
+                    got.iter().zip(&want).all(|(g, w)| g.to_bits() == w.to_bits()),
+                    "{name}: {total} rows of {n1} in blocks of {capacity}"
+                );
+            }
+            let mut b = PackedBlock::new(n1, capacity);
+            let mut got = vec![0.0; n1 * n1];
+            for (r, row) in m.chunks_exact(n1).enumerate() {
+                b.push(&row[..n1 - 1], row[n1 - 1]);
+                if b.rows() == capacity || r + 1 == total {
+                    b.add_lower_gram_and_clear(&mut got);
+                    assert_eq!(b.rows(), 0);
+                }
+            }
+            assert!(got.iter().zip(&want).all(|(g, w)| g.to_bits() == w.to_bits()), "dispatched: {total} x {n1}");
         }
     }
 }

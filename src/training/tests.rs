@@ -287,6 +287,21 @@ fn with_blocked_stretches(mut data: Dataset) -> Dataset {
     data
 }
 
+/// The least-squares fit of a contact input read after 10 blocked steps
+/// (on `side`) to what the states' `weights` leave, on the explicit rows
+/// of M: (Σ c (y − m·w), Σ c²), whose quotient is its weight.
+fn contact_fit(r: &Reservoir, data: &Dataset, weights: &[f64], side: ContactSide) -> (f64, f64) {
+    let (mut num, mut den) = (0.0, 0.0);
+    for ((m, y), s) in rows_of_m(r, data, true, 0).iter().zip(&data.samples) {
+        let c = f64::from(s.touch.contact_input(10, side));
+        if c != 0.0 {
+            let fitted: f64 = m.iter().zip(weights).map(|(a, b)| a * b).sum();
+            (num, den) = (num + c * (y - fitted), den + c * c);
+        }
+    }
+    (num, den)
+}
+
 /// The contact input's weight is the least-squares fit of c to what the
 /// readout of the states leaves (checked on the explicit rows of M); the
 /// states' weights and the report are the fit's without it, bit for bit;
@@ -303,14 +318,7 @@ fn the_contact_weight_fits_what_the_states_leave() {
     assert_eq!((&readout.weights, report), (&plain.weights, plain_report));
     let c = readout.contact.expect("a contact input");
     assert_eq!(c.after_steps, 10);
-    let (mut num, mut den) = (0.0, 0.0);
-    for ((m, y), s) in rows_of_m(&r, &data, true, 0).iter().zip(&data.samples) {
-        let v = f64::from(s.touch.contact_input(10, ContactSide::Step));
-        if v != 0.0 {
-            let fitted: f64 = m.iter().zip(&readout.weights).map(|(a, b)| a * b).sum();
-            (num, den) = (num + v * (y - fitted), den + v * v);
-        }
-    }
+    let (num, den) = contact_fit(&r, &data, &readout.weights, ContactSide::Step);
     assert_eq!(den, 31.0 * 5.0, "31 steps of each of 5 stretches are blocked for 10 or more");
     assert!((c.weight - num / den).abs() < 1e-9, "{} against {}", c.weight, num / den);
     assert!(c.weight < -0.3, "turns away from the contact: {}", c.weight);
@@ -340,14 +348,7 @@ fn a_streak_side_contact_input_fits_the_streaks_first_side() {
     assert_eq!(by_streak.weights, by_step.weights);
     let c = by_streak.contact.expect("a contact input");
     assert_eq!(c.side, ContactSide::Streak);
-    let (mut num, mut den) = (0.0, 0.0);
-    for ((m, y), s) in rows_of_m(&r, &data, true, 0).iter().zip(&data.samples) {
-        let v = f64::from(s.touch.contact_input(10, ContactSide::Streak));
-        if v != 0.0 {
-            let fitted: f64 = m.iter().zip(&by_streak.weights).map(|(a, b)| a * b).sum();
-            (num, den) = (num + v * (y - fitted), den + v * v);
-        }
-    }
+    let (num, den) = contact_fit(&r, &data, &by_streak.weights, ContactSide::Streak);
     assert!((c.weight - num / den).abs() < 1e-9, "{} against {}", c.weight, num / den);
     assert!(c.weight < -0.3, "turns away from the first contact: {}", c.weight);
     let flipping = by_step.contact.unwrap().weight;
