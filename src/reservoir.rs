@@ -243,7 +243,7 @@ struct Line([f32; LANES]);
 /// SIMD load of it straddles two. As a plain `Arc<[f32]>` it started 16
 /// bytes (the counts) past wherever the allocator put it, so from one
 /// process to the next its loads straddled lines or not; off a line, the
-/// paired W x at 600 units ran about 12 % slower (README, "Speed").
+/// paired W x at 600 units ran about 12 % slower (`docs/speed-log.md`).
 #[derive(Clone, Debug)]
 struct Lines(std::sync::Arc<[Line]>);
 

@@ -355,21 +355,19 @@ struct Normal {
     cc: f64,
 }
 
-/// An `n1` × `n1` matrix of zeros whose lower triangle's pages are
-/// written before anything reads them. A large `vec![0.0; len]` is fresh
-/// pages, which the kernel maps to its shared zero page on the first read,
-/// so the first `+=` of the Gram kernels on each page would fault again,
-/// copy it and, in a process with more threads, interrupt the other cores
-/// to flush their TLBs (3 % of `recna train`'s samples under `perf`).
-/// Writing one zero a page of each row's lower part takes one fault a page;
-/// the upper triangle's pages stay untouched until the sums are mirrored
-/// (writing them all would add 13 MB to the peak at 2,000 units).
-fn lower_triangle_written(n1: usize) -> Vec<f64> {
+/// Writes one zero to each 4 KiB page of each row's lower part of `gram`
+/// (`n1` × `n1`), the part the Gram kernels add to. A large `vec![0.0;
+/// len]` is fresh pages, which the kernel maps to its shared zero page on
+/// the first read, so the kernels' first `+=` on each page would fault
+/// again, copy it and, in a process with more threads, interrupt the other
+/// cores to flush their TLBs (3 % of `recna train`'s samples under `perf`);
+/// a page written first takes one fault. Only the lower part: writing the
+/// whole matrix added 13 MB to the peak at 2,000 units.
+fn write_lower_pages(gram: &mut [f64], n1: usize) {
     /// `f64`s a 4 KiB page holds.
     const PAGE: usize = 512;
-    let mut g = vec![0.0; n1 * n1];
     for i in 0..n1 {
-        let row = &mut g[i * n1..=i * n1 + i];
+        let row = &mut gram[i * n1..=i * n1 + i];
         let last = row.len() - 1;
         for j in (0..row.len()).step_by(PAGE).chain([last]) {
             // SAFETY: j < row.len(). Volatile, so that the store of a zero
@@ -377,14 +375,13 @@ fn lower_triangle_written(n1: usize) -> Vec<f64> {
             unsafe { std::ptr::write_volatile(&mut row[j], 0.0) };
         }
     }
-    g
 }
 
 impl Normal {
     fn new(n1: usize) -> Self {
         Self {
             n1,
-            gram: lower_triangle_written(n1),
+            gram: vec![0.0; n1 * n1],
             my: vec![0.0; n1],
             yy: 0.0,
             y_sum: 0.0,
@@ -420,6 +417,11 @@ impl Normal {
     /// Adds the lower triangle of a block's MᵀM (see [`Normal::mirror`]),
     /// in a fixed order on every target ([`gram`]), and empties the block.
     fn add_gram(&mut self, block: &mut gram::PackedBlock) {
+        if self.rows == block.rows() {
+            // The first block ([`Normal::add_row`] has counted its rows):
+            // the pages it adds to are written first.
+            write_lower_pages(&mut self.gram, self.n1);
+        }
         block.add_lower_gram_and_clear(&mut self.gram);
     }
 

@@ -296,7 +296,8 @@ fn reduce_simd128(a: &[std::arch::wasm32::v128; 4]) -> f32 {
 ///
 /// # Safety
 ///
-/// As [`lanes_simd128`], for rows `i..i + R`.
+/// As [`lanes_simd128`], for rows `i..i + R` (`QN` divides 4, checked when
+/// compiled).
 #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
 #[inline(always)]
 unsafe fn rows_simd128<const R: usize, const S: usize, const QN: usize>(
@@ -305,6 +306,7 @@ unsafe fn rows_simd128<const R: usize, const S: usize, const QN: usize>(
     i: usize,
     x: [&[f32]; S],
 ) -> [[f32; S]; R] {
+    const { assert!(4 % QN == 0) };
     let mut full = [[[std::arch::wasm32::f32x4_splat(0.0); 4]; S]; R];
     for q0 in (0..4).step_by(QN) {
         // SAFETY: the caller's contract; q0 + QN <= 4 as QN divides 4.
@@ -329,7 +331,6 @@ fn matvec_states_simd128<const R: usize, const S: usize, const QN: usize>(
     x: [&[f32]; S],
     mut out: [&mut [f32]; S],
 ) {
-    const { assert!(4 % QN == 0) };
     assert!(w.len() >= n * stride && stride.is_multiple_of(LANES));
     assert!(x.iter().all(|x| x.len() >= stride) && out.iter().all(|o| o.len() >= n));
     let mut i = 0;

@@ -143,7 +143,8 @@ fn bad_parameters_are_named() {
     assert_eq!(e.unwrap_err().field, "distance_cap", "a proximity coding reads no cap");
 }
 
-/// The SIMD kernels and the portable one (what wasm runs) give the same bits.
+/// The x86 SIMD kernels and the portable one give the same bits (the wasm
+/// kernels are checked in node: `tests/browser/wasm-kernels.test.mjs`).
 #[test]
 fn simd_and_portable_matvec_agree_bit_for_bit() {
     let r = Reservoir::generate(ReservoirParams::recna(203, 8)).unwrap();

@@ -28,7 +28,7 @@ test("the wasm training exports give recna train's readout, bit for bit, on one 
   const m = await import(pathToFileURL(join(pkg, "recna_viewer.js")).href);
   await m.default({ module_or_path: readFileSync(join(pkg, "recna_viewer_bg.wasm")) });
   const d = JSON.parse(m.train_defaults());
-  for (const units of [1, 7, 16, 37, 203, 300]) {
+  for (const units of [1, 6, 7, 16, 37, 203, 300]) {
     const settings = JSON.stringify({ units, seed: 5, ridge: d.ridge, behavior_scale: d.behavior_scale });
     const one = JSON.parse(JSON.parse(m.train_csv(text, "short.csv", settings, () => {})).model);
     m.train_begin(text, "short.csv", settings, 2, () => {});
