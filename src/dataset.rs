@@ -299,20 +299,21 @@ impl Dataset {
                         format!("side {side} with {blocked_steps} blocked steps (0 exactly when not blocked)"),
                     ));
                 }
-                // The streak's first side, as the world kept it: carried from
-                // the row before when this row goes on that row's streak.
-                let streak_side = match samples.last() {
+                // The streak's first side, as the world kept it: a row that
+                // goes on the row before's streak is that sensor blocked again
+                // (`Touch::blocked_again`, the world's own step); any other
+                // row starts its streak.
+                match samples.last() {
                     Some(prev)
                         if blocked_steps > 1
                             && prev.step + 1 == step
                             && prev.behavior == behavior
                             && prev.touch.blocked_steps + 1 == blocked_steps =>
                     {
-                        prev.touch.streak_side
+                        prev.touch.blocked_again(side)
                     }
-                    _ => side,
-                };
-                Touch { blocked_steps, side, streak_side }
+                    _ => Touch { blocked_steps, side, streak_side: side },
+                }
             } else {
                 Touch::default()
             };
