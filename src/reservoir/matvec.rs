@@ -1,5 +1,5 @@
 //! The reservoir's matrix-vector products, W x for one state or for two
-//! at once, in a fixed layout of 16 lanes: each row's products are summed
+//! or four at once, in a fixed layout of 16 lanes: each row's products are summed
 //! lane by lane over 16-float chunks (multiply, then add: never fused) and
 //! the lanes reduced pairwise in a fixed order. The AVX-512, AVX2, wasm
 //! simd128 and portable kernels follow that layout exactly, so every one
@@ -42,6 +42,33 @@ fn reduce_lanes(acc: &[f32; LANES]) -> f32 {
     }
     let a4 = [a8[0] + a8[4], a8[1] + a8[5], a8[2] + a8[6], a8[3] + a8[7]];
     (a4[0] + a4[2]) + (a4[1] + a4[3])
+}
+
+/// The row loop of the blocked kernels: `rows(i)` sums rows `i..i + R` for
+/// each of the `S` states, `row(i)` row `i` alone (the last `n mod R` rows);
+/// the sums go to `out`. Inlined into each kernel, so that the closures
+/// compile with the kernel's SIMD.
+#[inline(always)]
+fn store_row_blocks<const R: usize, const S: usize>(
+    n: usize,
+    out: &mut [&mut [f32]; S],
+    mut rows: impl FnMut(usize) -> [[f32; S]; R],
+    mut row: impl FnMut(usize) -> [f32; S],
+) {
+    let mut i = 0;
+    while i + R <= n {
+        for (r, sums) in rows(i).iter().enumerate() {
+            for (o, &v) in out.iter_mut().zip(sums) {
+                o[i + r] = v;
+            }
+        }
+        i += R;
+    }
+    for i in i..n {
+        for (o, &v) in out.iter_mut().zip(&row(i)) {
+            o[i] = v;
+        }
+    }
 }
 
 /// Rows the AVX-512 kernels process together, so that their independent
@@ -120,27 +147,13 @@ fn matvec_avx512(w: &[f32], stride: usize, n: usize, x: &[f32], out: &mut [f32])
     }
 }
 
+/// The matrix-vector product in AVX2: one whole row at a time (2 or 4 rows,
+/// or half rows, were no faster on a Zen 3 core; in a closed loop, 2 rows
+/// were slower).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 pub(super) fn matvec_avx2(w: &[f32], stride: usize, n: usize, x: &[f32], out: &mut [f32]) {
-    use std::arch::x86_64::*;
-    assert!(w.len() >= n * stride && x.len() >= stride && out.len() >= n && stride.is_multiple_of(LANES));
-    for (i, o) in out.iter_mut().enumerate().take(n) {
-        let row = &w[i * stride..(i + 1) * stride];
-        // SAFETY: AVX2 is enabled for this function; each pair of loads reads
-        // lanes 0-7 and 8-15 of a 16-float chunk inside `row` or `x`.
-        unsafe {
-            let mut lo = _mm256_setzero_ps();
-            let mut hi = _mm256_setzero_ps();
-            for c in (0..stride).step_by(LANES) {
-                let r = row.as_ptr().add(c);
-                let v = x.as_ptr().add(c);
-                lo = _mm256_add_ps(lo, _mm256_mul_ps(_mm256_loadu_ps(r), _mm256_loadu_ps(v)));
-                hi = _mm256_add_ps(hi, _mm256_mul_ps(_mm256_loadu_ps(r.add(8)), _mm256_loadu_ps(v.add(8))));
-            }
-            *o = reduce_halves(lo, hi);
-        }
-    }
+    matvec_states_avx2::<1, 1, 2>(w, stride, n, [x], [out]);
 }
 
 /// `R` rows (from row `i`) of [`matvec_pair_avx512`], with the row count a
@@ -204,34 +217,124 @@ fn matvec_pair_avx512(w: &[f32], stride: usize, n: usize, x: [&[f32]; 2], out: [
     }
 }
 
+/// Two matrix-vector products in AVX2 sharing each load of W: one whole
+/// row at a time (more rows, or half rows, were no faster on a Zen 3 core).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 pub(super) fn matvec_pair_avx2(w: &[f32], stride: usize, n: usize, x: [&[f32]; 2], out: [&mut [f32]; 2]) {
+    matvec_states_avx2::<1, 2, 2>(w, stride, n, x, out);
+}
+
+/// `R` rows (from `w`) times `S` states of the AVX2 kernels, over the 8-lane
+/// halves `h0 .. h0 + HN` of every 16-float chunk: each lane's sum over the
+/// chunks in order, as in every kernel. Splitting a row's 16 lanes over
+/// passes changes no sum (a lane's products never meet another lane's
+/// before the reduction), and lets one load of x serve `R` rows and one load
+/// of W `S` states within AVX2's 16 registers.
+///
+/// # Safety
+///
+/// AVX2 must be present; rows `0..R` of `w` (`stride` floats apart) and every
+/// state in `x` hold `stride` floats, `stride` a multiple of 16, and
+/// `h0 + HN <= 2`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn halves_avx2<const R: usize, const S: usize, const HN: usize>(
+    w: *const f32,
+    stride: usize,
+    x: [*const f32; S],
+    h0: usize,
+) -> [[[std::arch::x86_64::__m256; HN]; S]; R] {
     use std::arch::x86_64::*;
-    let [x0, x1] = x;
-    let [out0, out1] = out;
-    assert!(w.len() >= n * stride && stride.is_multiple_of(LANES));
-    assert!(x0.len() >= stride && x1.len() >= stride && out0.len() >= n && out1.len() >= n);
-    for i in 0..n {
-        let row = &w[i * stride..(i + 1) * stride];
-        // SAFETY: AVX2 is enabled for this function; each pair of loads reads
-        // lanes 0-7 and 8-15 of a 16-float chunk inside `row`, `x0` or `x1`.
-        unsafe {
-            let (mut lo0, mut hi0, mut lo1, mut hi1) =
-                (_mm256_setzero_ps(), _mm256_setzero_ps(), _mm256_setzero_ps(), _mm256_setzero_ps());
-            for c in (0..stride).step_by(LANES) {
-                let r = row.as_ptr().add(c);
-                let (ml, mh) = (_mm256_loadu_ps(r), _mm256_loadu_ps(r.add(8)));
-                let (a, b) = (x0.as_ptr().add(c), x1.as_ptr().add(c));
-                lo0 = _mm256_add_ps(lo0, _mm256_mul_ps(ml, _mm256_loadu_ps(a)));
-                hi0 = _mm256_add_ps(hi0, _mm256_mul_ps(mh, _mm256_loadu_ps(a.add(8))));
-                lo1 = _mm256_add_ps(lo1, _mm256_mul_ps(ml, _mm256_loadu_ps(b)));
-                hi1 = _mm256_add_ps(hi1, _mm256_mul_ps(mh, _mm256_loadu_ps(b.add(8))));
+    let mut acc = [[[_mm256_setzero_ps(); HN]; S]; R];
+    let mut xv = [[_mm256_setzero_ps(); HN]; S];
+    let mut c = 0;
+    while c < stride {
+        let at = c + 8 * h0;
+        // SAFETY (all loads): `at + 8 HN <= c + 16 <= stride`, inside every
+        // row and state (the caller's contract).
+        for (xv_s, xs) in xv.iter_mut().zip(&x) {
+            for (k, v) in xv_s.iter_mut().enumerate() {
+                *v = unsafe { _mm256_loadu_ps(xs.add(at + 8 * k)) };
             }
-            out0[i] = reduce_halves(lo0, hi0);
-            out1[i] = reduce_halves(lo1, hi1);
+        }
+        for (r, acc_r) in acc.iter_mut().enumerate() {
+            for k in 0..HN {
+                let m = unsafe { _mm256_loadu_ps(w.add(r * stride + at + 8 * k)) };
+                for (a, xs) in acc_r.iter_mut().zip(&xv) {
+                    a[k] = _mm256_add_ps(a[k], _mm256_mul_ps(m, xs[k]));
+                }
+            }
+        }
+        c += LANES;
+    }
+    acc
+}
+
+/// `R` rows from row `i` times `S` states of W x in AVX2, their two 8-lane
+/// halves in passes of `HN` ([`halves_avx2`]), reduced as [`reduce_lanes`].
+///
+/// # Safety
+///
+/// As [`halves_avx2`], for rows `i..i + R` (`HN` is 1 or 2, checked when
+/// compiled).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn rows_avx2<const R: usize, const S: usize, const HN: usize>(
+    w: &[f32],
+    stride: usize,
+    i: usize,
+    x: [*const f32; S],
+) -> [[f32; S]; R] {
+    use std::arch::x86_64::*;
+    const { assert!(HN == 1 || HN == 2) };
+    let mut full = [[[_mm256_setzero_ps(); 2]; S]; R];
+    let mut h0 = 0;
+    while h0 < 2 {
+        // SAFETY: the caller's contract; h0 + HN <= 2.
+        let part = unsafe { halves_avx2::<R, S, HN>(w.as_ptr().add(i * stride), stride, x, h0) };
+        for r in 0..R {
+            for s in 0..S {
+                full[r][s][h0..h0 + HN].copy_from_slice(&part[r][s]);
+            }
+        }
+        h0 += HN;
+    }
+    let mut sums = [[0.0f32; S]; R];
+    for r in 0..R {
+        for s in 0..S {
+            sums[r][s] = reduce_halves(full[r][s][0], full[r][s][1]);
         }
     }
+    sums
+}
+
+/// W x for `S` states in AVX2: `R` rows at a time in passes of `HN` halves,
+/// the last rows one at a time; each product sums and reduces as every
+/// other kernel does, so the bits are theirs.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn matvec_states_avx2<const R: usize, const S: usize, const HN: usize>(
+    w: &[f32],
+    stride: usize,
+    n: usize,
+    x: [&[f32]; S],
+    mut out: [&mut [f32]; S],
+) {
+    assert!(w.len() >= n * stride && stride.is_multiple_of(LANES));
+    assert!(x.iter().all(|x| x.len() >= stride) && out.iter().all(|o| o.len() >= n));
+    let xp = x.map(|x| x.as_ptr());
+    // SAFETY (both): AVX2 is enabled for this function; the rows are below
+    // n, so inside `w`, and every state holds `stride` floats (asserted
+    // above).
+    store_row_blocks(
+        n,
+        &mut out,
+        |i| unsafe { rows_avx2::<R, S, HN>(w, stride, i, xp) },
+        |i| unsafe { rows_avx2::<1, S, 2>(w, stride, i, xp)[0] },
+    );
 }
 
 /// `R` rows (from `w`) times `S` states of the wasm kernels, over lanes
@@ -333,22 +436,14 @@ fn matvec_states_simd128<const R: usize, const S: usize, const QN: usize>(
 ) {
     assert!(w.len() >= n * stride && stride.is_multiple_of(LANES));
     assert!(x.iter().all(|x| x.len() >= stride) && out.iter().all(|o| o.len() >= n));
-    let mut i = 0;
-    while i < n {
-        // SAFETY: rows i..i + R (or i) are below n, so inside `w`, and every
-        // state holds `stride` floats (asserted above).
-        let rows: &[[f32; S]] = if n - i >= R {
-            &unsafe { rows_simd128::<R, S, QN>(w, stride, i, x) }
-        } else {
-            &unsafe { rows_simd128::<1, S, 4>(w, stride, i, x) }
-        };
-        for (r, sums) in rows.iter().enumerate() {
-            for (o, &v) in out.iter_mut().zip(sums) {
-                o[i + r] = v;
-            }
-        }
-        i += rows.len();
-    }
+    // SAFETY (both): the rows are below n, so inside `w`, and every state
+    // holds `stride` floats (asserted above).
+    store_row_blocks(
+        n,
+        &mut out,
+        |i| unsafe { rows_simd128::<R, S, QN>(w, stride, i, x) },
+        |i| unsafe { rows_simd128::<1, S, 4>(w, stride, i, x)[0] },
+    );
 }
 
 /// The matrix-vector product in wasm's 128-bit SIMD: 2 rows at a time, in
@@ -398,7 +493,7 @@ unsafe fn quad_rows_avx512<const R: usize>(w: *const f32, stride: usize, x: [*co
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-fn matvec_quad_avx512(w: &[f32], stride: usize, n: usize, x: [&[f32]; 4], out: [&mut [f32]; 4]) {
+pub(super) fn matvec_quad_avx512(w: &[f32], stride: usize, n: usize, x: [&[f32]; 4], out: [&mut [f32]; 4]) {
     assert!(w.len() >= n * stride && stride.is_multiple_of(LANES));
     assert!(x.iter().all(|x| x.len() >= stride) && out.iter().all(|o| o.len() >= n));
     let xp = x.map(|x| x.as_ptr());
@@ -423,14 +518,40 @@ fn matvec_quad_avx512(w: &[f32], stride: usize, n: usize, x: [&[f32]; 4], out: [
     }
 }
 
+/// Four matrix-vector products in AVX2 sharing each load of W. Measured on
+/// a Zen 3 core (2026-12-23, one core, W from L3): 2 rows in two passes of
+/// 8 lanes are the fastest shape up to 1,024 units (27.5 against two pair
+/// products' 21 G multiply-adds a second at 600), whole rows one at a time
+/// up to 1,536; past that the four states' x no longer stay in the 32 KiB
+/// L1 beside W's rows, and two pair products are faster.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+pub(super) fn matvec_quad_avx2(w: &[f32], stride: usize, n: usize, x: [&[f32]; 4], out: [&mut [f32]; 4]) {
+    if stride <= 1024 {
+        matvec_states_avx2::<2, 4, 1>(w, stride, n, x, out);
+    } else if stride <= 1536 {
+        matvec_states_avx2::<1, 4, 2>(w, stride, n, x, out);
+    } else {
+        let [o0, o1, o2, o3] = out;
+        matvec_pair_avx2(w, stride, n, [x[0], x[1]], [o0, o1]);
+        matvec_pair_avx2(w, stride, n, [x[2], x[3]], [o2, o3]);
+    }
+}
+
 /// Four matrix-vector products sharing each load of W (four runs of one
 /// reservoir in lockstep), on the widest SIMD the CPU has; each product has
-/// [`matvec`]'s bits. Without AVX-512, two pair products.
+/// [`matvec`]'s bits. Without AVX-512 or AVX2, two pair products.
 pub(super) fn matvec_quad(w: &[f32], stride: usize, n: usize, x: [&[f32]; 4], out: [&mut [f32]; 4]) {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx512f") {
-        // SAFETY: the CPU supports AVX-512F, checked just above.
-        return unsafe { matvec_quad_avx512(w, stride, n, x, out) };
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F, checked just above.
+            return unsafe { matvec_quad_avx512(w, stride, n, x, out) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked just above.
+            return unsafe { matvec_quad_avx2(w, stride, n, x, out) };
+        }
     }
     let [o0, o1, o2, o3] = out;
     matvec_pair(w, stride, n, [x[0], x[1]], [o0, o1]);

@@ -318,3 +318,52 @@ fn w_rows_start_on_cache_lines_in_every_clone() {
         }
     }
 }
+
+/// Every four-state kernel the CPU has gives each state the bits of the
+/// one-state layout, at sizes in each of the AVX2 kernel's shapes (up to
+/// 1,024 units, to 1,536, beyond) and with partial row blocks.
+#[test]
+fn four_state_kernels_give_the_bits_of_the_lane_layout() {
+    let mut rng = Rng::seed_from_u64(12);
+    for n in [1usize, 5, 16, 45, 203, 1030, 1541] {
+        let stride = n.div_ceil(LANES) * LANES;
+        let mut random = |len: usize, width: usize| -> Vec<f32> {
+            (0..len).map(|k| if k % stride < width { (rng.uniform() * 2.0 - 1.0) as f32 } else { 0.0 }).collect()
+        };
+        let w = random(n * stride, n);
+        let xs: Vec<Vec<f32>> = (0..4).map(|_| random(stride, n)).collect();
+        let x: [&[f32]; 4] = std::array::from_fn(|s| xs[s].as_slice());
+        let want: Vec<Vec<f32>> = xs
+            .iter()
+            .map(|x| {
+                let mut o = vec![0.0f32; n];
+                matvec_lanes(&w, stride, n, x, &mut o);
+                o
+            })
+            .collect();
+        type Quad = fn(&[f32], usize, usize, [&[f32]; 4], [&mut [f32]; 4]);
+        let mut kernels: Vec<(&str, Quad)> = vec![("dispatch", matvec_quad)];
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: AVX2 is present, checked just above.
+                kernels.push(("avx2", |w, s, n, x, o| unsafe { matvec_quad_avx2(w, s, n, x, o) }));
+            }
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                // SAFETY: AVX-512F is present, checked just above.
+                kernels.push(("avx512", |w, s, n, x, o| unsafe { matvec_quad_avx512(w, s, n, x, o) }));
+            }
+        }
+        for (name, kernel) in kernels {
+            let mut got = vec![vec![0.0f32; n]; 4];
+            let [a, b, c, d] = &mut got[..] else { unreachable!() };
+            kernel(&w, stride, n, x, [a, b, c, d]);
+            for s in 0..4 {
+                assert!(
+                    got[s].iter().zip(&want[s]).all(|(p, q)| p.to_bits() == q.to_bits()),
+                    "{name}, n = {n}, state {s}"
+                );
+            }
+        }
+    }
+}
