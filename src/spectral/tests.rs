@@ -101,20 +101,43 @@ fn every_matvec_kernel_sums_each_row_as_dot_does() {
 fn matmul_skipping_zero_terms_sums_as_the_full_product_does() {
     // A Hessenberg factor (zeros below the subdiagonal) against a dense one,
     // against the triple loop with every term.
-    let m = 12;
-    let g = gaussian(m, 3);
-    let a = DMatrix::from_fn(m, m, |r, c| g[r * m + c]);
-    let h = DMatrix::from_fn(m, m, |r, c| if r > c + 1 { 0.0 } else { g[c * m + r] - 0.5 });
-    for (x, y) in [(&a, &h), (&h, &a), (&h, &h)] {
-        let got = matmul(x, y);
-        for i in 0..m {
-            for j in 0..m {
-                let mut s = 0.0;
-                for k in 0..m {
-                    s += x[(i, k)] * y[(k, j)];
+    // Sizes with whole and part tiles, and the Arnoldi basis's 60; a
+    // column of zeros.
+    for m in [1, 3, 12, 60, 61] {
+        let g = gaussian(m, 3);
+        let a = DMatrix::from_fn(m, m, |r, c| g[r * m + c]);
+        let h = DMatrix::from_fn(m, m, |r, c| if r > c + 1 { 0.0 } else { g[c * m + r] - 0.5 });
+        let mut z = h.clone();
+        z.column_mut(m / 2).fill(0.0);
+        for (x, y) in [(&a, &h), (&h, &a), (&h, &h), (&a, &z)] {
+            let got = matmul(x, y);
+            for i in 0..m {
+                for j in 0..m {
+                    let mut s = 0.0;
+                    for k in 0..m {
+                        s += x[(i, k)] * y[(k, j)];
+                    }
+                    assert_eq!(got[(i, j)].to_bits(), s.to_bits(), "m = {m}, ({i}, {j})");
                 }
-                assert_eq!(got[(i, j)].to_bits(), s.to_bits(), "({i}, {j})");
             }
         }
+    }
+}
+
+/// The spectral radius's bits on reservoir draws, pinned: the scale factor,
+/// and so W's `f32` bits and every committed result, follow from them, so a
+/// faster Arnoldi or matmul must keep every operation's order (values of
+/// 2026-12-23; a tiled `matmul` kept them, and was no faster).
+#[test]
+fn spectral_radius_bits_are_pinned() {
+    for (n, seed, bits) in [
+        (160, 1, 0x402b_134d_4d0b_ce28u64),
+        (200, 2, 0x402d_2ba6_c354_23a9),
+        (400, 3, 0x4034_a688_f474_d368),
+        (600, 1, 0x4039_1036_4b5a_414c),
+        (1000, 4, 0x403f_e4d2_f2d3_ac90),
+    ] {
+        let rho = spectral_radius(&gaussian(n, seed), n);
+        assert_eq!(rho.to_bits(), bits, "n = {n}, seed {seed}: {rho}");
     }
 }
