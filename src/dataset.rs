@@ -85,6 +85,38 @@ fn header_before_touch() -> String {
 
 const N_COLUMNS: usize = 2 + 2 * N_SENSORS + 8;
 
+/// `s.parse::<f64>()`, with a fast path for the plain decimals that `recna
+/// collect` writes (`-0.123456`, `-1`): with at most 15 digits, the digits
+/// are an exact integer m < 2^53 and the value m / 10^k is one correctly
+/// rounded division of two exact doubles, so it is the double nearest the
+/// decimal, which `parse` returns too (Clinger's fast path, which `parse`
+/// reaches itself only after more general checks). Anything else (an
+/// exponent, a sign `+`, more digits, a malformed field) goes to `parse`,
+/// with its value or its error.
+fn parse_f64(s: &str) -> Result<f64, std::num::ParseFloatError> {
+    const POW10: [f64; 16] = [1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15];
+    let (negative, body) = match s.as_bytes() {
+        [b'-', rest @ ..] => (true, rest),
+        all => (false, all),
+    };
+    let (mut m, mut digits, mut point) = (0u64, 0usize, None);
+    for &c in body {
+        match c {
+            b'0'..=b'9' if digits < 15 => {
+                m = m * 10 + u64::from(c - b'0');
+                digits += 1;
+            }
+            b'.' if point.is_none() => point = Some(digits),
+            _ => return s.parse(),
+        }
+    }
+    if digits == 0 {
+        return s.parse();
+    }
+    let v = m as f64 / POW10[point.map_or(0, |at| digits - at)];
+    Ok(if negative { -v } else { v })
+}
+
 fn column_name(k: usize) -> String {
     match k {
         0 => "step".into(),
@@ -247,7 +279,7 @@ impl Dataset {
                 why,
             };
             let num = |k: usize| -> Result<f64, DatasetError> {
-                let v: f64 = fields[k].trim().parse().map_err(|e| bad(k, format!("`{}`: {e}", fields[k])))?;
+                let v = parse_f64(fields[k].trim()).map_err(|e| bad(k, format!("`{}`: {e}", fields[k])))?;
                 if v.is_finite() {
                     Ok(v)
                 } else {
@@ -354,6 +386,69 @@ mod tests {
         let mut s = String::new();
         write_fixed6(&mut s, v);
         s
+    }
+
+    /// The fast path of `parse_f64` gives `parse`'s bits, and anything it
+    /// does not take goes to `parse`: fixed decimals of every width of the
+    /// data's magnitudes and of random doubles, 15 and 16 digits, signed
+    /// zeros, and fields that are not plain decimals.
+    #[test]
+    fn parse_f64_is_parse_bit_for_bit() {
+        let mut rng = Rng::seed_from_u64(8);
+        let mut fields: Vec<String> = [
+            "",
+            "-",
+            ".",
+            "-.",
+            "1.",
+            ".5",
+            "-.5",
+            "+1",
+            "+0.5",
+            "1e5",
+            "1.5E-3",
+            "inf",
+            "-inf",
+            "NaN",
+            "-0",
+            "0",
+            "-0.000000",
+            "0.000000",
+            "1.2.3",
+            "1-2",
+            " 1",
+            "1 ",
+            "--1",
+            "123456789012345",
+            "1234567890123456",
+            "0.999999999999999",
+            "0.9999999999999999",
+            "000000000000001.5",
+            "999999999999999.",
+            "9007199254740993",
+            "0.1",
+            "0.2",
+            "0.3",
+            "2.5",
+            "-122.0703125",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        for _ in 0..100_000 {
+            let v = (rng.uniform() * 2.0 - 1.0) * [1.0, 100.0, 5000.0, 1e-3][fields.len() % 4];
+            let d = fields.len() % 16;
+            fields.push(format!("{v:.d$}"));
+            fields.push(format!("{v:.6}"));
+            fields.push(format!("{}", f64::from_bits(rng.next_u64())));
+        }
+        for f in &fields {
+            match (parse_f64(f), f.parse::<f64>()) {
+                (Ok(a), Ok(b)) => assert_eq!(a.to_bits(), b.to_bits(), "`{f}`: {a} against {b}"),
+                (Err(a), Err(b)) => assert_eq!(a, b, "`{f}`"),
+                (a, b) => panic!("`{f}`: {a:?} against {b:?}"),
+            }
+        }
     }
 
     /// The fast formatter writes what `format!("{v:.6}")` writes: for random

@@ -461,11 +461,12 @@ function wire() {
       try {
         const t0 = performance.now();
         const r = JSON.parse(handle.evaluate_protocol());
-        window.recnaEvaluation = r;
+        const seconds = (performance.now() - t0) / 1000;
+        window.recnaEvaluation = { ...r, seconds };
         const phases = r.phases.map((p) => `${p.behavior.toUpperCase()} ${p.captures}c/${p.collisions}x${p.stuck ? " stuck" : ""}`).join(", ");
         $("evaluation").textContent = `${r.arena}, ${window.recnaStats.units} units, seed ${r.seed}: ` +
           `${r.correct ? "correct ✓" : "not correct ✗"} · ${r.captures} captures, ${r.collisions} collisions · phases ${phases} · ` +
-          `trajectory ${r.trajectory_hash} (recna eval gives the same) · ${((performance.now() - t0) / 1000).toFixed(1)} s`;
+          `trajectory ${r.trajectory_hash} (recna eval gives the same) · ${seconds.toFixed(1)} s`;
         shippedRow(r.arena).then((row) => { $("evaluation").textContent += row; });
       } catch (e) {
         showError(String(e.message || e));

@@ -181,6 +181,8 @@ for (const [backend, flags, expect] of [["webgl", [], "gl"], ["webgpu", WEBGPU, 
     await page.waitForFunction(() => window.recnaEvaluation, null, { timeout: 60000 });
     const ev = await page.evaluate(() => window.recnaEvaluation);
     assert.equal(ev.steps, 20000);
+    // A second, longer window than the 6,000 steps above: the whole run in one call.
+    console.log(`${backend}: ${(ev.steps / ev.seconds).toFixed(0)} steps/s over the 20,000-step evaluation (600 units, one call)`);
     assert.equal(ev.trajectory_hash, nativeHash(20000), "the page's evaluation = recna eval");
     assert.match(await page.locator("#evaluation").textContent(), /E1, 600 units, seed 1: (correct|not correct)/);
     // Beside it, the shipped Table III row (docs/results/table.json) of this model and arena.
