@@ -41,6 +41,7 @@ test("the wasm training exports give recna train's readout, bit for bit, on one 
       assert.deepEqual(model.reservoir, native.reservoir, `${units} units, ${how}: the reservoir`);
       assert.deepEqual(model.readout, native.readout, `${units} units, ${how}: the readout, weight for weight`);
       assert.equal(model.training.nmse, native.training.nmse, `${units} units, ${how}: the NMSE`);
+      assert.equal(model.training.data_hash, native.training.data_hash, `${units} units, ${how}: the data's hash`);
     }
   }
 });

@@ -51,6 +51,8 @@ struct Pending {
     name: String,
     prepared: Prepared,
     share: recna::training::PartialFit,
+    /// The data's hash, computed while the other shares are harvested.
+    data_hash: String,
     t0: f64,
 }
 
@@ -105,12 +107,13 @@ fn share(
 fn finished(
     name: &str,
     p: Prepared,
+    data_hash: String,
     fit: Result<(recna::training::Readout, recna::training::FitReport), recna::training::PartialFitError>,
     seconds: f64,
 ) -> Result<String, JsValue> {
     let (readout, report) = fit.map_err(|e| js_err(format!("training on {name}: {e}")))?;
     let source = recna::model::TrainingSource { data_files: vec![name.into()], demo_arenas: Vec::new() };
-    let model = Model::trained(p.reservoir, readout, &report, &p.train, source, seconds, p.data.hash_hex())
+    let model = Model::trained(p.reservoir, readout, &report, &p.train, source, seconds, data_hash)
         .with_taught_behavior(p.settings.taught_behavior.as_deref())
         .map_err(|e| js_err(format!("training settings: taught_behavior: {e}")))?;
     serde_json::to_string(&Trained { model: model.to_json(), warnings: p.warnings }).map_err(js_err)
@@ -131,7 +134,8 @@ pub fn train_csv(csv: &str, name: &str, settings: &str, progress: js_sys::Functi
     let part = share(&p, 0, 1, progress)?;
     let fit = recna::training::finish_fit(vec![part], &p.train);
     let seconds = (js_sys::Date::now() - t0) / 1000.0;
-    finished(name, p, fit, seconds)
+    let data_hash = p.data.hash_hex();
+    finished(name, p, data_hash, fit, seconds)
 }
 
 /// [`train_csv`] over `parts` workers, in this one the first share: reads
@@ -150,7 +154,8 @@ pub fn train_begin(
     let prepared = prepare(csv, name, settings)?;
     let t0 = js_sys::Date::now();
     let share = share(&prepared, 0, parts, progress)?;
-    PENDING.with(|p| *p.borrow_mut() = Some(Pending { name: name.into(), prepared, share, t0 }));
+    let data_hash = prepared.data.hash_hex();
+    PENDING.with(|p| *p.borrow_mut() = Some(Pending { name: name.into(), prepared, share, data_hash, t0 }));
     Ok(())
 }
 
@@ -192,5 +197,5 @@ pub fn train_end(shares: &[f64], lengths: &[usize]) -> Result<String, JsValue> {
     }
     let fit = recna::training::finish_fit(parts, &pending.prepared.train);
     let seconds = (js_sys::Date::now() - pending.t0) / 1000.0;
-    finished(&pending.name, pending.prepared, fit, seconds)
+    finished(&pending.name, pending.prepared, pending.data_hash, fit, seconds)
 }
