@@ -1,9 +1,9 @@
 //! The reservoir's matrix-vector products, W x for one state or for two
-//! or four at once, in a fixed layout of 16 lanes: each row's products are summed
-//! lane by lane over 16-float chunks (multiply, then add: never fused) and
-//! the lanes reduced pairwise in a fixed order. The AVX-512, AVX2, wasm
-//! simd128 and portable kernels follow that layout exactly, so every one
-//! gives the same bits.
+//! or four at once, in a fixed layout of 16 lanes: each row's products are
+//! summed lane by lane over 16-float chunks (multiply, then add: never
+//! fused) and the lanes reduced pairwise in a fixed order. The AVX-512,
+//! AVX2, wasm simd128 and portable kernels follow that layout exactly, so
+//! every one gives the same bits.
 
 use super::LANES;
 
@@ -48,6 +48,7 @@ fn reduce_lanes(acc: &[f32; LANES]) -> f32 {
 /// each of the `S` states, `row(i)` row `i` alone (the last `n mod R` rows);
 /// the sums go to `out`. Inlined into each kernel, so that the closures
 /// compile with the kernel's SIMD.
+#[cfg(any(target_arch = "x86_64", all(target_arch = "wasm32", target_feature = "simd128")))]
 #[inline(always)]
 fn store_row_blocks<const R: usize, const S: usize>(
     n: usize,
