@@ -44,18 +44,23 @@ fn reduce_lanes(acc: &[f32; LANES]) -> f32 {
     (a4[0] + a4[2]) + (a4[1] + a4[3])
 }
 
-/// The row loop of the blocked kernels: `rows(i)` sums rows `i..i + R` for
-/// each of the `S` states, `row(i)` row `i` alone (the last `n mod R` rows);
-/// the sums go to `out`. Inlined into each kernel, so that the closures
-/// compile with the kernel's SIMD.
+/// The row loop of the blocked kernels: checks that `w` holds `n` rows of
+/// `stride` floats and each state and output its length, then `rows(i)`
+/// sums rows `i..i + R` for each of the `S` states, `row(i)` row `i` alone
+/// (the last `n mod R` rows), only ever for rows below `n`; the sums go to
+/// `out`. Inlined into each kernel, so that the closures compile with the
+/// kernel's SIMD.
 #[cfg(any(target_arch = "x86_64", all(target_arch = "wasm32", target_feature = "simd128")))]
 #[inline(always)]
 fn store_row_blocks<const R: usize, const S: usize>(
-    n: usize,
+    (w, stride, n): (&[f32], usize, usize),
+    x: &[&[f32]; S],
     out: &mut [&mut [f32]; S],
     mut rows: impl FnMut(usize) -> [[f32; S]; R],
     mut row: impl FnMut(usize) -> [f32; S],
 ) {
+    assert!(w.len() >= n * stride && stride.is_multiple_of(LANES));
+    assert!(x.iter().all(|x| x.len() >= stride) && out.iter().all(|o| o.len() >= n));
     let mut i = 0;
     while i + R <= n {
         for (r, sums) in rows(i).iter().enumerate() {
@@ -303,13 +308,7 @@ unsafe fn rows_avx2<const R: usize, const S: usize, const HN: usize>(
         }
         h0 += HN;
     }
-    let mut sums = [[0.0f32; S]; R];
-    for r in 0..R {
-        for s in 0..S {
-            sums[r][s] = reduce_halves(full[r][s][0], full[r][s][1]);
-        }
-    }
-    sums
+    full.map(|r| r.map(|[lo, hi]| reduce_halves(lo, hi)))
 }
 
 /// W x for `S` states in AVX2: `R` rows at a time in passes of `HN` halves,
@@ -324,14 +323,13 @@ fn matvec_states_avx2<const R: usize, const S: usize, const HN: usize>(
     x: [&[f32]; S],
     mut out: [&mut [f32]; S],
 ) {
-    assert!(w.len() >= n * stride && stride.is_multiple_of(LANES));
-    assert!(x.iter().all(|x| x.len() >= stride) && out.iter().all(|o| o.len() >= n));
     let xp = x.map(|x| x.as_ptr());
     // SAFETY (both): AVX2 is enabled for this function; the rows are below
-    // n, so inside `w`, and every state holds `stride` floats (asserted
-    // above).
+    // n, so inside `w`, and every state holds `stride` floats (both checked
+    // by `store_row_blocks`).
     store_row_blocks(
-        n,
+        (w, stride, n),
+        &x,
         &mut out,
         |i| unsafe { rows_avx2::<R, S, HN>(w, stride, i, xp) },
         |i| unsafe { rows_avx2::<1, S, 2>(w, stride, i, xp)[0] },
@@ -435,12 +433,11 @@ fn matvec_states_simd128<const R: usize, const S: usize, const QN: usize>(
     x: [&[f32]; S],
     mut out: [&mut [f32]; S],
 ) {
-    assert!(w.len() >= n * stride && stride.is_multiple_of(LANES));
-    assert!(x.iter().all(|x| x.len() >= stride) && out.iter().all(|o| o.len() >= n));
     // SAFETY (both): the rows are below n, so inside `w`, and every state
-    // holds `stride` floats (asserted above).
+    // holds `stride` floats (both checked by `store_row_blocks`).
     store_row_blocks(
-        n,
+        (w, stride, n),
+        &x,
         &mut out,
         |i| unsafe { rows_simd128::<R, S, QN>(w, stride, i, x) },
         |i| unsafe { rows_simd128::<1, S, 4>(w, stride, i, x)[0] },
