@@ -14,6 +14,9 @@ use crate::Fnv1a;
 use std::fmt::Write as _;
 use std::path::Path;
 
+mod numbers;
+pub use numbers::{NumbersError, SAMPLE_NUMBERS};
+
 /// One recorded step.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Sample {
@@ -489,12 +492,12 @@ mod tests {
         }
     }
 
-    /// The CSV is the one `format!` writes field by field (as it was
-    /// written before the fast formatter), so data hashes are unchanged.
-    #[test]
-    fn csv_rows_are_the_format_rows() {
-        let mut rng = Rng::seed_from_u64(7);
-        let samples: Vec<Sample> = (0..500)
+    /// `count` samples with every field varied: random readings and pose,
+    /// all three behaviours, both flags, and one-step touch streaks on both
+    /// sides (for the tests of the dataset's codings).
+    pub(super) fn varied_samples(count: u64, seed: u64) -> Vec<Sample> {
+        let mut rng = Rng::seed_from_u64(seed);
+        (0..count)
             .map(|t| Sample {
                 step: t,
                 behavior: (t % 3) as u8,
@@ -513,8 +516,14 @@ mod tests {
                     Touch::default()
                 },
             })
-            .collect();
-        let data = Dataset { samples };
+            .collect()
+    }
+
+    /// The CSV is the one `format!` writes field by field (as it was
+    /// written before the fast formatter), so data hashes are unchanged.
+    #[test]
+    fn csv_rows_are_the_format_rows() {
+        let data = Dataset { samples: varied_samples(500, 7) };
         let mut want = header() + "\n";
         for s in &data.samples {
             let _ = write!(want, "{},{}", s.step, s.behavior);

@@ -202,9 +202,11 @@ function runJob(job, bar, out, done) {
   worker.postMessage({ ...job, id });
 }
 
-// A training splits its harvest over two workers where the machine has two
-// cores or more: each harvests every other run of the state (a recorded
-// stage), the second posts its share of the normal equations to the first,
+// A training splits its work over two workers where the machine has two
+// cores or more: the first reads the recordings while the second draws the
+// reservoir, each hands the other what it made (the samples, the scale
+// factor), each harvests every other run of the state (a recorded stage),
+// and the second posts its share of the normal equations to the first,
 // which finishes the fit, with the bits of one worker's (and `recna train`'s).
 // `?train-workers=1` keeps it to one worker.
 let shareWorker = null;
@@ -251,6 +253,7 @@ function runTraining(job, bar, out, done) {
     if (m.phase) say(`${m.phase}…`);
     else if (m.progress !== undefined) progress(0, m);
     else if (m.error) fail(m.error);
+    else if (m.samples) shareWorker.postMessage({ kind: "train-share-samples", id, samples: m.samples, part: 1, parts: TRAIN_WORKERS }, [m.samples.buffer]);
     else if (m.waiting) { waiting = true; end(); }
     else deliver(done, m.result);
   };
@@ -259,12 +262,14 @@ function runTraining(job, bar, out, done) {
     if (failed || m.id !== id) return;
     if (m.progress !== undefined) progress(1, m);
     else if (m.error) fail(m.error);
+    else if (m.scale !== undefined) worker.postMessage({ kind: "train-begin-scaled", id, scale: m.scale, parts: TRAIN_WORKERS });
     else if (m.share) { share = m.share; end(); }
   };
   worker.onerror = shareWorker.onerror = (e) => fail(`worker: ${e.message || "could not start"}`);
   say("starting the workers…");
-  worker.postMessage({ ...job, id, parts: TRAIN_WORKERS });
-  shareWorker.postMessage({ ...job, id, kind: "train-share", part: 1, parts: TRAIN_WORKERS });
+  worker.postMessage({ ...job, id, kind: "train-read" });
+  // The reservoir needs only the settings: the CSV stays with the first worker.
+  shareWorker.postMessage({ kind: "train-draw", id, settings: job.settings });
 }
 
 function trainOnRecordings() {

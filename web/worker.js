@@ -1,16 +1,21 @@
 // The lab's long jobs off the page's thread, with the WebGPU-only wasm module
 // (pkg/; nothing draws here, so the WebGL2 one is never needed). The page posts one of
 //   {kind: "train", csv, name, settings}: a whole training;
-//   {kind: "train", csv, name, settings, parts}: share 0 of a training over
-//     `parts` workers, then waits for {kind: "train-end", shares} (the other
-//     workers' shares, Float64Arrays) and finishes it;
-//   {kind: "train-share", csv, name, settings, part, parts}: share `part`,
-//     posted back as {share} (a Float64Array);
+//   a training in shares over two workers, the first reading the data while
+//   the second draws the reservoir, each posting back what the other needs:
+//     {kind: "train-read", csv, name, settings} (first worker): posts
+//       {samples} (a Float64Array), then takes
+//     {kind: "train-begin-scaled", scale, parts}: harvests share 0, posts
+//       {waiting}, and waits for {kind: "train-end", shares} (the other
+//       workers' shares, Float64Arrays) to finish it;
+//     {kind: "train-draw", settings} (second worker): posts {scale}, then takes
+//     {kind: "train-share-samples", samples, part, parts}: posts {share}
+//       (a Float64Array);
 //   {kind: "condition", arena, seed}.
 // This posts {phase}, {progress, done, total} (at most every 50 ms) and then
-// {result} (the job's JSON) with {seconds}, {share}, {waiting}, or {error},
-// each with the job's {id}.
-import init, { train_csv, train_begin, train_share, train_end, condition_teachers } from "./pkg/recna_viewer.js";
+// {result} (the job's JSON) with {seconds}, {samples}, {scale}, {share},
+// {waiting}, or {error}, each with the job's {id}.
+import init, { train_csv, train_read, train_draw, train_begin_scaled, train_share_samples, train_end, condition_teachers } from "./pkg/recna_viewer.js";
 
 const ready = init();
 // When the training waiting for its shares began.
@@ -31,20 +36,26 @@ self.onmessage = async (e) => {
       }
     };
     const phase = () => post({ phase: `drawing the ${job.settings.units}-unit reservoir` });
-    if (job.kind === "train" && job.parts > 1) {
-      phase();
-      train_begin(job.csv, job.name, JSON.stringify(job.settings), job.parts, progress);
-      begun = t0;
-      post({ waiting: true });
-      return;
-    }
     let result;
     if (job.kind === "train") {
       phase();
       result = train_csv(job.csv, job.name, JSON.stringify(job.settings), progress);
-    } else if (job.kind === "train-share") {
+    } else if (job.kind === "train-read") {
+      post({ phase: "reading the recordings" });
+      const samples = train_read(job.csv, job.name, JSON.stringify(job.settings));
+      begun = t0;
+      post({ samples }, [samples.buffer]);
+      return;
+    } else if (job.kind === "train-begin-scaled") {
+      train_begin_scaled(job.scale, job.parts, progress);
+      post({ waiting: true });
+      return;
+    } else if (job.kind === "train-draw") {
       phase();
-      const share = train_share(job.csv, job.name, JSON.stringify(job.settings), job.part, job.parts, progress);
+      post({ scale: train_draw(JSON.stringify(job.settings)) });
+      return;
+    } else if (job.kind === "train-share-samples") {
+      const share = train_share_samples(job.samples, job.part, job.parts, progress);
       post({ share }, [share.buffer]);
       return;
     } else if (job.kind === "train-end") {

@@ -31,8 +31,12 @@ test("the wasm training exports give recna train's readout, bit for bit, on one 
   for (const units of [1, 6, 7, 16, 37, 203, 300]) {
     const settings = JSON.stringify({ units, seed: 5, ridge: d.ridge, behavior_scale: d.behavior_scale });
     const one = JSON.parse(JSON.parse(m.train_csv(text, "short.csv", settings, () => {})).model);
-    m.train_begin(text, "short.csv", settings, 2, () => {});
-    const share = m.train_share(text, "short.csv", settings, 1, 2, () => {});
+    // The page's two workers' calls, here in one module: the data read while
+    // the reservoir is drawn, each handed to the other share.
+    const samples = m.train_read(text, "short.csv", settings);
+    const scale = m.train_draw(settings);
+    m.train_begin_scaled(scale, 2, () => {});
+    const share = m.train_share_samples(samples, 1, 2, () => {});
     const two = JSON.parse(JSON.parse(m.train_end(share, Uint32Array.from([share.length]))).model);
     const out = join(tmp, `native-${units}.json`);
     execFileSync(recna, ["train", "--data", csv, "--reservoir", String(units), "--seed", "5", "--out", out], { cwd: root, stdio: "ignore" });
