@@ -41,7 +41,8 @@ self.onmessage = async (e) => {
       phase();
       result = train_csv(job.csv, job.name, JSON.stringify(job.settings), progress);
     } else if (job.kind === "train-read") {
-      post({ phase: "reading the recordings" });
+      // The other worker draws the reservoir meanwhile.
+      post({ phase: `reading the recordings while the other worker draws the ${job.settings.units}-unit reservoir` });
       const samples = train_read(job.csv, job.name, JSON.stringify(job.settings));
       begun = t0;
       post({ samples }, [samples.buffer]);
