@@ -43,6 +43,19 @@ const status = $("status");
 let handle = null;
 let lastFrame = performance.now();
 let fps = 0;
+// While a job's workers take every core the browser has (a training on two
+// workers on two cores), the page draws BUSY_FPS frames a second, each
+// advancing the frames it skipped at the rate before the job, so the run
+// keeps its pace and the workers get the cores. In headless Chromium on
+// SwiftShader with two cores, drawing every frame, the run fell from about
+// 200 to 85 steps/s while the workers trained 600 units, and training took
+// 0.6-1.4 s longer (speed log, 2026-12-24).
+const BUSY_FPS = 4;
+// The frame rate of the frames drawn at the browser's pace (for the run's
+// pace), and the one the run follows while the page draws less often (0:
+// it draws every frame).
+let freeFps = 0;
+let paceFps = 0;
 
 function showError(msg) {
   const box = $("error");
@@ -144,8 +157,10 @@ let jobs = 0;
 let busy = false;
 const DEMO_CSV = "recna-demonstrations.csv";
 
-function setBusy(on) {
+// `workers`: how many the job runs on.
+function setBusy(on, workers = 0) {
   busy = on;
+  paceFps = on && workers >= (navigator.hardwareConcurrency || 1) ? freeFps : 0;
   $("condition").disabled = on;
   refreshRecordings();
 }
@@ -155,9 +170,9 @@ const newWorker = () => new Worker(new URL("./worker.js", import.meta.url), { ty
 // A job's view: its words in `out`, its progress in `bar` (shown until
 // `finish`), and `deliver(done, result)`, which hands the result and the
 // seconds since the start to `done`.
-function jobView(bar, out) {
+function jobView(bar, out, workers) {
   const say = (text) => { out.textContent = text; };
-  setBusy(true);
+  setBusy(true, workers);
   bar.value = 0;
   bar.hidden = false;
   const t0 = performance.now();
@@ -178,7 +193,7 @@ function jobView(bar, out) {
 // `out`; `done(resultJson, seconds)` takes the result.
 function runJob(job, bar, out, done) {
   worker ??= newWorker();
-  const { say, finish, deliver } = jobView(bar, out);
+  const { say, finish, deliver } = jobView(bar, out, 1);
   const id = ++jobs;
   worker.onmessage = (e) => {
     const m = e.data;
@@ -219,7 +234,7 @@ function runTraining(job, bar, out, done) {
   }
   worker ??= newWorker();
   shareWorker ??= newWorker();
-  const { say, finish, deliver } = jobView(bar, out);
+  const { say, finish, deliver } = jobView(bar, out, TRAIN_WORKERS);
   // Samples harvested and to harvest, per worker.
   const counts = [[0, 0], [0, 0]];
   const id = ++jobs;
@@ -336,16 +351,26 @@ function download(name, text, type = "text/csv") {
 
 function loop(now) {
   if (handle) {
+    const since = now - lastFrame;
+    if (paceFps && since < 1000 / BUSY_FPS) {
+      requestAnimationFrame(loop);
+      return;
+    }
     try {
-      handle.frame();
+      // The frames skipped since the last one drawn (at most two draws'
+      // worth: a hidden tab gets no frames, and does not catch up on them).
+      handle.frame(paceFps ? Math.max(1, Math.min(Math.round(since * paceFps / 1000), Math.ceil(2 * paceFps / BUSY_FPS))) : 1);
     } catch (e) {
       showError(String(e));
       handle = null;
       return;
     }
-    fps = 0.9 * fps + 0.1 * (1000 / Math.max(1, now - lastFrame));
+    fps = 0.9 * fps + 0.1 * (1000 / Math.max(1, since));
+    if (!paceFps) freeFps = 0.9 * freeFps + 0.1 * (1000 / Math.max(1, since));
     lastFrame = now;
     refreshStats();
+    // A hook the browser tests set, to follow the frames drawn.
+    if (window.recnaOnDraw) window.recnaOnDraw(now);
     if (window.recnaRecordings && window.recnaRecordings.recording !== null) refreshRecordings();
   }
   requestAnimationFrame(loop);

@@ -413,8 +413,9 @@ test("a model trained in the page (in a worker, the page running on) is recna tr
   const [dl] = await Promise.all([page.waitForEvent("download"), page.click("#download")]);
   const csv = join(tmp, "recna-demonstrations.csv");
   await dl.saveAs(csv);
-  // Every frame's time, to see the page keep drawing while the worker trains.
-  await page.evaluate(() => { window.frameLog = []; const f = (t) => { window.frameLog.push(t); requestAnimationFrame(f); }; requestAnimationFrame(f); });
+  // Every drawn frame's time and step, to see the page keep drawing and the
+  // run keep its pace while the workers train.
+  await page.evaluate(() => { window.drawLog = []; window.recnaOnDraw = (t) => window.drawLog.push([t, window.recnaStats.step]); });
   // 200 units (issue 12's check), 100 (the dense spectral path), 600 (the speed the README reports).
   for (const [units, seed] of [[200, 3], [100, 2], [600, 1]]) {
     await page.fill("#train-units", String(units));
@@ -433,12 +434,16 @@ test("a model trained in the page (in a worker, the page running on) is recna tr
     assert.equal(trained.workers, cores >= 2 ? 2 : 1, `${cores} cores`);
     // While the workers trained, the page kept stepping and drawing.
     const f = await page.evaluate(([t0, t1]) => {
-      const l = window.frameLog.filter((t) => t >= t0 && t <= t1);
-      return { n: l.length, gap: Math.max(0, ...l.slice(1).map((t, i) => t - l[i])) };
+      const l = window.drawLog.filter(([t]) => t >= t0 && t <= t1);
+      const before = window.drawLog.filter(([t]) => t < t0).slice(-20);
+      const rate = (l) => l.length > 1 ? 1000 * (l.at(-1)[1] - l[0][1]) / (l.at(-1)[0] - l[0][0]) : 0;
+      return { n: l.length, gap: Math.max(0, ...l.slice(1).map(([t], i) => t - l[i][0])), during: rate(l), before: rate(before) };
     }, [t0, t0 + 1000 * trained.seconds]);
     console.log(`in-page training, ${units} units on 45,000 samples, ${trained.workers} workers: ${trained.seconds.toFixed(2)} s, ` +
-      `${f.n} frames drawn meanwhile (longest gap ${(f.gap / 1000).toFixed(2)} s)`);
+      `${f.n} frames drawn meanwhile (longest gap ${(f.gap / 1000).toFixed(2)} s), the run at ${f.during.toFixed(0)} steps/s ` +
+      `(${f.before.toFixed(0)} before)`);
     assert.ok(f.n >= 2, `the page drew ${f.n} frames while training`);
+    assert.ok(f.during > 0, "the run went on while training");
     // The trained model drives: it is the page's model now, and the run moves.
     await page.waitForFunction((u) => window.recnaStats.units === u, units, { timeout: 30000 });
     const at = (await stats(page)).step;
@@ -459,13 +464,13 @@ test("a model trained in the page (in a worker, the page running on) is recna tr
 
 test("the teachers condition in the page's arena (in the worker) as recna collect does, then drive and record", async (t) => {
   const { page, tmp } = await openPage(t, "?backend=webgl&arena=random&arena-seed=2003&seed=4");
-  await page.evaluate(() => { window.frameLog = []; const f = (t) => { window.frameLog.push(t); requestAnimationFrame(f); }; requestAnimationFrame(f); });
+  await page.evaluate(() => { window.drawLog = []; window.recnaOnDraw = (t) => window.drawLog.push(t); });
   const t0 = await page.evaluate(() => performance.now());
   await page.click("#condition");
   await page.waitForFunction(() => window.recnaConditioned || window.recnaError, null, { timeout: 120000, polling: 100 });
   assert.equal(await page.evaluate(() => window.recnaError || null), null);
   const c = await page.evaluate(() => window.recnaConditioned);
-  const frames = await page.evaluate(([t0, t1]) => window.frameLog.filter((t) => t >= t0 && t <= t1).length, [t0, t0 + 1000 * c.seconds]);
+  const frames = await page.evaluate(([t0, t1]) => window.drawLog.filter((t) => t >= t0 && t <= t1).length, [t0, t0 + 1000 * c.seconds]);
   console.log(`in-page conditioning of both teachers (2 x 30,000 steps): ${c.seconds.toFixed(2)} s, ${frames} frames drawn meanwhile`);
   assert.ok(frames >= 2, `the page drew ${frames} frames while conditioning`);
   assert.match(await page.locator("#condition-status").textContent(), /conditioned both teachers in .* in [0-9.]+ s/);

@@ -86,9 +86,13 @@ pub async fn start(
 
 #[wasm_bindgen]
 impl WebHandle {
-    /// Advances a frame's worth of steps (unless paused) and draws.
-    pub fn frame(&mut self) -> Result<(), JsValue> {
-        self.app.advance();
+    /// Advances `frames` frames' worth of steps (unless paused) and draws
+    /// once. The page passes 1, or, while it draws less often to leave the
+    /// cores to its workers, the frames it skipped, so the run keeps its pace.
+    pub fn frame(&mut self, frames: u32) -> Result<(), JsValue> {
+        for _ in 0..frames {
+            self.app.advance();
+        }
         self.draw()
     }
 
