@@ -168,8 +168,8 @@ function setBusy(on, workers = 0) {
 const newWorker = () => new Worker(new URL("./worker.js", import.meta.url), { type: "module" });
 
 // A job's view: its words in `out`, its progress in `bar` (shown until
-// `finish`), and `deliver(done, result)`, which hands the result and the
-// seconds since the start to `done`.
+// `finish`), and `deliver(done, result)`, which hands the result, the
+// seconds since the start and the start (performance.now()) to `done`.
 function jobView(bar, out, workers) {
   const say = (text) => { out.textContent = text; };
   setBusy(true, workers);
@@ -180,7 +180,7 @@ function jobView(bar, out, workers) {
   const deliver = (done, result) => {
     finish();
     try {
-      done(result, (performance.now() - t0) / 1000);
+      done(result, (performance.now() - t0) / 1000, t0);
     } catch (err) {
       showError(String(err.message || err));
     }
@@ -297,13 +297,13 @@ function trainOnRecordings() {
     taught_behavior: names.length > 2 ? names[2] : null,
   };
   const job = { kind: "train", csv: handle.recordings_csv(), name: DEMO_CSV, settings };
-  runTraining(job, $("train-progress"), $("train-status"), (result, seconds) => {
+  runTraining(job, $("train-progress"), $("train-status"), (result, seconds, started) => {
     const r = JSON.parse(result);
     const file = JSON.parse(r.model);
     handle.load(r.model, "");
     shippedModel = null;
     const t = file.training;
-    window.recnaTrained = { units: settings.units, seconds, workers: TRAIN_WORKERS, nmse: t.nmse, checksum: file.reservoir.checksum, warnings: r.warnings };
+    window.recnaTrained = { units: settings.units, seconds, started, workers: TRAIN_WORKERS, nmse: t.nmse, checksum: file.reservoir.checksum, warnings: r.warnings };
     $("train-status").textContent = `trained ${settings.units} units in ${seconds.toFixed(1)} s on ${TRAIN_WORKERS} worker${TRAIN_WORKERS > 1 ? "s" : ""} · ${t.samples} samples · ` +
       `NMSE ${t.nmse.toFixed(4)} · checksum ${file.reservoir.checksum} · it drives now` +
       (r.warnings.length ? ` · warning: ${r.warnings.join("; ")}` : "");
@@ -314,10 +314,10 @@ function trainOnRecordings() {
 // starts with a pair conditioned in E1, as recna collect's).
 function conditionTeachers() {
   const sum = (xs) => xs.reduce((a, b) => a + b, 0);
-  runJob({ kind: "condition", arena: arenaJson, seed }, $("condition-progress"), $("condition-status"), (result, seconds) => {
+  runJob({ kind: "condition", arena: arenaJson, seed }, $("condition-progress"), $("condition-status"), (result, seconds, started) => {
     handle.set_teachers(result);
     const c = JSON.parse(result).curves;
-    window.recnaConditioned = { seconds, curves: c, arena: window.recnaStats.arena };
+    window.recnaConditioned = { seconds, started, curves: c, arena: window.recnaStats.arena };
     $("condition-status").textContent = `conditioned both teachers in ${window.recnaStats.arena} in ${seconds.toFixed(1)} s ` +
       `(${(c.ee.block_steps * c.ee.collisions.length).toLocaleString("en")} steps each): EE ${sum(c.ee.collisions)} collisions, ` +
       `${sum(c.ee.captures)} target touches; TS ${sum(c.ts.captures)} captures, ${sum(c.ts.collisions)} collisions; they label and drive now`;

@@ -342,10 +342,12 @@ fn matvec_states_avx2<const R: usize, const S: usize, const HN: usize>(
 /// changes no sum (a lane's products never meet another lane's before the
 /// reduction) and lets one load of x serve `R` rows, one load of W `S`
 /// states, within 8 accumulators (a browser's x86-64 code has 16 SIMD
-/// registers). Loads, not arithmetic, bound these kernels: 2 rows of one
-/// state in halves, and 4 rows of two states in quarters, were the fastest
-/// shapes measured (node 20's V8, 600 units: 15 % and 45 % faster than whole
-/// rows).
+/// registers). Loads, not arithmetic, bound these kernels. In node 20's V8
+/// (600 units), 2 rows of one state in halves and 4 rows of two states in
+/// quarters were the fastest shapes, 15 % and 45 % faster than whole rows;
+/// in Chromium 156's, where the page runs, whole rows of one state are the
+/// fastest (below), and the pair's shape ties with 2 rows in halves and
+/// with whole rows.
 ///
 /// # Safety
 ///
@@ -444,11 +446,14 @@ fn matvec_states_simd128<const R: usize, const S: usize, const QN: usize>(
     );
 }
 
-/// The matrix-vector product in wasm's 128-bit SIMD: 2 rows at a time, in
-/// two passes of 8 lanes.
+/// The matrix-vector product in wasm's 128-bit SIMD: one whole row at a
+/// time. In headless Chromium 156 (the page's closed loop, 600 units,
+/// 2026-12-24, three sittings alternating with 2 rows in two passes of 8
+/// lanes, node 20's fastest): a median 2.4-7.3 % more steps a second, and
+/// 4 rows in quarters 19 % fewer.
 #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
 fn matvec_simd128(w: &[f32], stride: usize, n: usize, x: &[f32], out: &mut [f32]) {
-    matvec_states_simd128::<2, 1, 2>(w, stride, n, [x], [out]);
+    matvec_states_simd128::<1, 1, 4>(w, stride, n, [x], [out]);
 }
 
 /// Two matrix-vector products in wasm's 128-bit SIMD sharing each load of

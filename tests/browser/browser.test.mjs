@@ -421,7 +421,6 @@ test("a model trained in the page (in a worker, the page running on) is recna tr
     await page.fill("#train-units", String(units));
     await page.fill("#train-seed", String(seed));
     await page.evaluate(() => { window.recnaTrained = null; });
-    const t0 = await page.evaluate(() => performance.now());
     await page.click("#train");
     await page.waitForFunction(() => window.recnaTrained || window.recnaError, null, { timeout: 120000, polling: 100 });
     assert.equal(await page.evaluate(() => window.recnaError || null), null);
@@ -432,17 +431,23 @@ test("a model trained in the page (in a worker, the page running on) is recna tr
     // (the readout, compared with recna train's below, is the same bits).
     const cores = await page.evaluate(() => navigator.hardwareConcurrency || 1);
     assert.equal(trained.workers, cores >= 2 ? 2 : 1, `${cores} cores`);
-    // While the workers trained, the page kept stepping and drawing.
+    // While the workers trained, the page kept stepping and drawing (4
+    // frames a second while the workers take every core): no gap of a
+    // second without a frame, the window's edges counted, and the run moved.
     const f = await page.evaluate(([t0, t1]) => {
-      const l = window.drawLog.filter(([t]) => t >= t0 && t <= t1);
-      const before = window.drawLog.filter(([t]) => t < t0).slice(-20);
-      const rate = (l) => l.length > 1 ? 1000 * (l.at(-1)[1] - l[0][1]) / (l.at(-1)[0] - l[0][0]) : 0;
-      return { n: l.length, gap: Math.max(0, ...l.slice(1).map(([t], i) => t - l[i][0])), during: rate(l), before: rate(before) };
-    }, [t0, t0 + 1000 * trained.seconds]);
+      const inside = window.drawLog.filter(([t]) => t >= t0 && t <= t1);
+      const before = window.drawLog.filter(([t]) => t < t0);
+      const times = [t0, ...inside.map(([t]) => t), t1];
+      // Steps a second over frames `l` (a new model restarts the count).
+      const rate = (l) => l.length > 1
+        ? 1000 * l.slice(1).reduce((n, [, s], i) => n + (s >= l[i][1] ? s - l[i][1] : s), 0) / (l.at(-1)[0] - l[0][0]) : 0;
+      return { n: inside.length, gap: Math.max(...times.slice(1).map((t, i) => t - times[i])),
+        during: rate([...before.slice(-1), ...inside]), before: rate(before.slice(-20)) };
+    }, [trained.started, trained.started + 1000 * trained.seconds]);
     console.log(`in-page training, ${units} units on 45,000 samples, ${trained.workers} workers: ${trained.seconds.toFixed(2)} s, ` +
       `${f.n} frames drawn meanwhile (longest gap ${(f.gap / 1000).toFixed(2)} s), the run at ${f.during.toFixed(0)} steps/s ` +
       `(${f.before.toFixed(0)} before)`);
-    assert.ok(f.n >= 2, `the page drew ${f.n} frames while training`);
+    assert.ok(f.n >= 1 && f.gap <= 1000, `the page drew ${f.n} frames while training, the longest gap ${f.gap.toFixed(0)} ms`);
     assert.ok(f.during > 0, "the run went on while training");
     // The trained model drives: it is the page's model now, and the run moves.
     await page.waitForFunction((u) => window.recnaStats.units === u, units, { timeout: 30000 });
@@ -465,12 +470,11 @@ test("a model trained in the page (in a worker, the page running on) is recna tr
 test("the teachers condition in the page's arena (in the worker) as recna collect does, then drive and record", async (t) => {
   const { page, tmp } = await openPage(t, "?backend=webgl&arena=random&arena-seed=2003&seed=4");
   await page.evaluate(() => { window.drawLog = []; window.recnaOnDraw = (t) => window.drawLog.push(t); });
-  const t0 = await page.evaluate(() => performance.now());
   await page.click("#condition");
   await page.waitForFunction(() => window.recnaConditioned || window.recnaError, null, { timeout: 120000, polling: 100 });
   assert.equal(await page.evaluate(() => window.recnaError || null), null);
   const c = await page.evaluate(() => window.recnaConditioned);
-  const frames = await page.evaluate(([t0, t1]) => window.drawLog.filter((t) => t >= t0 && t <= t1).length, [t0, t0 + 1000 * c.seconds]);
+  const frames = await page.evaluate(([t0, t1]) => window.drawLog.filter((t) => t >= t0 && t <= t1).length, [c.started, c.started + 1000 * c.seconds]);
   console.log(`in-page conditioning of both teachers (2 x 30,000 steps): ${c.seconds.toFixed(2)} s, ${frames} frames drawn meanwhile`);
   assert.ok(frames >= 2, `the page drew ${frames} frames while conditioning`);
   assert.match(await page.locator("#condition-status").textContent(), /conditioned both teachers in .* in [0-9.]+ s/);
