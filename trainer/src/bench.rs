@@ -110,5 +110,48 @@ pub fn run(quick: bool) -> Result<()> {
         }
         println!("| generate n_r = {n} (draw + Arnoldi spectral radius) | {t:.3} | {note} |");
     }
+    memory_floors(reps, quick);
     Ok(())
+}
+
+/// The floors that memory sets: W's bytes read, half on each core, as
+/// often as a training or a generation reads them, at the rate this
+/// machine streams a buffer of W's size. The kernels read W no faster than
+/// that, so where the floor is above a target no kernel meets it.
+fn memory_floors(reps: usize, quick: bool) {
+    // (what, bytes of W, reads by the job, the reads timed, the job).
+    let cases: &[(&str, usize, usize, usize, &str)] = &[
+        ("f32 W of 600 units", 600 * 608 * 4, 22_500, 22_500, "training at 600 units (22,500 paired steps)"),
+        ("f32 W of 2,000 units", 2000 * 2000 * 4, 22_500, 1_125, "training at 2,000 units (22,500 paired steps)"),
+        ("f64 W of 2,000 units", 2000 * 2000 * 8, 750, 750, "generation at 2,000 units (about 750 products)"),
+    ];
+    for &(what, bytes, job_reads, reads, job) in if quick { &cases[..1] } else { cases } {
+        let words: Vec<u32> = (0..bytes / 4).map(|i| i as u32).collect();
+        let (a, b) = words.split_at(words.len() / 2);
+        let (t, _) = best_of(reps, || {
+            std::thread::scope(|s| {
+                let other = s.spawn(|| read_times(b, reads));
+                read_times(a, reads) ^ other.join().expect("no panic")
+            })
+        });
+        let rate = (bytes * reads) as f64 / t;
+        let times = if reads >= 1000 { format!("{},{:03}", reads / 1000, reads % 1000) } else { reads.to_string() };
+        println!(
+            "| memory: read the {what} ({:.1} MB, half on each core) {times} times | {t:.3} | {:.0} GB/s: {job} reads it for at least {:.3} s |",
+            bytes as f64 / 1e6,
+            rate / 1e9,
+            (bytes * job_reads) as f64 / rate
+        );
+    }
+}
+
+/// Reads every word of `words` `times` times (a wrapping sum, which the
+/// compiler vectorises), so that nothing is skipped.
+fn read_times(words: &[u32], times: usize) -> u32 {
+    let mut total = 0u32;
+    for _ in 0..times {
+        let words = std::hint::black_box(words);
+        total = words.iter().fold(total, |acc, &w| acc.wrapping_add(w));
+    }
+    total
 }
