@@ -48,8 +48,9 @@ let fps = 0;
 // advancing the frames it skipped at the rate before the job, so the run
 // keeps its pace and the workers get the cores. In headless Chromium on
 // SwiftShader with two cores, drawing every frame, the run fell from about
-// 200 to 85 steps/s while the workers trained 600 units, and training took
-// 0.6-1.4 s longer (speed log, 2026-12-24).
+// 200 to 85 steps/s while the workers trained 600 units on WebGL2, and the
+// training took a median 3.55 s against 2.80 s with this (seven pairs,
+// alternating; speed log, 2026-12-24).
 const BUSY_FPS = 4;
 // The frame rate of the frames drawn at the browser's pace (for the run's
 // pace), and the one the run follows while the page draws less often (0:
@@ -190,7 +191,7 @@ function jobView(bar, out, workers) {
 }
 
 // Runs `job` in the worker, showing its progress in `bar` and its words in
-// `out`; `done(resultJson, seconds)` takes the result.
+// `out`; `done(resultJson, seconds, started)` takes the result.
 function runJob(job, bar, out, done) {
   worker ??= newWorker();
   const { say, finish, deliver } = jobView(bar, out, 1);
