@@ -186,7 +186,8 @@ fn draw_while<T: Send>(
 /// bits; no progress shown), harvested on the calling thread (for callers
 /// that run one training per core). `jobs[k]` is the k-th model's; every
 /// parameter set must have the first one's W (size, seed, spectral radius).
-/// W's spectral radius is found and the data hashed once, and the harvests
+/// W's spectral radius is found once; `data_hash` is the data's
+/// [`Dataset::hash_hex`], which a caller with many calls hashes once. The harvests
 /// are shared where that changes no timing that a table reports as a
 /// model's own: the first job's fit (RECNA's row) is harvested alone, with
 /// the jobs that differ from it only in the ridge, and every other fit
@@ -196,11 +197,12 @@ fn draw_while<T: Send>(
 /// training seconds are its part's harvest plus its own solve.
 pub fn train_models(
     data: &Dataset,
+    data_hash: &str,
     source: &TrainingSource,
     jobs: &[(ReservoirParams, TrainParams)],
 ) -> Result<Vec<Model>> {
     let Some(&(first, _)) = jobs.first() else { return Ok(Vec::new()) };
-    let (drawn, data_hash) = draw_and_hash(data, first)?;
+    let drawn = Reservoir::generate(first)?;
     // One fit for each (parameters, settings but the ridge): its jobs.
     let mut fits: Vec<(ReservoirParams, TrainParams, Vec<usize>)> = Vec::new();
     for (k, &(params, train)) in jobs.iter().enumerate() {
@@ -271,7 +273,7 @@ pub fn train_models(
                     train,
                     source.clone(),
                     (harvest + took).as_secs_f64(),
-                    data_hash.clone(),
+                    data_hash.to_string(),
                 ));
             }
         }

@@ -127,6 +127,7 @@ pub fn run(a: &ReproduceArgs) -> Result<()> {
         c.ee_stats.captures, c.ee_stats.collisions, c.ts_stats.captures, c.ts_stats.collisions
     );
     let inputs = run::Inputs {
+        data_hash: data.hash_hex(),
         data: &data,
         source: TrainingSource { data_files: vec![data_file.display().to_string()], demo_arenas: demo_names },
         train_arena: train_arena.clone(),

@@ -77,6 +77,8 @@ pub struct JobOutput {
 pub struct Inputs<'a> {
     /// The demonstrations.
     pub data: &'a Dataset,
+    /// Their [`Dataset::hash_hex`], hashed once for every model.
+    pub data_hash: String,
     /// Where they were recorded.
     pub source: TrainingSource,
     /// The training arena.
@@ -153,7 +155,7 @@ fn run_group(plan: &Plan, inputs: &Inputs, group: &[usize], bar: &ProgressBar) -
             (args.params(j.size, j.seed), TrainParams { single_thread: true, ..args.train_params() })
         })
         .collect();
-    let models = train_models(inputs.data, &inputs.source, &settings)?;
+    let models = train_models(inputs.data, &inputs.data_hash, &inputs.source, &settings)?;
     let mut runs = Vec::new();
     let mut which = Vec::new();
     for (k, (job, model)) in jobs.iter().zip(&models).enumerate() {
