@@ -120,7 +120,9 @@ pub fn train_model(
 ) -> Result<Model> {
     let drawing =
         show_progress.then(|| spinner(format!("drawing the {0}x{0} reservoir and its spectral radius", params.size)));
-    let (reservoir, data_hash) = draw_and_hash(data, params)?;
+    // The data's hash (for the model file) on a second core meanwhile.
+    let (reservoir, data_hash) = draw_while(params, || data.hash_hex());
+    let reservoir = reservoir?;
     if let Some(d) = drawing {
         d.finish_and_clear();
     }
@@ -159,13 +161,6 @@ fn fit_model(
     }
     let (readout, report) = result?;
     Ok(Model::trained(reservoir, readout, &report, train, source, seconds, data_hash))
-}
-
-/// The reservoir of `params`, and the data's hash (for the model file)
-/// computed on a second core while the reservoir is drawn.
-fn draw_and_hash(data: &Dataset, params: ReservoirParams) -> Result<(Reservoir, String)> {
-    let (reservoir, data_hash) = draw_while(params, || data.hash_hex());
-    Ok((reservoir?, data_hash))
 }
 
 /// Draws the reservoir of `params` while `meanwhile` runs on another thread
