@@ -9,8 +9,13 @@
 //! spectrum well; the restarts keep its basis small (m = 60 vectors) by
 //! filtering out the Ritz values of smaller modulus as exact shifts. The
 //! answer is accepted only when the Ritz pair's true residual, computed with
-//! W itself, is below `1e-13 |λ|`; otherwise (no convergence within the
-//! restart budget) the dense Schur decomposition decides. The cost is a few
+//! W itself, is below `1e-13 |λ|`. When the Ritz estimate has converged and
+//! W refuses the pair, the restarts have drifted (see [`arnoldi_dominant`]),
+//! and the factorisation starts afresh from the Ritz vector (at most three
+//! times; of reservoir seeds 1-12, two need one at 2,000 units and one at
+//! 1,500; at 1,000 units seed 44 is the first).
+//! Otherwise (no convergence within the restart budget) the dense Schur
+//! decomposition decides. The cost is a few
 //! hundred products W v, O(n²) each, against the O(n³) of a full Schur
 //! decomposition: at 2,000 units about 30 times fewer flops.
 //!
@@ -27,6 +32,9 @@ const BASIS: usize = 60;
 const KEPT: usize = 16;
 /// Restart budget before falling back to the dense decomposition.
 const MAX_RESTARTS: usize = 300;
+/// Fresh factorisations (from the Ritz vector) allowed when a converged
+/// Ritz estimate fails the check against W itself.
+const MAX_FRESH_STARTS: usize = 3;
 /// Accepted relative residual of the dominant Ritz pair.
 const TOLERANCE: f64 = 1e-13;
 
@@ -252,7 +260,15 @@ struct Factorisation<'a> {
     f: Vec<f64>,
 }
 
-impl Factorisation<'_> {
+impl<'a> Factorisation<'a> {
+    /// The empty factorisation of `w` from the direction of `start`.
+    fn start(w: &'a [f64], mut start: Vec<f64>) -> Self {
+        let n = start.len();
+        let s = norm(&start);
+        start.iter_mut().for_each(|x| *x /= s);
+        Factorisation { w, n, v: vec![start], h: DMatrix::zeros(BASIS, BASIS), f: vec![0.0; n] }
+    }
+
     /// Extends the factorisation from `from` to `BASIS` columns: classical
     /// Gram-Schmidt with one reorthogonalisation (DGKS). Returns false on an
     /// exact invariant subspace with no usable next vector (left to the
@@ -298,11 +314,10 @@ impl Factorisation<'_> {
 /// None when it does not converge within the budget.
 fn arnoldi_dominant(w: &[f64], n: usize) -> Option<f64> {
     // A fixed, dense start vector (no zero entries, no structure).
-    let mut start: Vec<f64> = (0..n).map(|i| 1.0 + 0.5 * libm::sin(1.0 + i as f64 * 0.618_033_988_749_895)).collect();
-    let s = norm(&start);
-    start.iter_mut().for_each(|x| *x /= s);
-    let mut fac = Factorisation { w, n, v: vec![start], h: DMatrix::zeros(BASIS, BASIS), f: vec![0.0; n] };
+    let start: Vec<f64> = (0..n).map(|i| 1.0 + 0.5 * libm::sin(1.0 + i as f64 * 0.618_033_988_749_895)).collect();
+    let mut fac = Factorisation::start(w, start);
     let mut from = 0;
+    let mut fresh_starts = 0;
     for _ in 0..MAX_RESTARTS {
         if !fac.extend(from) {
             return None;
@@ -319,8 +334,28 @@ fn arnoldi_dominant(w: &[f64], n: usize) -> Option<f64> {
         let y = eigenvector(&hm, top)?;
         // Ritz estimate: |β| |e_mᵀ y| with ‖y‖ = 1.
         let estimate = beta * modulus(y[BASIS - 1]);
-        if estimate <= TOLERANCE * modulus(top) && true_residual_ok(&fac, &y, top) {
-            return Some(modulus(top));
+        if estimate <= TOLERANCE * modulus(top) {
+            let (xr, xi) = ritz_vector(&fac, &y);
+            if true_residual_ok(&fac, &xr, &xi, top) {
+                return Some(modulus(top));
+            }
+            // The estimate trusts W V = V H + f eᵀ, and W itself says that
+            // relation has drifted: a restart's explicit QR steps (on
+            // (H − μ)(H − μ̄) for a pair) leave entries below H's
+            // subdiagonal that are not rounding noise (up to 8e-11 ‖H‖_F seen
+            // at 2,000 units), and dropping them puts an error into the kept
+            // columns that every later restart carries. Restarting with
+            // shifts again would go on from the same error (300 restarts,
+            // then the dense fallback); a fresh factorisation from the Ritz
+            // vector (either real part of a pair's: both lie in its
+            // invariant subspace) has no error and starts near the answer.
+            if fresh_starts == MAX_FRESH_STARTS {
+                return None;
+            }
+            fresh_starts += 1;
+            fac = Factorisation::start(w, if norm(&xi) > norm(&xr) { xi } else { xr });
+            from = 0;
+            continue;
         }
         // Keep the KEPT largest Ritz values; a conjugate pair is not split.
         let mut kept = KEPT;
@@ -382,8 +417,8 @@ fn eigenvector(h: &DMatrix<f64>, lambda: Complex<f64>) -> Option<DVector<Complex
     Some(y)
 }
 
-/// Checks the Ritz pair (λ, V y) against W itself: ‖W x − λ x‖ ≤ tol |λ| ‖x‖.
-fn true_residual_ok(fac: &Factorisation, y: &DVector<Complex<f64>>, lambda: Complex<f64>) -> bool {
+/// The Ritz vector V y, as its real and imaginary parts.
+fn ritz_vector(fac: &Factorisation, y: &DVector<Complex<f64>>) -> (Vec<f64>, Vec<f64>) {
     let n = fac.n;
     let (mut xr, mut xi) = (vec![0.0; n], vec![0.0; n]);
     for (j, vj) in fac.v.iter().enumerate().take(BASIS) {
@@ -392,9 +427,16 @@ fn true_residual_ok(fac: &Factorisation, y: &DVector<Complex<f64>>, lambda: Comp
             *b += y[j].im * v;
         }
     }
+    (xr, xi)
+}
+
+/// Checks the Ritz pair (λ, x = xr + i xi) against W itself:
+/// ‖W x − λ x‖ ≤ tol |λ| ‖x‖.
+fn true_residual_ok(fac: &Factorisation, xr: &[f64], xi: &[f64], lambda: Complex<f64>) -> bool {
+    let n = fac.n;
     let (mut wr, mut wi) = (vec![0.0; n], vec![0.0; n]);
-    matvec(fac.w, &xr, &mut wr);
-    matvec(fac.w, &xi, &mut wi);
+    matvec(fac.w, xr, &mut wr);
+    matvec(fac.w, xi, &mut wi);
     let mut r2 = 0.0;
     let mut x2 = 0.0;
     for k in 0..n {

@@ -71,6 +71,18 @@ fn arnoldi_matches_dense_at_a_thousand_units() {
     assert!(gap < 1e-12, "n = 1000: gap {gap:e}");
 }
 
+/// The first reservoir seed at 1,000 units whose restarts drift (44): its
+/// Ritz estimate
+/// converges while W itself refuses the Ritz pair (a true residual of
+/// 1e-4 to 1e-11, restart after restart), so without a fresh start from
+/// the Ritz vector Arnoldi spent its 300 restarts (13,518 products, 6 s)
+/// and returned None. Seeds 1-43 at 1,000 units need no fresh start.
+#[test]
+fn arnoldi_starts_afresh_when_w_refuses_a_converged_ritz_pair() {
+    let gap = relative_gap(1000, 44);
+    assert!(gap < 1e-12, "n = 1000, seed 44: gap {gap:e}");
+}
+
 #[test]
 fn every_matvec_kernel_sums_each_row_as_dot_does() {
     // Row counts with and without a partial block of 4, lengths with and

@@ -99,16 +99,23 @@ pub fn run(quick: bool) -> Result<()> {
         let res = res?;
         let mut note = "once per model, not training".to_string();
         if !quick {
+            // Over draws, not seed 1 alone: one generation of each of seeds
+            // 1-8 (a draw whose Arnoldi restarts drift takes a fresh start).
+            let mut times: Vec<f64> =
+                (1..=8).map(|seed| best_of(1, || Reservoir::generate(ReservoirParams::recna(n, seed))).0).collect();
+            times.sort_by(f64::total_cmp);
+            let median = (times[3] + times[4]) / 2.0;
+            let over_seeds = format!("seeds 1-8: median {median:.3} s, slowest {:.3} s", times[7]);
             // The dense reference: the scaled f32 W's spectral radius.
             let w: Vec<f64> = res.w_rows().into_iter().flatten().map(f64::from).collect();
             let t0 = Instant::now();
             let dense = recna::reservoir::spectral_radius_dense(&w, n);
             note = format!(
-                "dense Schur {:.3} s; its spectral radius of the scaled f32 W {dense:.12} (target 0.9)",
+                "{over_seeds}; seed 1's dense Schur {:.3} s, its spectral radius of the scaled f32 W {dense:.12} (target 0.9)",
                 t0.elapsed().as_secs_f64()
             );
         }
-        println!("| generate n_r = {n} (draw + Arnoldi spectral radius) | {t:.3} | {note} |");
+        println!("| generate n_r = {n}, seed 1 (draw + Arnoldi spectral radius) | {t:.3} | {note} |");
     }
     memory_floors(reps, quick);
     Ok(())
