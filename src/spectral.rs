@@ -12,8 +12,8 @@
 //! W itself, is below `1e-13 |λ|`. When the Ritz estimate has converged and
 //! W refuses the pair, the restarts have drifted (see [`arnoldi_dominant`]),
 //! and the factorisation starts afresh from the Ritz vector (at most three
-//! times; of reservoir seeds 1-12, two need one at 2,000 units and one at
-//! 1,500; at 1,000 units seed 44 is the first).
+//! times; of reservoir seeds 1-30, seven need one at 2,000 units; of seeds
+//! 1-100 at 1,000 units, two: 44 and 81).
 //! Otherwise (no convergence within the restart budget) the dense Schur
 //! decomposition decides. The cost is a few
 //! hundred products W v, O(n²) each, against the O(n³) of a full Schur
