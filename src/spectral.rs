@@ -24,6 +24,8 @@
 
 use nalgebra::{Complex, DMatrix, DVector};
 
+mod two_cores;
+
 /// Below this size the dense Schur decomposition is as fast and exact.
 const DENSE_BELOW: usize = 160;
 /// Krylov basis size.
@@ -37,6 +39,8 @@ const MAX_RESTARTS: usize = 300;
 const MAX_FRESH_STARTS: usize = 3;
 /// Accepted relative residual of the dominant Ritz pair.
 const TOLERANCE: f64 = 1e-13;
+/// From this size the products run on two cores (where there are two).
+const TWO_CORES_FROM: usize = 1000;
 
 /// Largest |eigenvalue| of a square row-major matrix, from its real Schur
 /// form (O(n³); the reference).
@@ -57,25 +61,6 @@ pub fn spectral_radius(w: &[f64], n: usize) -> f64 {
     match arnoldi_dominant(w, n) {
         Some(rho) => rho,
         None => spectral_radius_dense(w, n),
-    }
-}
-
-/// y = W x for row-major W (n × n), each row summed in 8 fixed lanes.
-fn matvec(w: &[f64], x: &[f64], y: &mut [f64]) {
-    let n = x.len();
-    // Not on wasm (no threads there) nor on one core.
-    if n >= 1000 && crate::two_threads::two_cores_available() {
-        // Two cores: halves of the rows (each row's sum is the same either
-        // way, so the bits do not depend on the split).
-        let half = n / 2;
-        let (y0, y1) = y.split_at_mut(half);
-        let (w0, w1) = w.split_at(half * n);
-        std::thread::scope(|s| {
-            s.spawn(|| rows(w1, x, y1));
-            rows(w0, x, y0);
-        });
-    } else {
-        rows(w, x, y);
     }
 }
 
@@ -251,7 +236,8 @@ fn norm(a: &[f64]) -> f64 {
 /// The Arnoldi factorisation W V_j = V_j H_j + f e_jᵀ, grown column by
 /// column; `v` holds the basis vectors (each of length n).
 struct Factorisation<'a> {
-    w: &'a [f64],
+    /// y = W x.
+    product: &'a dyn Fn(&[f64], &mut [f64]),
     n: usize,
     v: Vec<Vec<f64>>,
     /// H, BASIS × BASIS (upper Hessenberg).
@@ -261,12 +247,13 @@ struct Factorisation<'a> {
 }
 
 impl<'a> Factorisation<'a> {
-    /// The empty factorisation of `w` from the direction of `start`.
-    fn start(w: &'a [f64], mut start: Vec<f64>) -> Self {
+    /// The empty factorisation of W (its `product`) from the direction of
+    /// `start`.
+    fn start(product: &'a dyn Fn(&[f64], &mut [f64]), mut start: Vec<f64>) -> Self {
         let n = start.len();
         let s = norm(&start);
         start.iter_mut().for_each(|x| *x /= s);
-        Factorisation { w, n, v: vec![start], h: DMatrix::zeros(BASIS, BASIS), f: vec![0.0; n] }
+        Factorisation { product, n, v: vec![start], h: DMatrix::zeros(BASIS, BASIS), f: vec![0.0; n] }
     }
 
     /// Extends the factorisation from `from` to `BASIS` columns: classical
@@ -290,7 +277,7 @@ impl<'a> Factorisation<'a> {
                     self.v.push(next);
                 }
             }
-            matvec(self.w, &self.v[j], &mut wv);
+            (self.product)(&self.v[j], &mut wv);
             self.f.copy_from_slice(&wv);
             for pass in 0..2 {
                 for i in 0..=j {
@@ -311,11 +298,25 @@ impl<'a> Factorisation<'a> {
 }
 
 /// The dominant eigenvalue's modulus by implicitly restarted Arnoldi, or
-/// None when it does not converge within the budget.
+/// None when it does not converge within the budget. From
+/// [`TWO_CORES_FROM`] units on two cores (not on wasm, which has no threads
+/// here): each product's rows are split between the calling thread and a
+/// helper (each row's sum is the same either way, so the bits do not depend
+/// on the split).
 fn arnoldi_dominant(w: &[f64], n: usize) -> Option<f64> {
+    assert_eq!(w.len(), n * n, "arnoldi_dominant: w must be n × n");
+    if n >= TWO_CORES_FROM && crate::two_threads::two_cores_available() {
+        two_cores::with_two_cores(w, n, |product| arnoldi(n, product))
+    } else {
+        arnoldi(n, &|x, y| rows(w, x, y))
+    }
+}
+
+/// [`arnoldi_dominant`] with W given by its `product` y = W x.
+fn arnoldi(n: usize, product: &dyn Fn(&[f64], &mut [f64])) -> Option<f64> {
     // A fixed, dense start vector (no zero entries, no structure).
     let start: Vec<f64> = (0..n).map(|i| 1.0 + 0.5 * libm::sin(1.0 + i as f64 * 0.618_033_988_749_895)).collect();
-    let mut fac = Factorisation::start(w, start);
+    let mut fac = Factorisation::start(product, start);
     let mut from = 0;
     let mut fresh_starts = 0;
     for _ in 0..MAX_RESTARTS {
@@ -353,7 +354,7 @@ fn arnoldi_dominant(w: &[f64], n: usize) -> Option<f64> {
                 return None;
             }
             fresh_starts += 1;
-            fac = Factorisation::start(w, if norm(&xi) > norm(&xr) { xi } else { xr });
+            fac = Factorisation::start(product, if norm(&xi) > norm(&xr) { xi } else { xr });
             from = 0;
             continue;
         }
@@ -435,8 +436,8 @@ fn ritz_vector(fac: &Factorisation, y: &DVector<Complex<f64>>) -> (Vec<f64>, Vec
 fn true_residual_ok(fac: &Factorisation, xr: &[f64], xi: &[f64], lambda: Complex<f64>) -> bool {
     let n = fac.n;
     let (mut wr, mut wi) = (vec![0.0; n], vec![0.0; n]);
-    matvec(fac.w, xr, &mut wr);
-    matvec(fac.w, xi, &mut wi);
+    (fac.product)(xr, &mut wr);
+    (fac.product)(xi, &mut wi);
     let mut r2 = 0.0;
     let mut x2 = 0.0;
     for k in 0..n {

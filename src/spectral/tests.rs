@@ -86,7 +86,7 @@ fn arnoldi_starts_afresh_when_w_refuses_a_converged_ritz_pair() {
 #[test]
 fn every_matvec_kernel_sums_each_row_as_dot_does() {
     // Row counts with and without a partial block of 4, lengths with and
-    // without a tail past the 8 lanes; matvec's two-thread split at 1,000.
+    // without a tail past the 8 lanes; the two-thread split at 1,000.
     for (m, n) in [(1, 1), (3, 7), (4, 8), (9, 13), (160, 163), (1001, 1001)] {
         let w: Vec<f64> = gaussian(m.max(n), 7)[..m * n].to_vec();
         let x: Vec<f64> = gaussian(n, 8)[..n].to_vec();
@@ -103,8 +103,15 @@ fn every_matvec_kernel_sums_each_row_as_dot_does() {
             assert_eq!(y.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), want, "AVX2, {m} x {n}");
         }
         if m == n {
-            matvec(&w, &x, &mut y);
-            assert_eq!(y.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), want, "matvec, {n}");
+            // Twice with one helper: the second product reuses its buffers.
+            two_cores::with_two_cores(&w, n, |product| {
+                for round in 0..2 {
+                    y.fill(0.0);
+                    product(&x, &mut y);
+                    let got: Vec<u64> = y.iter().map(|v| v.to_bits()).collect();
+                    assert_eq!(got, want, "two cores, {n}, product {round}");
+                }
+            });
         }
     }
 }
@@ -152,4 +159,20 @@ fn spectral_radius_bits_are_pinned() {
         let rho = spectral_radius(&gaussian(n, seed), n);
         assert_eq!(rho.to_bits(), bits, "n = {n}, seed {seed}: {rho}");
     }
+}
+
+#[test]
+fn a_panic_in_a_two_core_run_reaches_the_caller_instead_of_hanging() {
+    // The helper spins between products; the calling thread's panic must
+    // stop it, or the scope would wait for it for ever.
+    let n = 8;
+    let w = gaussian(n, 1);
+    let message = crate::two_threads::tests::panic_within_20_s(move || {
+        two_cores::with_two_cores(&w, n, |product| {
+            let mut y = vec![0.0; n];
+            product(&vec![1.0; n], &mut y);
+            panic!("on purpose, after a product");
+        });
+    });
+    assert!(message.is_some_and(|m| m.contains("on purpose")), "the body's panic is the one raised");
 }
