@@ -13,10 +13,9 @@
 //! W refuses the pair, the restarts have drifted (see [`arnoldi_dominant`]),
 //! and the factorisation starts afresh from the Ritz vector (at most three
 //! times; of reservoir seeds 1-30, seven need one at 2,000 units; of seeds
-//! 1-100 at 1,000 units, two: 44 and 81).
-//! Otherwise (no convergence within the restart budget) the dense Schur
-//! decomposition decides. The cost is a few
-//! hundred products W v, O(n²) each, against the O(n³) of a full Schur
+//! 1-100 at 1,000 units, two: 44 and 81). Otherwise (no convergence within
+//! the restart budget) the dense Schur decomposition decides. The cost is a
+//! few hundred products W v, O(n²) each, against the O(n³) of a full Schur
 //! decomposition: at 2,000 units about 30 times fewer flops.
 //!
 //! Everything is deterministic (a fixed start vector, fixed loop orders), so
