@@ -10,7 +10,7 @@
 //! filtering out the Ritz values of smaller modulus as exact shifts. The
 //! answer is accepted only when the Ritz pair's true residual, computed with
 //! W itself, is below `1e-13 |λ|`. When the Ritz estimate has converged and
-//! W refuses the pair, the restarts have drifted (see [`arnoldi_dominant`]),
+//! W refuses the pair, the restarts have drifted (see [`arnoldi`]),
 //! and the factorisation starts afresh from the Ritz vector (at most three
 //! times; of reservoir seeds 1-30, seven need one at 2,000 units; of seeds
 //! 1-100 at 1,000 units, two: 44 and 81). Otherwise (no convergence within
@@ -34,7 +34,8 @@ const KEPT: usize = 16;
 /// Restart budget before falling back to the dense decomposition.
 const MAX_RESTARTS: usize = 300;
 /// Fresh factorisations (from the Ritz vector) allowed when a converged
-/// Ritz estimate fails the check against W itself.
+/// Ritz estimate fails the check against W itself; each takes one restart
+/// of the `MAX_RESTARTS` budget.
 const MAX_FRESH_STARTS: usize = 3;
 /// Accepted relative residual of the dominant Ritz pair.
 const TOLERANCE: f64 = 1e-13;
@@ -312,6 +313,10 @@ fn arnoldi_dominant(w: &[f64], n: usize) -> Option<f64> {
 }
 
 /// [`arnoldi_dominant`] with W given by its `product` y = W x.
+///
+/// When the Ritz estimate has converged and W refuses the Ritz pair, the
+/// restarts have drifted (the comment at the check says how), and the
+/// factorisation starts afresh from the Ritz vector.
 fn arnoldi(n: usize, product: &dyn Fn(&[f64], &mut [f64])) -> Option<f64> {
     // A fixed, dense start vector (no zero entries, no structure).
     let start: Vec<f64> = (0..n).map(|i| 1.0 + 0.5 * libm::sin(1.0 + i as f64 * 0.618_033_988_749_895)).collect();

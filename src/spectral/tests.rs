@@ -72,11 +72,11 @@ fn arnoldi_matches_dense_at_a_thousand_units() {
 }
 
 /// The first reservoir seed at 1,000 units whose restarts drift (44): its
-/// Ritz estimate
-/// converges while W itself refuses the Ritz pair (a true residual of
-/// 1e-4 to 1e-11, restart after restart), so without a fresh start from
-/// the Ritz vector Arnoldi spent its 300 restarts (13,518 products, 6 s)
-/// and returned None. Seeds 1-43 at 1,000 units need no fresh start.
+/// Ritz estimate converges while W itself refuses the Ritz pair (a true
+/// residual of 1e-4 to 1e-11, restart after restart), so without a fresh
+/// start from the Ritz vector Arnoldi spent its 300 restarts (13,518
+/// products, 6 s) and returned None. Seeds 1-43 at 1,000 units need no
+/// fresh start. (Its bits are pinned below.)
 #[test]
 fn arnoldi_starts_afresh_when_w_refuses_a_converged_ritz_pair() {
     let gap = relative_gap(1000, 44);
@@ -86,7 +86,8 @@ fn arnoldi_starts_afresh_when_w_refuses_a_converged_ritz_pair() {
 #[test]
 fn every_matvec_kernel_sums_each_row_as_dot_does() {
     // Row counts with and without a partial block of 4, lengths with and
-    // without a tail past the 8 lanes; the two-thread split at 1,000.
+    // without a tail past the 8 lanes; every square size through the
+    // two-core helper too.
     for (m, n) in [(1, 1), (3, 7), (4, 8), (9, 13), (160, 163), (1001, 1001)] {
         let w: Vec<f64> = gaussian(m.max(n), 7)[..m * n].to_vec();
         let x: Vec<f64> = gaussian(n, 8)[..n].to_vec();
@@ -155,6 +156,8 @@ fn spectral_radius_bits_are_pinned() {
         (400, 3, 0x4034_a688_f474_d368),
         (600, 1, 0x4039_1036_4b5a_414c),
         (1000, 4, 0x403f_e4d2_f2d3_ac90),
+        // A draw that starts afresh once (values of 2026-12-24).
+        (1000, 44, 0x403f_c637_e2b9_9d7e),
     ] {
         let rho = spectral_radius(&gaussian(n, seed), n);
         assert_eq!(rho.to_bits(), bits, "n = {n}, seed {seed}: {rho}");

@@ -37,7 +37,9 @@ struct Shared<'w> {
 }
 
 /// Runs `body` with a product `y = W x` for the square row-major `w` that
-/// sums its rows on two threads.
+/// sums its rows on two threads. The helper spins for as long as `body`
+/// runs, between products too: meant for a machine whose other core is
+/// free, as the spawn for each product it replaces was.
 pub(super) fn with_two_cores<R>(w: &[f64], n: usize, body: impl FnOnce(&dyn Fn(&[f64], &mut [f64])) -> R) -> R {
     assert_eq!(w.len(), n * n, "with_two_cores: w must be n × n");
     let half = n / 2;
@@ -87,10 +89,14 @@ impl Shared<'_> {
     fn product(&self, x: &[f64], y: &mut [f64]) {
         let n = self.x.len();
         assert!(x.len() == n && y.len() == n, "a product of {} × {} with {} into {}", n, n, x.len(), y.len());
-        let k = self.finished.load(Ordering::Acquire) + 1;
-        // SAFETY: the helper has finished every product started (each call
-        // waits for its own), so it reads neither buffer until the Release
-        // store below.
+        let k = self.started.load(Ordering::Relaxed) + 1;
+        // Each call waits for its own product, so this holds at once, unless
+        // an earlier call panicked (and `body` caught it) before its wait.
+        if spin_until(&self.poison, || self.finished.load(Ordering::Acquire) == k - 1).is_err() {
+            panic!("the helper thread of the spectral radius's products panicked");
+        }
+        // SAFETY: the helper has finished every product started (acquired
+        // above), so it reads neither buffer until the Release store below.
         unsafe { self.x.write(0..n) }.copy_from_slice(x);
         self.started.store(k, Ordering::Release);
         let (lower, rest) = y.split_at_mut(self.half);

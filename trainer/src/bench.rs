@@ -101,8 +101,12 @@ pub fn run(quick: bool) -> Result<()> {
         if !quick {
             // Over draws, not seed 1 alone: one generation of each of seeds
             // 1-8 (a draw whose Arnoldi restarts drift takes a fresh start).
-            let mut times: Vec<f64> =
-                (1..=8).map(|seed| best_of(1, || Reservoir::generate(ReservoirParams::recna(n, seed))).0).collect();
+            let mut times = (1..=8)
+                .map(|seed| {
+                    let (t, drawn) = best_of(1, || Reservoir::generate(ReservoirParams::recna(n, seed)));
+                    drawn.map(|_| t)
+                })
+                .collect::<Result<Vec<f64>, _>>()?;
             times.sort_by(f64::total_cmp);
             let median = (times[3] + times[4]) / 2.0;
             let over_seeds = format!("seeds 1-8: median {median:.3} s, slowest {:.3} s", times[7]);
