@@ -92,20 +92,24 @@ impl Shared<'_> {
         let k = self.started.load(Ordering::Relaxed) + 1;
         // Each call waits for its own product, so this holds at once, unless
         // an earlier call panicked (and `body` caught it) before its wait.
-        if spin_until(&self.poison, || self.finished.load(Ordering::Acquire) == k - 1).is_err() {
-            panic!("the helper thread of the spectral radius's products panicked");
-        }
+        self.wait_finished(k - 1);
         // SAFETY: the helper has finished every product started (acquired
         // above), so it reads neither buffer until the Release store below.
         unsafe { self.x.write(0..n) }.copy_from_slice(x);
         self.started.store(k, Ordering::Release);
         let (lower, rest) = y.split_at_mut(self.half);
         rows(&self.w[..self.half * n], x, lower);
-        if spin_until(&self.poison, || self.finished.load(Ordering::Acquire) == k).is_err() {
-            panic!("the helper thread of the spectral radius's products panicked");
-        }
+        self.wait_finished(k);
         // SAFETY: product k is finished (its Release store of `finished`
         // acquired above) and the next has not started.
         rest.copy_from_slice(unsafe { self.upper.read() });
+    }
+
+    /// Waits until the helper has finished `k` products (acquiring its
+    /// writes); panics if the helper panicked.
+    fn wait_finished(&self, k: usize) {
+        if spin_until(&self.poison, || self.finished.load(Ordering::Acquire) == k).is_err() {
+            panic!("the helper thread of the spectral radius's products panicked");
+        }
     }
 }
