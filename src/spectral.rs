@@ -9,14 +9,22 @@
 //! spectrum well; the restarts keep its basis small (m = 60 vectors) by
 //! filtering out the Ritz values of smaller modulus as exact shifts. The
 //! answer is accepted only when the Ritz pair's true residual, computed with
-//! W itself, is below `1e-13 |λ|`. When the Ritz estimate has converged and
-//! W refuses the pair, the restarts have drifted (see [`arnoldi`]),
-//! and the factorisation starts afresh from the Ritz vector (at most three
-//! times; of reservoir seeds 1-30, seven need one at 2,000 units; of seeds
-//! 1-100 at 1,000 units, two: 44 and 81). Otherwise (no convergence within
-//! the restart budget) the dense Schur decomposition decides. The cost is a
-//! few hundred products W v, O(n²) each, against the O(n³) of a full Schur
-//! decomposition: at 2,000 units about 30 times fewer flops.
+//! W itself, is below a tolerance times |λ|. When the Ritz estimate has
+//! converged and W refuses the pair, the restarts have drifted (see
+//! [`arnoldi`]), and the factorisation starts afresh from the Ritz vector (at
+//! most three times; of reservoir seeds 1-30, seven needed one at 2,000 units
+//! with [`F64_SCHEME`]; of seeds 1-100 at 1,000 units, two: 44 and 81).
+//! Otherwise (no convergence within the restart budget) the dense Schur
+//! decomposition decides. The cost is a few hundred products W v, O(n²)
+//! each, against the O(n³) of a full Schur decomposition: at 2,000 units
+//! about 30 times fewer flops.
+//!
+//! Two schemes ([`Scheme`]): up to 1,000 units, where every committed
+//! reservoir is, W's own `f64` entries, 16 Ritz values kept and a residual
+//! of 1e-13 ([`F64_SCHEME`]); above, W rounded to `f32`, 24 kept and 1e-11
+//! ([`F32_SCHEME`]), which halves the bytes the products read (they are
+//! bound by reading W: 32 MB at 2,000 units) and restarts less often. Both
+//! widen every entry to `f64` and sum in `f64`.
 //!
 //! Everything is deterministic (a fixed start vector, fixed loop orders), so
 //! the same matrix gives the same bits on every run and platform.
@@ -29,16 +37,38 @@ mod two_cores;
 const DENSE_BELOW: usize = 160;
 /// Krylov basis size.
 const BASIS: usize = 60;
-/// Ritz values kept at a restart (the rest are the shifts).
-const KEPT: usize = 16;
 /// Restart budget before falling back to the dense decomposition.
 const MAX_RESTARTS: usize = 300;
 /// Fresh factorisations (from the Ritz vector) allowed when a converged
 /// Ritz estimate fails the check against W itself; each takes one restart
 /// of the `MAX_RESTARTS` budget.
 const MAX_FRESH_STARTS: usize = 3;
-/// Accepted relative residual of the dominant Ritz pair.
-const TOLERANCE: f64 = 1e-13;
+/// Above this size the products read W rounded to `f32` (see
+/// [`F32_SCHEME`]).
+const F32_ABOVE: usize = 1000;
+
+/// What a restart keeps and when the answer is accepted.
+#[derive(Clone, Copy, Debug)]
+struct Scheme {
+    /// Ritz values kept at a restart (the rest are the shifts).
+    kept: usize,
+    /// Accepted relative residual of the dominant Ritz pair.
+    tolerance: f64,
+}
+
+/// Up to [`F32_ABOVE`] units: W's own `f64` entries. Every committed
+/// reservoir is in this range, and its bits are pinned (the tests).
+const F64_SCHEME: Scheme = Scheme { kept: 16, tolerance: 1e-13 };
+
+/// Above [`F32_ABOVE`] units: the spectral radius of W rounded to `f32`, the
+/// precision the reservoir runs at, which halves the bytes each product
+/// reads. Against W's own (over reservoir seeds 1-30 at 2,000 units) it
+/// differs by up to 4.9e-9, relative, about what rounding the scaled W to
+/// `f32` for the run does anyway (`recna bench` prints that W's radius). So a
+/// residual of 1e-11 is close enough, and 24 Ritz values kept restart least
+/// often (chosen on those seeds: 705 products on average, against 895 with
+/// [`F64_SCHEME`]'s; the speed log has the sweep).
+const F32_SCHEME: Scheme = Scheme { kept: 24, tolerance: 1e-11 };
 /// From this size the products run on two cores (where there are two).
 const TWO_CORES_FROM: usize = 1000;
 
@@ -51,8 +81,9 @@ pub fn spectral_radius_dense(w: &[f64], n: usize) -> f64 {
 }
 
 /// Largest |eigenvalue| of a square row-major matrix `w` (n × n): implicitly
-/// restarted Arnoldi from n = 160 up, the dense Schur form below that or
-/// when Arnoldi does not converge.
+/// restarted Arnoldi from n = 160 up (above 1,000, that of `w` rounded to
+/// `f32`, within a few 1e-9 of `w`'s own: the module's doc), the dense Schur
+/// form of `w` below 160 or when Arnoldi does not converge.
 pub fn spectral_radius(w: &[f64], n: usize) -> f64 {
     assert_eq!(w.len(), n * n, "spectral_radius: w must be n × n");
     if n < DENSE_BELOW {
@@ -64,9 +95,73 @@ pub fn spectral_radius(w: &[f64], n: usize) -> f64 {
     }
 }
 
+/// An entry type of the W that the products read: `f64` (W itself) or `f32`
+/// (W rounded, above [`F32_ABOVE`] units). Each entry is widened to `f64`
+/// exactly as it is read, so the products' arithmetic is `f64` in both.
+trait Entry: Copy + Into<f64> + Send + Sync {
+    /// Four entries from `p`, widened to `f64`.
+    ///
+    /// # Safety
+    /// The CPU has AVX2, and `p` points at four readable entries.
+    #[cfg(target_arch = "x86_64")]
+    unsafe fn load4(p: *const Self) -> std::arch::x86_64::__m256d;
+
+    /// Eight entries from `p`, widened to `f64`.
+    ///
+    /// # Safety
+    /// The CPU has AVX-512F, and `p` points at eight readable entries.
+    #[cfg(target_arch = "x86_64")]
+    unsafe fn load8(p: *const Self) -> std::arch::x86_64::__m512d;
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Entry for f64 {
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn load4(p: *const f64) -> std::arch::x86_64::__m256d {
+        // SAFETY: four readable f64 at p (the caller's contract).
+        unsafe { std::arch::x86_64::_mm256_loadu_pd(p) }
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn load8(p: *const f64) -> std::arch::x86_64::__m512d {
+        // SAFETY: eight readable f64 at p (the caller's contract).
+        unsafe { std::arch::x86_64::_mm512_loadu_pd(p) }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Entry for f32 {
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn load4(p: *const f32) -> std::arch::x86_64::__m256d {
+        use std::arch::x86_64::*;
+        // SAFETY: four readable f32 at p (the caller's contract); the
+        // widening to f64 is exact.
+        unsafe { _mm256_cvtps_pd(_mm_loadu_ps(p)) }
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn load8(p: *const f32) -> std::arch::x86_64::__m512d {
+        use std::arch::x86_64::*;
+        // SAFETY: eight readable f32 at p (the caller's contract); the
+        // widening to f64 is exact.
+        unsafe { _mm512_cvtps_pd(_mm256_loadu_ps(p)) }
+    }
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+impl Entry for f64 {}
+
+#[cfg(not(target_arch = "x86_64"))]
+impl Entry for f32 {}
+
 /// Dot products of the rows of `w` with `x`, compiled for the widest SIMD
-/// the CPU has (the lane layout, and so the bits, are the same in each).
-fn rows(w: &[f64], x: &[f64], y: &mut [f64]) {
+/// the CPU has (the lane layout, and so the bits, are the same in each:
+/// [`dot`]'s).
+fn rows<T: Entry>(w: &[T], x: &[f64], y: &mut [f64]) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f") {
@@ -90,10 +185,10 @@ const BLOCK_ROWS: usize = 4;
 /// Lanes 0-3 in `lo`, 4-7 in `hi` reduced as [`dot`] does, then the tail.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn reduce_lanes(
+fn reduce_lanes<T: Entry>(
     lo: std::arch::x86_64::__m256d,
     hi: std::arch::x86_64::__m256d,
-    row_tail: &[f64],
+    row_tail: &[T],
     x_tail: &[f64],
 ) -> f64 {
     use std::arch::x86_64::*;
@@ -101,15 +196,15 @@ fn reduce_lanes(
     // SAFETY: a __m256d is four f64 lanes, lane 0 first.
     let t: [f64; 4] = unsafe { std::mem::transmute(_mm256_add_pd(lo, hi)) };
     let mut s = (t[0] + t[1]) + (t[2] + t[3]);
-    for (p, q) in row_tail.iter().zip(x_tail) {
-        s += p * q;
+    for (&p, q) in row_tail.iter().zip(x_tail) {
+        s += p.into() * q;
     }
     s
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-fn rows_avx512(w: &[f64], x: &[f64], y: &mut [f64]) {
+fn rows_avx512<T: Entry>(w: &[T], x: &[f64], y: &mut [f64]) {
     use std::arch::x86_64::*;
     let n = x.len();
     let body = n / 8 * 8;
@@ -124,7 +219,7 @@ fn rows_avx512(w: &[f64], x: &[f64], y: &mut [f64]) {
             for c in (0..body).step_by(8) {
                 let v = _mm512_loadu_pd(x.as_ptr().add(c));
                 for (r, a) in acc.iter_mut().enumerate() {
-                    *a = _mm512_add_pd(*a, _mm512_mul_pd(_mm512_loadu_pd(w.as_ptr().add((i + r) * n + c)), v));
+                    *a = _mm512_add_pd(*a, _mm512_mul_pd(T::load8(w.as_ptr().add((i + r) * n + c)), v));
                 }
             }
             acc
@@ -142,7 +237,7 @@ fn rows_avx512(w: &[f64], x: &[f64], y: &mut [f64]) {
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn rows_avx2(w: &[f64], x: &[f64], y: &mut [f64]) {
+fn rows_avx2<T: Entry>(w: &[T], x: &[f64], y: &mut [f64]) {
     use std::arch::x86_64::*;
     let n = x.len();
     let body = n / 8 * 8;
@@ -158,8 +253,8 @@ fn rows_avx2(w: &[f64], x: &[f64], y: &mut [f64]) {
                 let (v0, v1) = (_mm256_loadu_pd(x.as_ptr().add(c)), _mm256_loadu_pd(x.as_ptr().add(c + 4)));
                 for (r, [lo, hi]) in acc.iter_mut().enumerate() {
                     let p = w.as_ptr().add((i + r) * n + c);
-                    *lo = _mm256_add_pd(*lo, _mm256_mul_pd(_mm256_loadu_pd(p), v0));
-                    *hi = _mm256_add_pd(*hi, _mm256_mul_pd(_mm256_loadu_pd(p.add(4)), v1));
+                    *lo = _mm256_add_pd(*lo, _mm256_mul_pd(T::load4(p), v0));
+                    *hi = _mm256_add_pd(*hi, _mm256_mul_pd(T::load4(p.add(4)), v1));
                 }
             }
             acc
@@ -178,7 +273,7 @@ fn rows_avx2(w: &[f64], x: &[f64], y: &mut [f64]) {
 /// bound by the add's latency), each row's lanes and order as [`dot`]'s, so
 /// the bits are the same as one row at a time.
 #[inline(always)]
-fn rows_portable(w: &[f64], x: &[f64], y: &mut [f64]) {
+fn rows_portable<T: Entry>(w: &[T], x: &[f64], y: &mut [f64]) {
     let n = x.len();
     let mut blocks = w.chunks_exact(4 * n).zip(y.chunks_exact_mut(4));
     for (block, y4) in &mut blocks {
@@ -192,14 +287,14 @@ fn rows_portable(w: &[f64], x: &[f64], y: &mut [f64]) {
             for (a, row) in acc.iter_mut().zip([r0, r1, r2, r3]) {
                 let rc = &row[c..c + 8];
                 for l in 0..8 {
-                    a[l] += rc[l] * xc[l];
+                    a[l] += rc[l].into() * xc[l];
                 }
             }
         }
         for ((yi, a), row) in y4.iter_mut().zip(&acc).zip([r0, r1, r2, r3]) {
             let mut s = ((a[0] + a[4]) + (a[1] + a[5])) + ((a[2] + a[6]) + (a[3] + a[7]));
-            for (p, q) in row[chunks..].iter().zip(&x[chunks..]) {
-                s += p * q;
+            for (&p, q) in row[chunks..].iter().zip(&x[chunks..]) {
+                s += p.into() * q;
             }
             *yi = s;
         }
@@ -213,18 +308,18 @@ fn rows_portable(w: &[f64], x: &[f64], y: &mut [f64]) {
 /// A dot product summed in 8 lanes (multiply, then add), the lanes reduced
 /// in a fixed order, then the tail.
 #[inline(always)]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
+fn dot<T: Entry>(a: &[T], b: &[f64]) -> f64 {
     let mut acc = [0.0f64; 8];
     let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
     let (ra, rb) = (ca.remainder(), cb.remainder());
     for (x, y) in ca.zip(cb) {
         for l in 0..8 {
-            acc[l] += x[l] * y[l];
+            acc[l] += x[l].into() * y[l];
         }
     }
     let mut s = ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7]));
-    for (x, y) in ra.iter().zip(rb) {
-        s += x * y;
+    for (&x, y) in ra.iter().zip(rb) {
+        s += x.into() * y;
     }
     s
 }
@@ -305,10 +400,21 @@ impl<'a> Factorisation<'a> {
 /// on the split).
 fn arnoldi_dominant(w: &[f64], n: usize) -> Option<f64> {
     assert_eq!(w.len(), n * n, "arnoldi_dominant: w must be n × n");
-    if n >= TWO_CORES_FROM && crate::two_threads::two_cores_available() {
-        two_cores::with_two_cores(w, n, |product| arnoldi(n, product))
+    if n > F32_ABOVE {
+        let rounded: Vec<f32> = w.iter().map(|&v| v as f32).collect();
+        arnoldi_with(&rounded, n, F32_SCHEME)
     } else {
-        arnoldi(n, &|x, y| rows(w, x, y))
+        arnoldi_with(w, n, F64_SCHEME)
+    }
+}
+
+/// [`arnoldi`] on the products of `w` (on two cores from
+/// [`TWO_CORES_FROM`] units, where there are two).
+fn arnoldi_with<T: Entry>(w: &[T], n: usize, scheme: Scheme) -> Option<f64> {
+    if n >= TWO_CORES_FROM && crate::two_threads::two_cores_available() {
+        two_cores::with_two_cores(w, n, |product| arnoldi(n, product, scheme))
+    } else {
+        arnoldi(n, &|x, y| rows(w, x, y), scheme)
     }
 }
 
@@ -317,7 +423,7 @@ fn arnoldi_dominant(w: &[f64], n: usize) -> Option<f64> {
 /// When the Ritz estimate has converged and W refuses the Ritz pair, the
 /// restarts have drifted (the comment at the check says how), and the
 /// factorisation starts afresh from the Ritz vector.
-fn arnoldi(n: usize, product: &dyn Fn(&[f64], &mut [f64])) -> Option<f64> {
+fn arnoldi(n: usize, product: &dyn Fn(&[f64], &mut [f64]), scheme: Scheme) -> Option<f64> {
     // A fixed, dense start vector (no zero entries, no structure).
     let start: Vec<f64> = (0..n).map(|i| 1.0 + 0.5 * libm::sin(1.0 + i as f64 * 0.618_033_988_749_895)).collect();
     let mut fac = Factorisation::start(product, start);
@@ -339,9 +445,9 @@ fn arnoldi(n: usize, product: &dyn Fn(&[f64], &mut [f64])) -> Option<f64> {
         let y = eigenvector(&hm, top)?;
         // Ritz estimate: |β| |e_mᵀ y| with ‖y‖ = 1.
         let estimate = beta * modulus(y[BASIS - 1]);
-        if estimate <= TOLERANCE * modulus(top) {
+        if estimate <= scheme.tolerance * modulus(top) {
             let (xr, xi) = ritz_vector(&fac, &y);
-            if true_residual_ok(&fac, &xr, &xi, top) {
+            if true_residual_ok(&fac, &xr, &xi, top, scheme.tolerance) {
                 return Some(modulus(top));
             }
             // The estimate trusts W V = V H + f eᵀ, and W itself says that
@@ -363,7 +469,7 @@ fn arnoldi(n: usize, product: &dyn Fn(&[f64], &mut [f64])) -> Option<f64> {
             continue;
         }
         // Keep the KEPT largest Ritz values; a conjugate pair is not split.
-        let mut kept = KEPT;
+        let mut kept = scheme.kept;
         if ritz[kept - 1].im != 0.0
             && modulus(ritz[kept].conj() - ritz[kept - 1]) <= 1e-12 * modulus(ritz[kept]).max(1.0)
         {
@@ -436,8 +542,8 @@ fn ritz_vector(fac: &Factorisation, y: &DVector<Complex<f64>>) -> (Vec<f64>, Vec
 }
 
 /// Checks the Ritz pair (λ, x = xr + i xi) against W itself:
-/// ‖W x − λ x‖ ≤ tol |λ| ‖x‖.
-fn true_residual_ok(fac: &Factorisation, xr: &[f64], xi: &[f64], lambda: Complex<f64>) -> bool {
+/// ‖W x − λ x‖ ≤ 2 tolerance |λ| ‖x‖.
+fn true_residual_ok(fac: &Factorisation, xr: &[f64], xi: &[f64], lambda: Complex<f64>, tolerance: f64) -> bool {
     let n = fac.n;
     let (mut wr, mut wi) = (vec![0.0; n], vec![0.0; n]);
     (fac.product)(xr, &mut wr);
@@ -450,7 +556,7 @@ fn true_residual_ok(fac: &Factorisation, xr: &[f64], xi: &[f64], lambda: Complex
         r2 += rr * rr + ri * ri;
         x2 += xr[k] * xr[k] + xi[k] * xi[k];
     }
-    r2.sqrt() <= 2.0 * TOLERANCE * modulus(lambda) * x2.sqrt()
+    r2.sqrt() <= 2.0 * tolerance * modulus(lambda) * x2.sqrt()
 }
 
 /// |z| as √(re² + im²): correctly rounded operations only, so the same bits

@@ -6,6 +6,12 @@ fn gaussian(n: usize, seed: u64) -> Vec<f64> {
     (0..n * n).map(|_| rng.normal()).collect()
 }
 
+/// W rounded to `f32`, as the products above [`F32_ABOVE`] units read it,
+/// and widened back (exactly).
+fn rounded(w: &[f64]) -> Vec<f64> {
+    w.iter().map(|&v| v as f32 as f64).collect()
+}
+
 fn relative_gap(n: usize, seed: u64) -> f64 {
     let w = gaussian(n, seed);
     let dense = spectral_radius_dense(&w, n);
@@ -20,6 +26,41 @@ fn arnoldi_matches_the_dense_schur_result_on_reservoir_draws() {
         let gap = relative_gap(n, seed);
         assert!(gap < 1e-12, "n = {n}, seed {seed}: Arnoldi vs dense relative gap {gap:e}");
     }
+}
+
+/// The scheme above 1,000 units, on smaller draws (the same code at any
+/// size): it finds the spectral radius of W rounded to `f32`, and that is
+/// within a few 1e-9 of W's own.
+#[test]
+fn the_f32_scheme_finds_the_radius_of_w_rounded_to_f32() {
+    for (n, seed) in [(200, 2), (400, 1), (600, 3)] {
+        let w = gaussian(n, seed);
+        let w32: Vec<f32> = w.iter().map(|&v| v as f32).collect();
+        let fast = arnoldi_with(&w32, n, F32_SCHEME).expect("Arnoldi converges on a Gaussian matrix");
+        let of_rounded = spectral_radius_dense(&rounded(&w), n);
+        let of_w = spectral_radius_dense(&w, n);
+        let gap = (fast - of_rounded).abs() / of_rounded;
+        assert!(gap < 1e-10, "n = {n}, seed {seed}: against the rounded W's dense result, gap {gap:e}");
+        let gap = (fast - of_w).abs() / of_w;
+        assert!(gap < 2e-8, "n = {n}, seed {seed}: against W's own dense result, gap {gap:e}");
+    }
+}
+
+/// Above 1,000 units `spectral_radius` takes the `f32` scheme, on two cores
+/// where there are two: the same bits as the one-core run of that scheme,
+/// within 1e-8 of the `f64` scheme's radius of W itself.
+#[test]
+fn above_a_thousand_units_the_radius_is_that_of_w_rounded_to_f32() {
+    let n = F32_ABOVE + 1;
+    let w = gaussian(n, 1);
+    let w32: Vec<f32> = w.iter().map(|&v| v as f32).collect();
+    let rho = spectral_radius(&w, n);
+    let one_core = arnoldi(n, &|x, y| rows(&w32, x, y), F32_SCHEME).expect("converges");
+    assert_eq!(rho.to_bits(), one_core.to_bits(), "two cores against one");
+    let of_w = arnoldi_with(&w, n, F64_SCHEME).expect("converges");
+    let gap = (rho - of_w).abs() / of_w;
+    assert!(gap < 1e-8, "against W's own radius: gap {gap:e}");
+    assert!(gap > 0.0, "the rounded W is another matrix");
 }
 
 #[test]
@@ -87,33 +128,46 @@ fn arnoldi_starts_afresh_when_w_refuses_a_converged_ritz_pair() {
 fn every_matvec_kernel_sums_each_row_as_dot_does() {
     // Row counts with and without a partial block of 4, lengths with and
     // without a tail past the 8 lanes; every square size through the
-    // two-core helper too.
+    // two-core helper too; W itself and W rounded to f32.
     for (m, n) in [(1, 1), (3, 7), (4, 8), (9, 13), (160, 163), (1001, 1001)] {
         let w: Vec<f64> = gaussian(m.max(n), 7)[..m * n].to_vec();
         let x: Vec<f64> = gaussian(n, 8)[..n].to_vec();
-        let want: Vec<u64> = w.chunks_exact(n).map(|row| dot(row, &x).to_bits()).collect();
-        let mut y = vec![0.0; m];
-        rows_portable(&w, &x, &mut y);
-        assert_eq!(y.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), want, "portable, {m} x {n}");
-        rows(&w, &x, &mut y);
-        assert_eq!(y.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), want, "widest SIMD, {m} x {n}");
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2.
-            unsafe { rows_avx2(&w, &x, &mut y) };
-            assert_eq!(y.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), want, "AVX2, {m} x {n}");
-        }
-        if m == n {
-            // Twice with one helper: the second product reuses its buffers.
-            two_cores::with_two_cores(&w, n, |product| {
-                for round in 0..2 {
-                    y.fill(0.0);
-                    product(&x, &mut y);
-                    let got: Vec<u64> = y.iter().map(|v| v.to_bits()).collect();
-                    assert_eq!(got, want, "two cores, {n}, product {round}");
-                }
-            });
-        }
+        let w32: Vec<f32> = w.iter().map(|&v| v as f32).collect();
+        // The f32 entries widen exactly: their sums are those of the
+        // rounded W in f64.
+        let want32: Vec<u64> = rounded(&w).chunks_exact(n).map(|row| dot(row, &x).to_bits()).collect();
+        let got32: Vec<u64> = w32.chunks_exact(n).map(|row| dot(row, &x).to_bits()).collect();
+        assert_eq!(got32, want32, "dot of f32 entries, {m} x {n}");
+        check_kernels(&w, &x, m, n);
+        check_kernels(&w32, &x, m, n);
+    }
+}
+
+/// Every kernel of `T` against [`dot`], bit for bit.
+fn check_kernels<T: Entry>(w: &[T], x: &[f64], m: usize, n: usize) {
+    let kind = std::any::type_name::<T>();
+    let want: Vec<u64> = w.chunks_exact(n).map(|row| dot(row, x).to_bits()).collect();
+    let mut y = vec![0.0; m];
+    rows_portable(w, x, &mut y);
+    assert_eq!(y.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), want, "{kind} portable, {m} x {n}");
+    rows(w, x, &mut y);
+    assert_eq!(y.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), want, "{kind} widest SIMD, {m} x {n}");
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2.
+        unsafe { rows_avx2(w, x, &mut y) };
+        assert_eq!(y.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), want, "{kind} AVX2, {m} x {n}");
+    }
+    if m == n {
+        // Twice with one helper: the second product reuses its buffers.
+        two_cores::with_two_cores(w, n, |product| {
+            for round in 0..2 {
+                y.fill(0.0);
+                product(x, &mut y);
+                let got: Vec<u64> = y.iter().map(|v| v.to_bits()).collect();
+                assert_eq!(got, want, "{kind} two cores, {n}, product {round}");
+            }
+        });
     }
 }
 
@@ -158,6 +212,9 @@ fn spectral_radius_bits_are_pinned() {
         (1000, 4, 0x403f_e4d2_f2d3_ac90),
         // A draw that starts afresh once (values of 2026-12-24).
         (1000, 44, 0x403f_c637_e2b9_9d7e),
+        // The f32 scheme (values of 2026-12-24, the day it came in).
+        (1001, 1, 0x4040_7655_26e3_e3cf),
+        (1200, 2, 0x4041_bc99_7065_5341),
     ] {
         let rho = spectral_radius(&gaussian(n, seed), n);
         assert_eq!(rho.to_bits(), bits, "n = {n}, seed {seed}: {rho}");

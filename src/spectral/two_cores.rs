@@ -10,7 +10,7 @@
 //! those of one thread. A panic on either thread reaches the caller: the
 //! other thread stops waiting ([`crate::two_threads`]'s poison flag).
 
-use super::rows;
+use super::{rows, Entry};
 use crate::two_threads::{spin_until, Poison, SharedBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
@@ -19,8 +19,8 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 /// move, and publishes it with its Release store of `started`; during a
 /// product both threads only read `x`, and the helper alone writes `upper`,
 /// which it publishes with its Release store of `finished`.
-struct Shared<'w> {
-    w: &'w [f64],
+struct Shared<'w, T> {
+    w: &'w [T],
     /// The rows the calling thread sums: `0..half`.
     half: usize,
     /// The vector of the product in progress.
@@ -40,7 +40,7 @@ struct Shared<'w> {
 /// sums its rows on two threads. The helper spins for as long as `body`
 /// runs, between products too: meant for a machine whose other core is
 /// free, as the spawn for each product it replaces was.
-pub(super) fn with_two_cores<R>(w: &[f64], n: usize, body: impl FnOnce(&dyn Fn(&[f64], &mut [f64])) -> R) -> R {
+pub(super) fn with_two_cores<T: Entry, R>(w: &[T], n: usize, body: impl FnOnce(&dyn Fn(&[f64], &mut [f64])) -> R) -> R {
     assert_eq!(w.len(), n * n, "with_two_cores: w must be n × n");
     let half = n / 2;
     let shared = Shared {
@@ -62,7 +62,7 @@ pub(super) fn with_two_cores<R>(w: &[f64], n: usize, body: impl FnOnce(&dyn Fn(&
     })
 }
 
-impl Shared<'_> {
+impl<T: Entry> Shared<'_, T> {
     /// The helper's loop: the upper rows of each product, until `quit`.
     fn serve(&self) {
         let _guard = self.poison.guard();

@@ -134,7 +134,9 @@ fn memory_floors(reps: usize, quick: bool) {
     let cases: &[(&str, usize, usize, usize, &str)] = &[
         ("f32 W of 600 units", 600 * 608 * 4, 22_500, 22_500, "training at 600 units (22,500 paired steps)"),
         ("f32 W of 2,000 units", 2000 * 2000 * 4, 22_500, 1_125, "training at 2,000 units (22,500 paired steps)"),
-        ("f64 W of 2,000 units", 2000 * 2000 * 8, 750, 750, "generation at 2,000 units (about 750 products)"),
+        // Above 1,000 units the spectral radius's products read W rounded to
+        // f32 (about 700 products at 2,000 units, over reservoir seeds 1-60).
+        ("f32 W of 2,000 units", 2000 * 2000 * 4, 700, 700, "generation at 2,000 units (about 700 products)"),
     ];
     for &(what, bytes, job_reads, reads, job) in if quick { &cases[..1] } else { cases } {
         let words: Vec<u32> = (0..bytes / 4).map(|i| i as u32).collect();
