@@ -6,69 +6,86 @@
 //! A reservoir's W is a dense N(0, 1) draw, whose eigenvalues fill a disc
 //! (the circular law): the outermost ones are close in modulus, so a power
 //! iteration would crawl. Arnoldi's Krylov space finds the edge of the
-//! spectrum well; the restarts keep its basis small (m = 60 vectors) by
-//! filtering out the Ritz values of smaller modulus as exact shifts. The
+//! spectrum well; the restarts keep its basis small (m = 60 or 80 vectors)
+//! by filtering out the Ritz values of smaller modulus as exact shifts. The
 //! answer is accepted only when the Ritz pair's true residual, computed with
-//! W itself, is below a tolerance times |λ|. When the Ritz estimate has
-//! converged and W refuses the pair, the restarts have drifted (see
-//! [`arnoldi`]), and the factorisation starts afresh from the Ritz vector (at
-//! most three times; of reservoir seeds 1-30, seven needed one at 2,000 units
-//! with [`F64_SCHEME`]; of seeds 1-100 at 1,000 units, two: 44 and 81).
-//! Otherwise (no convergence within the restart budget) the dense Schur
-//! decomposition decides. The cost is a few hundred products W v, O(n²)
-//! each, against the O(n³) of a full Schur decomposition: at 2,000 units
-//! about 30 times fewer flops.
+//! W as the products read it, is below a tolerance times |λ|. When the Ritz
+//! estimate has converged and W refuses the pair, the restarts have drifted
+//! (see [`arnoldi`]), and the factorisation starts afresh from the Ritz
+//! vector (at most three times; of reservoir seeds 1-30, seven needed one at
+//! 2,000 units with [`F64_SCHEME`]; of seeds 1-100 at 1,000 units, two: 44
+//! and 81). Otherwise (no convergence within the restart budget) the dense
+//! Schur decomposition decides. The cost is a few hundred products W v,
+//! O(n²) each, against the O(n³) of a full Schur decomposition: at 2,000
+//! units about 30 times fewer flops.
 //!
-//! Two schemes ([`Scheme`]): up to 1,000 units, where every committed
-//! reservoir is, W's own `f64` entries, 16 Ritz values kept and a residual
-//! of 1e-13 ([`F64_SCHEME`]); above, W rounded to `f32`, 24 kept and 1e-11
-//! ([`F32_SCHEME`]), which halves the bytes the products read (they are
-//! bound by reading W: 32 MB at 2,000 units) and restarts less often. Both
-//! widen every entry to `f64` and sum in `f64`.
+//! Two schemes ([`Scheme`]). Up to 1,000 units, where every committed
+//! reservoir is: W's own `f64` entries, 60 vectors, 16 Ritz values kept,
+//! explicit shifts and a residual of 1e-13 ([`F64_SCHEME`]). Above: W rounded
+//! to `f32`, 80 vectors, 24 kept, implicit shifts and 1e-11 ([`F32_SCHEME`]).
+//! The products are bound by reading W (32 MB as `f64` at 2,000 units), and
+//! the rounded W is half the bytes; implicit shifts make the larger basis,
+//! which needs fewer products, cheap. Both widen every entry to `f64` and sum
+//! in `f64`.
 //!
 //! Everything is deterministic (a fixed start vector, fixed loop orders), so
 //! the same matrix gives the same bits on every run and platform.
 
 use nalgebra::{Complex, DMatrix, DVector};
 
+mod shifts;
 mod two_cores;
 
 /// Below this size the dense Schur decomposition is as fast and exact.
 const DENSE_BELOW: usize = 160;
-/// Krylov basis size.
-const BASIS: usize = 60;
 /// Restart budget before falling back to the dense decomposition.
 const MAX_RESTARTS: usize = 300;
 /// Fresh factorisations (from the Ritz vector) allowed when a converged
-/// Ritz estimate fails the check against W itself; each takes one restart
-/// of the `MAX_RESTARTS` budget.
+/// Ritz estimate fails the check against W as the products read it; each
+/// takes one restart of the `MAX_RESTARTS` budget.
 const MAX_FRESH_STARTS: usize = 3;
 /// Above this size the products read W rounded to `f32` (see
 /// [`F32_SCHEME`]).
 const F32_ABOVE: usize = 1000;
 
-/// What a restart keeps and when the answer is accepted.
+/// The Krylov basis, what a restart keeps and how, and when the answer is
+/// accepted.
 #[derive(Clone, Copy, Debug)]
 struct Scheme {
-    /// Ritz values kept at a restart (the rest are the shifts).
+    /// Krylov basis size, m.
+    basis: usize,
+    /// Ritz values kept at a restart (the other m − kept are the shifts).
     kept: usize,
+    /// How the shifts are applied.
+    shifts: Shifts,
     /// Accepted relative residual of the dominant Ritz pair.
     tolerance: f64,
 }
 
+/// How a restart applies its shifts (see [`shifts`]).
+#[derive(Clone, Copy, Debug)]
+enum Shifts {
+    /// Explicit QR steps, O(m³) a shift.
+    Explicit,
+    /// Implicit (bulge-chasing) QR steps, O(m²) a shift.
+    Implicit,
+}
+
 /// Up to [`F32_ABOVE`] units: W's own `f64` entries. Every committed
 /// reservoir is in this range, and its bits are pinned (the tests).
-const F64_SCHEME: Scheme = Scheme { kept: 16, tolerance: 1e-13 };
+const F64_SCHEME: Scheme = Scheme { basis: 60, kept: 16, shifts: Shifts::Explicit, tolerance: 1e-13 };
 
 /// Above [`F32_ABOVE`] units: the spectral radius of W rounded to `f32`, the
 /// precision the reservoir runs at, which halves the bytes each product
 /// reads. Against W's own (over reservoir seeds 1-30 at 2,000 units) it
 /// differs by up to 4.9e-9, relative, about what rounding the scaled W to
-/// `f32` for the run does anyway (`recna bench` prints that W's radius). So a
-/// residual of 1e-11 is close enough, and 24 Ritz values kept restart least
-/// often (chosen on those seeds: 705 products on average, against 895 with
-/// [`F64_SCHEME`]'s; the speed log has the sweep).
-const F32_SCHEME: Scheme = Scheme { kept: 24, tolerance: 1e-11 };
+/// `f32` for the run does anyway (`recna bench` prints that W's radius), so a
+/// residual of 1e-11 is close enough. Implicit shifts make a restart's dense
+/// work O(m²) a shift, so a larger basis pays: 80 vectors, 24 kept (chosen
+/// on those seeds: 658 products on average and 866 at most, against 895 and
+/// 2,191 with [`F64_SCHEME`]'s settings on the rounded W; the speed log has
+/// the sweep).
+const F32_SCHEME: Scheme = Scheme { basis: 80, kept: 24, shifts: Shifts::Implicit, tolerance: 1e-11 };
 /// From this size the products run on two cores (where there are two).
 const TWO_CORES_FROM: usize = 1000;
 
@@ -82,7 +99,7 @@ pub fn spectral_radius_dense(w: &[f64], n: usize) -> f64 {
 
 /// Largest |eigenvalue| of a square row-major matrix `w` (n × n): implicitly
 /// restarted Arnoldi from n = 160 up (above 1,000, that of `w` rounded to
-/// `f32`, within a few 1e-9 of `w`'s own: the module's doc), the dense Schur
+/// `f32`, within a few 1e-9 of `w`'s own: `F32_SCHEME`'s doc), the dense Schur
 /// form of `w` below 160 or when Arnoldi does not converge.
 pub fn spectral_radius(w: &[f64], n: usize) -> f64 {
     assert_eq!(w.len(), n * n, "spectral_radius: w must be n × n");
@@ -335,7 +352,7 @@ struct Factorisation<'a> {
     product: &'a dyn Fn(&[f64], &mut [f64]),
     n: usize,
     v: Vec<Vec<f64>>,
-    /// H, BASIS × BASIS (upper Hessenberg).
+    /// H, m × m (upper Hessenberg; m is the scheme's basis).
     h: DMatrix<f64>,
     /// The residual f (orthogonal to every column of V).
     f: Vec<f64>,
@@ -343,22 +360,22 @@ struct Factorisation<'a> {
 
 impl<'a> Factorisation<'a> {
     /// The empty factorisation of W (its `product`) from the direction of
-    /// `start`.
-    fn start(product: &'a dyn Fn(&[f64], &mut [f64]), mut start: Vec<f64>) -> Self {
+    /// `start`, for a basis of `m` vectors.
+    fn start(product: &'a dyn Fn(&[f64], &mut [f64]), mut start: Vec<f64>, m: usize) -> Self {
         let n = start.len();
         let s = norm(&start);
         start.iter_mut().for_each(|x| *x /= s);
-        Factorisation { product, n, v: vec![start], h: DMatrix::zeros(BASIS, BASIS), f: vec![0.0; n] }
+        Factorisation { product, n, v: vec![start], h: DMatrix::zeros(m, m), f: vec![0.0; n] }
     }
 
-    /// Extends the factorisation from `from` to `BASIS` columns: classical
+    /// Extends the factorisation from `from` to m columns: classical
     /// Gram-Schmidt with one reorthogonalisation (DGKS). Returns false on an
     /// exact invariant subspace with no usable next vector (left to the
     /// dense fallback).
     fn extend(&mut self, from: usize) -> bool {
         let n = self.n;
         let mut wv = vec![0.0; n];
-        for j in from..BASIS {
+        for j in from..self.h.ncols() {
             let beta = norm(&self.f);
             if j > 0 {
                 if !(beta > 0.0 && beta.is_finite()) {
@@ -401,11 +418,15 @@ impl<'a> Factorisation<'a> {
 fn arnoldi_dominant(w: &[f64], n: usize) -> Option<f64> {
     assert_eq!(w.len(), n * n, "arnoldi_dominant: w must be n × n");
     if n > F32_ABOVE {
-        let rounded: Vec<f32> = w.iter().map(|&v| v as f32).collect();
-        arnoldi_with(&rounded, n, F32_SCHEME)
+        arnoldi_with(&rounded_to_f32(w), n, F32_SCHEME)
     } else {
         arnoldi_with(w, n, F64_SCHEME)
     }
+}
+
+/// W rounded to `f32`, as the products above [`F32_ABOVE`] units read it.
+fn rounded_to_f32(w: &[f64]) -> Vec<f32> {
+    w.iter().map(|&v| v as f32).collect()
 }
 
 /// [`arnoldi`] on the products of `w` (on two cores from
@@ -426,7 +447,8 @@ fn arnoldi_with<T: Entry>(w: &[T], n: usize, scheme: Scheme) -> Option<f64> {
 fn arnoldi(n: usize, product: &dyn Fn(&[f64], &mut [f64]), scheme: Scheme) -> Option<f64> {
     // A fixed, dense start vector (no zero entries, no structure).
     let start: Vec<f64> = (0..n).map(|i| 1.0 + 0.5 * libm::sin(1.0 + i as f64 * 0.618_033_988_749_895)).collect();
-    let mut fac = Factorisation::start(product, start);
+    let m = scheme.basis;
+    let mut fac = Factorisation::start(product, start, m);
     let mut from = 0;
     let mut fresh_starts = 0;
     for _ in 0..MAX_RESTARTS {
@@ -444,7 +466,7 @@ fn arnoldi(n: usize, product: &dyn Fn(&[f64], &mut [f64]), scheme: Scheme) -> Op
         let top = ritz[0];
         let y = eigenvector(&hm, top)?;
         // Ritz estimate: |β| |e_mᵀ y| with ‖y‖ = 1.
-        let estimate = beta * modulus(y[BASIS - 1]);
+        let estimate = beta * modulus(y[m - 1]);
         if estimate <= scheme.tolerance * modulus(top) {
             let (xr, xi) = ritz_vector(&fac, &y);
             if true_residual_ok(&fac, &xr, &xi, top, scheme.tolerance) {
@@ -464,22 +486,26 @@ fn arnoldi(n: usize, product: &dyn Fn(&[f64], &mut [f64]), scheme: Scheme) -> Op
                 return None;
             }
             fresh_starts += 1;
-            fac = Factorisation::start(product, if norm(&xi) > norm(&xr) { xi } else { xr });
+            fac = Factorisation::start(product, if norm(&xi) > norm(&xr) { xi } else { xr }, m);
             from = 0;
             continue;
         }
-        // Keep the KEPT largest Ritz values; a conjugate pair is not split.
+        // Keep the `scheme.kept` largest Ritz values; a conjugate pair is not
+        // split.
         let mut kept = scheme.kept;
         if ritz[kept - 1].im != 0.0
             && modulus(ritz[kept].conj() - ritz[kept - 1]) <= 1e-12 * modulus(ritz[kept]).max(1.0)
         {
             kept += 1;
         }
-        let (h_new, q) = apply_shifts(hm, &ritz[kept..]);
+        let (h_new, q) = match scheme.shifts {
+            Shifts::Explicit => shifts::explicit(hm, &ritz[kept..]),
+            Shifts::Implicit => shifts::implicit(hm, &ritz[kept..]),
+        };
         // V_k ← V_m Q[:, :k]; f ← v_{k+1} h+_{k+1,k} + f q_{m,k}.
         let mut v_new = vec![vec![0.0; n]; kept + 1];
         for (c, vc) in v_new.iter_mut().enumerate() {
-            for (r, vr) in fac.v.iter().enumerate().take(BASIS) {
+            for (r, vr) in fac.v.iter().enumerate().take(m) {
                 let qrc = q[(r, c)];
                 for (a, b) in vc.iter_mut().zip(vr) {
                     *a += qrc * b;
@@ -487,7 +513,7 @@ fn arnoldi(n: usize, product: &dyn Fn(&[f64], &mut [f64]), scheme: Scheme) -> Op
             }
         }
         let sub = h_new[(kept, kept - 1)];
-        let tail = q[(BASIS - 1, kept - 1)];
+        let tail = q[(m - 1, kept - 1)];
         let next = v_new.pop().expect("kept + 1 vectors");
         for (fk, nk) in fac.f.iter_mut().zip(&next) {
             *fk = nk * sub + *fk * tail;
@@ -532,7 +558,7 @@ fn eigenvector(h: &DMatrix<f64>, lambda: Complex<f64>) -> Option<DVector<Complex
 fn ritz_vector(fac: &Factorisation, y: &DVector<Complex<f64>>) -> (Vec<f64>, Vec<f64>) {
     let n = fac.n;
     let (mut xr, mut xi) = (vec![0.0; n], vec![0.0; n]);
-    for (j, vj) in fac.v.iter().enumerate().take(BASIS) {
+    for (j, vj) in fac.v.iter().enumerate() {
         for ((a, b), v) in xr.iter_mut().zip(xi.iter_mut()).zip(vj) {
             *a += y[j].re * v;
             *b += y[j].im * v;
@@ -541,7 +567,7 @@ fn ritz_vector(fac: &Factorisation, y: &DVector<Complex<f64>>) -> (Vec<f64>, Vec
     (xr, xi)
 }
 
-/// Checks the Ritz pair (λ, x = xr + i xi) against W itself:
+/// Checks the Ritz pair (λ, x = xr + i xi) against W as the products read it:
 /// ‖W x − λ x‖ ≤ 2 tolerance |λ| ‖x‖.
 fn true_residual_ok(fac: &Factorisation, xr: &[f64], xi: &[f64], lambda: Complex<f64>, tolerance: f64) -> bool {
     let n = fac.n;
@@ -564,76 +590,6 @@ fn true_residual_ok(fac: &Factorisation, xr: &[f64], xi: &[f64], lambda: Complex
 /// glibc and wasm's libm round differently). The moduli here are O(1).
 fn modulus(z: Complex<f64>) -> f64 {
     (z.re * z.re + z.im * z.im).sqrt()
-}
-
-/// A B of small dense matrices, each entry summed over k in order (nalgebra's
-/// product calls a BLAS kernel that fuses multiply-adds where the CPU has
-/// them, and so differs between targets).
-///
-/// Column by column (nalgebra stores columns): c_j += a_k b_kj for k in
-/// order, so each entry still sums its k terms first to last from 0.
-fn matmul(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
-    assert_eq!(a.ncols(), b.nrows());
-    let (m, n) = (a.nrows(), b.ncols());
-    let mut c = DMatrix::<f64>::zeros(m, n);
-    for j in 0..n {
-        let cj = &mut c.as_mut_slice()[j * m..(j + 1) * m];
-        for k in 0..a.ncols() {
-            let bkj = b[(k, j)];
-            // The Hessenberg factors are half zeros. Skipping an exact zero
-            // term gives the same bits: c starts at +0 and never becomes -0
-            // (x - x rounds to +0), so adding ±0 changes nothing (finite
-            // inputs; a NaN or infinity in `a` would be lost, and the
-            // Arnoldi answer is checked against W itself).
-            if bkj == 0.0 {
-                continue;
-            }
-            for (ci, &aik) in cj.iter_mut().zip(&a.as_slice()[k * m..(k + 1) * m]) {
-                *ci += aik * bkj;
-            }
-        }
-    }
-    c
-}
-
-/// Applies the unwanted Ritz values as exact shifts to the Hessenberg
-/// matrix (explicit QR steps: single for a real shift, double for a
-/// conjugate pair), returning Qᵀ H Q and the accumulated Q.
-fn apply_shifts(mut h: DMatrix<f64>, shifts: &[Complex<f64>]) -> (DMatrix<f64>, DMatrix<f64>) {
-    let m = h.nrows();
-    let mut q_acc = DMatrix::<f64>::identity(m, m);
-    let mut i = 0;
-    while i < shifts.len() {
-        let mu = shifts[i];
-        let pair =
-            mu.im != 0.0 && i + 1 < shifts.len() && modulus(shifts[i + 1].conj() - mu) <= 1e-12 * modulus(mu).max(1.0);
-        let shifted = if pair {
-            // (H − μ)(H − μ̄) = H² − 2 Re μ H + |μ|² I, real.
-            let mut m2 = matmul(&h, &h) - &h * (2.0 * mu.re);
-            for d in 0..m {
-                m2[(d, d)] += mu.norm_sqr();
-            }
-            i += 2;
-            m2
-        } else {
-            let mut m1 = h.clone();
-            for d in 0..m {
-                m1[(d, d)] -= mu.re;
-            }
-            i += 1;
-            m1
-        };
-        let q = shifted.qr().q();
-        h = matmul(&matmul(&q.transpose(), &h), &q);
-        // Restore the Hessenberg shape the exact arithmetic would give.
-        for c in 0..m {
-            for r in (c + 2)..m {
-                h[(r, c)] = 0.0;
-            }
-        }
-        q_acc = matmul(&q_acc, &q);
-    }
-    (h, q_acc)
 }
 
 #[cfg(test)]

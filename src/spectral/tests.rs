@@ -1,3 +1,4 @@
+use super::shifts::matmul;
 use super::*;
 use crate::rng::Rng;
 
@@ -9,7 +10,7 @@ fn gaussian(n: usize, seed: u64) -> Vec<f64> {
 /// W rounded to `f32`, as the products above [`F32_ABOVE`] units read it,
 /// and widened back (exactly).
 fn rounded(w: &[f64]) -> Vec<f64> {
-    w.iter().map(|&v| v as f32 as f64).collect()
+    rounded_to_f32(w).into_iter().map(f64::from).collect()
 }
 
 fn relative_gap(n: usize, seed: u64) -> f64 {
@@ -35,7 +36,7 @@ fn arnoldi_matches_the_dense_schur_result_on_reservoir_draws() {
 fn the_f32_scheme_finds_the_radius_of_w_rounded_to_f32() {
     for (n, seed) in [(200, 2), (400, 1), (600, 3)] {
         let w = gaussian(n, seed);
-        let w32: Vec<f32> = w.iter().map(|&v| v as f32).collect();
+        let w32 = rounded_to_f32(&w);
         let fast = arnoldi_with(&w32, n, F32_SCHEME).expect("Arnoldi converges on a Gaussian matrix");
         let of_rounded = spectral_radius_dense(&rounded(&w), n);
         let of_w = spectral_radius_dense(&w, n);
@@ -53,7 +54,7 @@ fn the_f32_scheme_finds_the_radius_of_w_rounded_to_f32() {
 fn above_a_thousand_units_the_radius_is_that_of_w_rounded_to_f32() {
     let n = F32_ABOVE + 1;
     let w = gaussian(n, 1);
-    let w32: Vec<f32> = w.iter().map(|&v| v as f32).collect();
+    let w32 = rounded_to_f32(&w);
     let rho = spectral_radius(&w, n);
     let one_core = arnoldi(n, &|x, y| rows(&w32, x, y), F32_SCHEME).expect("converges");
     assert_eq!(rho.to_bits(), one_core.to_bits(), "two cores against one");
@@ -132,7 +133,7 @@ fn every_matvec_kernel_sums_each_row_as_dot_does() {
     for (m, n) in [(1, 1), (3, 7), (4, 8), (9, 13), (160, 163), (1001, 1001)] {
         let w: Vec<f64> = gaussian(m.max(n), 7)[..m * n].to_vec();
         let x: Vec<f64> = gaussian(n, 8)[..n].to_vec();
-        let w32: Vec<f32> = w.iter().map(|&v| v as f32).collect();
+        let w32 = rounded_to_f32(&w);
         // The f32 entries widen exactly: their sums are those of the
         // rounded W in f64.
         let want32: Vec<u64> = rounded(&w).chunks_exact(n).map(|row| dot(row, &x).to_bits()).collect();
@@ -169,6 +170,87 @@ fn check_kernels<T: Entry>(w: &[T], x: &[f64], m: usize, n: usize) {
             }
         });
     }
+}
+
+/// An m × m upper Hessenberg matrix with Gaussian entries.
+fn hessenberg(m: usize, seed: u64) -> DMatrix<f64> {
+    let g = gaussian(m, seed);
+    DMatrix::from_fn(m, m, |r, c| if r > c + 1 { 0.0 } else { g[r * m + c] })
+}
+
+/// The largest |entry| of a − b.
+fn max_gap(a: &DMatrix<f64>, b: &DMatrix<f64>) -> f64 {
+    (a - b).iter().fold(0.0, |g: f64, x| g.max(x.abs()))
+}
+
+/// Implicit shifts as a restart applies them: H's own eigenvalues of
+/// smaller modulus (real ones and conjugate pairs) on an 80 × 80 H. The
+/// result is Qᵀ H Q for an orthogonal Q, exactly Hessenberg, and its leading
+/// block keeps the dominant eigenvalue.
+#[test]
+fn implicit_shifts_are_qr_steps_that_keep_h_hessenberg() {
+    let m = 80;
+    let h = hessenberg(m, 5);
+    let mut ev: Vec<Complex<f64>> =
+        nalgebra::linalg::Schur::new(h.clone()).complex_eigenvalues().iter().copied().collect();
+    ev.sort_by(|&a, &b| modulus(b).total_cmp(&modulus(a)).then(b.re.total_cmp(&a.re)).then(b.im.total_cmp(&a.im)));
+    // Keep 24 (or 25, not to split a pair), as `arnoldi` does.
+    let kept = if ev[23].im != 0.0 && (ev[24].conj() - ev[23]).norm() < 1e-12 { 25 } else { 24 };
+    assert!(ev[kept..].iter().any(|z| z.im != 0.0) && ev[kept..].iter().any(|z| z.im == 0.0), "real and pair shifts");
+    let (hp, q) = shifts::implicit(h.clone(), &ev[kept..]);
+    let scale = h.iter().fold(0.0, |g: f64, x| g.max(x.abs()));
+    let identity = DMatrix::<f64>::identity(m, m);
+    assert!(max_gap(&matmul(&q.transpose(), &q), &identity) < 1e-13, "Q is orthogonal");
+    let similar = matmul(&matmul(&q.transpose(), &h), &q);
+    let gap = max_gap(&similar, &hp);
+    assert!(gap < 1e-12 * scale, "H+ = Qᵀ H Q: gap {gap:e}");
+    for c in 0..m {
+        for r in c + 2..m {
+            assert_eq!(hp[(r, c)], 0.0, "H+ is Hessenberg: ({r}, {c})");
+        }
+    }
+    // The dominant eigenvalue survives in the leading block, which the
+    // restart keeps. (Not all the kept ones: with 56 exact shifts the steps
+    // are forward unstable and H+[kept, kept − 1] does not vanish, in either
+    // way; the dominant one comes out to 1.3e-9 here, and the explicit
+    // steps' to 1.3e-7.)
+    let block = hp.view((0, 0), (kept, kept)).into_owned();
+    let dominant = nalgebra::linalg::Schur::new(block)
+        .complex_eigenvalues()
+        .iter()
+        .copied()
+        .fold(Complex::new(0.0, 0.0), |b, z| if modulus(z) > modulus(b) { z } else { b });
+    let gap = (dominant - ev[0]).norm() / modulus(ev[0]);
+    assert!(gap < 1e-8, "the dominant eigenvalue {} came out as {dominant}: gap {gap:e}", ev[0]);
+}
+
+/// A few shifts: Q's first column is p(H) e₁ normalised, up to sign, with
+/// p(z) = Π (z − μ) (the defining property of a shifted QR sweep, by which
+/// the implicit steps equal the explicit ones).
+#[test]
+fn implicit_shifts_start_q_at_the_shift_polynomial_applied_to_e1() {
+    let m = 12;
+    let h = hessenberg(m, 9);
+    let shifts = [
+        Complex::new(0.5, 1.5),
+        Complex::new(0.5, -1.5),
+        Complex::new(-1.0, 0.0),
+        Complex::new(2.0, 0.0),
+        Complex::new(-0.3, 0.7),
+        Complex::new(-0.3, -0.7),
+    ];
+    let (_, q) = shifts::implicit(h.clone(), &shifts);
+    // p(H) e₁, one factor at a time: (H − μ) for a real shift, H² − 2 Re μ H + |μ|² for a pair.
+    let mut p = DVector::<f64>::zeros(m);
+    p[0] = 1.0;
+    for mu in [shifts[0], shifts[2], shifts[3], shifts[4]] {
+        let hp = &h * &p;
+        p = if mu.im != 0.0 { &h * &hp - hp * (2.0 * mu.re) + &p * mu.norm_sqr() } else { hp - &p * mu.re };
+    }
+    p /= p.norm();
+    let sign = if q[(0, 0)] * p[0] < 0.0 { -1.0 } else { 1.0 };
+    let gap = (0..m).map(|r| (q[(r, 0)] * sign - p[r]).abs()).fold(0.0, f64::max);
+    assert!(gap < 1e-12, "first column of Q against p(H) e1: gap {gap:e}");
 }
 
 #[test]
@@ -212,9 +294,10 @@ fn spectral_radius_bits_are_pinned() {
         (1000, 4, 0x403f_e4d2_f2d3_ac90),
         // A draw that starts afresh once (values of 2026-12-24).
         (1000, 44, 0x403f_c637_e2b9_9d7e),
-        // The f32 scheme (values of 2026-12-24, the day it came in).
-        (1001, 1, 0x4040_7655_26e3_e3cf),
-        (1200, 2, 0x4041_bc99_7065_5341),
+        // The f32 scheme (values of 2026-12-24, with implicit shifts and 80
+        // vectors).
+        (1001, 1, 0x4040_7655_26e3_eb89),
+        (1200, 2, 0x4041_bc99_7065_3c87),
     ] {
         let rho = spectral_radius(&gaussian(n, seed), n);
         assert_eq!(rho.to_bits(), bits, "n = {n}, seed {seed}: {rho}");
