@@ -130,15 +130,24 @@ pub fn run(quick: bool) -> Result<()> {
 /// machine streams a buffer of W's size. The kernels read W no faster than
 /// that, so where the floor is above a target no kernel meets it.
 fn memory_floors(reps: usize, quick: bool) {
-    // (what, bytes of W, reads by the job, the reads timed, the job).
-    let cases: &[(&str, usize, usize, usize, &str)] = &[
-        ("f32 W of 600 units", 600 * 608 * 4, 22_500, 22_500, "training at 600 units (22,500 paired steps)"),
-        ("f32 W of 2,000 units", 2000 * 2000 * 4, 22_500, 1_125, "training at 2,000 units (22,500 paired steps)"),
-        // Above 1,000 units the spectral radius's products read W rounded to
-        // f32 (about 700 products at 2,000 units, over reservoir seeds 1-60).
-        ("f32 W of 2,000 units", 2000 * 2000 * 4, 700, 700, "generation at 2,000 units (about 700 products)"),
+    // (what, bytes of W, the reads timed, the jobs: (their reads, what they are)).
+    type Case = (&'static str, usize, usize, &'static [(usize, &'static str)]);
+    let cases: &[Case] = &[
+        ("f32 W of 600 units", 600 * 608 * 4, 22_500, &[(22_500, "training at 600 units (22,500 paired steps)")]),
+        (
+            "f32 W of 2,000 units",
+            2000 * 2000 * 4,
+            1_125,
+            &[
+                (22_500, "training at 2,000 units (22,500 paired steps)"),
+                // Above 1,000 units the spectral radius's products read W
+                // rounded to f32 (about 680 products at 2,000 units, over
+                // reservoir seeds 1-60).
+                (680, "generation at 2,000 units (about 680 products)"),
+            ],
+        ),
     ];
-    for &(what, bytes, job_reads, reads, job) in if quick { &cases[..1] } else { cases } {
+    for &(what, bytes, reads, jobs) in if quick { &cases[..1] } else { cases } {
         let words: Vec<u32> = (0..bytes / 4).map(|i| i as u32).collect();
         let (a, b) = words.split_at(words.len() / 2);
         let (t, _) = best_of(reps, || {
@@ -148,13 +157,26 @@ fn memory_floors(reps: usize, quick: bool) {
             })
         });
         let rate = (bytes * reads) as f64 / t;
-        let times = if reads >= 1000 { format!("{},{:03}", reads / 1000, reads % 1000) } else { reads.to_string() };
+        let floors: Vec<String> = jobs
+            .iter()
+            .map(|&(job_reads, job)| format!("{job} reads it for at least {:.3} s", (bytes * job_reads) as f64 / rate))
+            .collect();
         println!(
-            "| memory: read the {what} ({:.1} MB, half on each core) {times} times | {t:.3} | {:.0} GB/s: {job} reads it for at least {:.3} s |",
+            "| memory: read the {what} ({:.1} MB, half on each core) {} times | {t:.3} | {:.0} GB/s: {} |",
             bytes as f64 / 1e6,
+            thousands(reads),
             rate / 1e9,
-            (bytes * job_reads) as f64 / rate
+            floors.join("; ")
         );
+    }
+}
+
+/// `n` with a comma between thousands (22,500).
+fn thousands(n: usize) -> String {
+    if n >= 1000 {
+        format!("{},{:03}", n / 1000, n % 1000)
+    } else {
+        n.to_string()
     }
 }
 
