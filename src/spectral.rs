@@ -98,9 +98,9 @@ pub fn spectral_radius_dense(w: &[f64], n: usize) -> f64 {
 }
 
 /// Largest |eigenvalue| of a square row-major matrix `w` (n × n): implicitly
-/// restarted Arnoldi from n = 160 up (above 1,000, that of `w` rounded to
-/// `f32`, within a few 1e-9 of `w`'s own: `F32_SCHEME`'s doc), the dense Schur
-/// form of `w` below 160 or when Arnoldi does not converge.
+/// restarted Arnoldi from n = 160 up, the dense Schur form below 160 or when
+/// Arnoldi does not converge. Above 1,000 units both find that of `w`
+/// rounded to `f32`, within a few 1e-9 of `w`'s own (`F32_SCHEME`'s doc).
 pub fn spectral_radius(w: &[f64], n: usize) -> f64 {
     assert_eq!(w.len(), n * n, "spectral_radius: w must be n × n");
     if n < DENSE_BELOW {
@@ -108,7 +108,18 @@ pub fn spectral_radius(w: &[f64], n: usize) -> f64 {
     }
     match arnoldi_dominant(w, n) {
         Some(rho) => rho,
-        None => spectral_radius_dense(w, n),
+        None => dense_as_read(w, n),
+    }
+}
+
+/// The dense spectral radius of W as Arnoldi's products read it: above
+/// [`F32_ABOVE`] units, `w` rounded to `f32`.
+fn dense_as_read(w: &[f64], n: usize) -> f64 {
+    if n > F32_ABOVE {
+        let rounded: Vec<f64> = rounded_to_f32(w).into_iter().map(f64::from).collect();
+        spectral_radius_dense(&rounded, n)
+    } else {
+        spectral_radius_dense(w, n)
     }
 }
 

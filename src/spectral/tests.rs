@@ -105,6 +105,20 @@ fn a_nilpotent_matrix_falls_back_to_the_dense_result() {
     assert!(rho < 1e-6, "nilpotent: {rho}");
 }
 
+/// The fallback finds the radius of W as Arnoldi read it: above 1,000
+/// units that of W rounded to `f32` (0.1 I: 0.1 rounded, not 0.1), up to
+/// 1,000 that of W itself.
+#[test]
+fn the_dense_fallback_reads_w_as_arnoldi_does() {
+    for (n, want) in [(1000, 0.1), (1001, f64::from(0.1f32))] {
+        let mut w = vec![0.0; n * n];
+        for i in 0..n {
+            w[i * n + i] = 0.1;
+        }
+        assert_eq!(dense_as_read(&w, n), want, "n = {n}");
+    }
+}
+
 /// 1,000 units, where the products run on two cores (2,000 units, whose
 /// dense reference takes a minute, is checked by `recna bench`).
 #[test]
