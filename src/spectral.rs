@@ -116,8 +116,7 @@ pub fn spectral_radius(w: &[f64], n: usize) -> f64 {
 /// [`F32_ABOVE`] units, `w` rounded to `f32`.
 fn dense_as_read(w: &[f64], n: usize) -> f64 {
     if n > F32_ABOVE {
-        let rounded: Vec<f64> = rounded_to_f32(w).into_iter().map(f64::from).collect();
-        spectral_radius_dense(&rounded, n)
+        spectral_radius_dense(&rounded_widened(w), n)
     } else {
         spectral_radius_dense(w, n)
     }
@@ -440,6 +439,12 @@ fn rounded_to_f32(w: &[f64]) -> Vec<f32> {
     w.iter().map(|&v| v as f32).collect()
 }
 
+/// `w` rounded to `f32` and widened back (exactly): the matrix the products
+/// above [`F32_ABOVE`] units read, as `f64`.
+fn rounded_widened(w: &[f64]) -> Vec<f64> {
+    rounded_to_f32(w).into_iter().map(f64::from).collect()
+}
+
 /// [`arnoldi`] on the products of `w` (on two cores from
 /// [`TWO_CORES_FROM`] units, where there are two).
 fn arnoldi_with<T: Entry>(w: &[T], n: usize, scheme: Scheme) -> Option<f64> {
@@ -484,11 +489,13 @@ fn arnoldi(n: usize, product: &dyn Fn(&[f64], &mut [f64]), scheme: Scheme) -> Op
                 return Some(modulus(top));
             }
             // The estimate trusts W V = V H + f eᵀ, and W itself says that
-            // relation has drifted: a restart's explicit QR steps (on
-            // (H − μ)(H − μ̄) for a pair) leave entries below H's
-            // subdiagonal that are not rounding noise (up to 8e-11 ‖H‖_F seen
-            // at 2,000 units), and dropping them puts an error into the kept
-            // columns that every later restart carries. Restarting with
+            // relation has drifted. With explicit shifts (up to 1,000 units)
+            // a restart's QR steps (on (H − μ)(H − μ̄) for a pair) leave
+            // entries below H's subdiagonal that are not rounding noise (up
+            // to 8e-11 ‖H‖_F seen at 2,000 units), and dropping them puts an
+            // error into the kept columns that every later restart carries
+            // (with implicit shifts no draw of seeds 1-60 at 2,000 units has
+            // come here; the path stays for any that would). Restarting with
             // shifts again would go on from the same error (300 restarts,
             // then the dense fallback); a fresh factorisation from the Ritz
             // vector (either real part of a pair's: both lie in its
@@ -504,9 +511,7 @@ fn arnoldi(n: usize, product: &dyn Fn(&[f64], &mut [f64]), scheme: Scheme) -> Op
         // Keep the `scheme.kept` largest Ritz values; a conjugate pair is not
         // split.
         let mut kept = scheme.kept;
-        if ritz[kept - 1].im != 0.0
-            && modulus(ritz[kept].conj() - ritz[kept - 1]) <= 1e-12 * modulus(ritz[kept]).max(1.0)
-        {
+        if shifts::conjugates(ritz[kept - 1], ritz[kept]) {
             kept += 1;
         }
         let (h_new, q) = match scheme.shifts {

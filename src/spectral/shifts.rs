@@ -9,11 +9,12 @@
 //!   exact arithmetic would not (up to 8e-11 ‖H‖_F seen at 2,000 units), and
 //!   it sets them to zero.
 //! - [`implicit`] (above 1,000 units): Francis's bulge chase (Golub and Van
-//!   Loan, *Matrix Computations*, 4th ed., algorithm 7.5.1 for a pair, 7.4.2's
-//!   single step with reflectors of two entries for a real shift): the same
-//!   step by the implicit Q theorem, with 3 × 3 (or 2 × 2) reflectors that
-//!   keep H Hessenberg as they go, O(m²) a shift. With 80 basis vectors and 56
-//!   shifts a restart this is what makes a larger basis cheap.
+//!   Loan, *Matrix Computations*, 4th ed., § 7.5: algorithm 7.5.1 for a pair,
+//!   its single-shift analogue with reflectors of two entries for a real
+//!   shift): the same step by the implicit Q theorem, with 3 × 3 (or 2 × 2)
+//!   reflectors that chase a bulge down H and leave it Hessenberg after each
+//!   step, O(m²) a shift. With 80 basis vectors and 56 shifts a restart this
+//!   is what makes a larger basis cheap.
 //!
 //! Both use only correctly rounded operations in a fixed order, so the same
 //! bits on every target.
@@ -35,9 +36,7 @@ fn sequence(shifts: &[Complex<f64>]) -> Vec<Shift> {
     let mut i = 0;
     while i < shifts.len() {
         let mu = shifts[i];
-        let pair =
-            mu.im != 0.0 && i + 1 < shifts.len() && modulus(shifts[i + 1].conj() - mu) <= 1e-12 * modulus(mu).max(1.0);
-        if pair {
+        if i + 1 < shifts.len() && conjugates(mu, shifts[i + 1]) {
             out.push(Shift::Pair(mu));
             i += 2;
         } else {
@@ -46,6 +45,12 @@ fn sequence(shifts: &[Complex<f64>]) -> Vec<Shift> {
         }
     }
     out
+}
+
+/// Whether `b` is `a`'s conjugate (to 1e-12, relative), `a` not real: the
+/// pairs that a restart keeps together and that a double step applies.
+pub(super) fn conjugates(a: Complex<f64>, b: Complex<f64>) -> bool {
+    a.im != 0.0 && modulus(b.conj() - a) <= 1e-12 * modulus(a).max(1.0)
 }
 
 /// A B of small dense matrices, each entry summed over k in order (nalgebra's
@@ -177,16 +182,17 @@ pub(super) fn implicit(mut h: DMatrix<f64>, shifts: &[Complex<f64>]) -> (DMatrix
 }
 
 /// A Householder reflector P = I − τ v vᵀ (v₀ = 1, two or three entries)
-/// with P x = (β, 0, ...) for the x it was made from (LAPACK's `dlarfg`,
-/// without its rescaling: the entries here are O(‖H‖)).
-struct Reflector {
+/// with P x = (‖x‖, 0, ...) for the x it was made from (Golub and Van Loan,
+/// algorithm 5.1.1, Parlett's choice of v₀), or P = I where there is nothing
+/// to annihilate.
+pub(super) struct Reflector {
     v: [f64; 3],
     len: usize,
     tau: f64,
 }
 
 impl Reflector {
-    fn new(x: &[f64]) -> Reflector {
+    pub(super) fn new(x: &[f64]) -> Reflector {
         let len = x.len();
         let mut v = [0.0; 3];
         v[0] = 1.0;
@@ -197,16 +203,23 @@ impl Reflector {
         }
         let alpha = x[0];
         let norm = (alpha * alpha + sigma).sqrt();
-        // β = −sign(α) ‖x‖ without cancellation (Golub and Van Loan 5.1.1).
+        // v₀ = α − ‖x‖ without cancellation, so P x = +‖x‖ e₁.
         let v0 = if alpha <= 0.0 { alpha - norm } else { -sigma / (alpha + norm) };
         for (vi, xi) in v[1..len].iter_mut().zip(&x[1..]) {
             *vi = xi / v0;
+        }
+        if !v.iter().all(|vi| vi.is_finite()) {
+            // The entries below x₀ are so small next to it (σ at the edge of
+            // the subnormals, as a bulge can get once the chase deflates)
+            // that v₀ underflows: P = I leaves them, and the chase zeroes
+            // them as annihilated.
+            return Reflector { v: [1.0, 0.0, 0.0], len, tau: 0.0 };
         }
         Reflector { v, len, tau: 2.0 * v0 * v0 / (sigma + v0 * v0) }
     }
 
     /// Rows r0..r0 + len of `a`, columns c0.., ← P rows.
-    fn rows(&self, a: &mut DMatrix<f64>, r0: usize, c0: usize) {
+    pub(super) fn rows(&self, a: &mut DMatrix<f64>, r0: usize, c0: usize) {
         let v = &self.v[..self.len];
         for c in c0..a.ncols() {
             let mut s = 0.0;

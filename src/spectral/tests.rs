@@ -7,12 +7,6 @@ fn gaussian(n: usize, seed: u64) -> Vec<f64> {
     (0..n * n).map(|_| rng.normal()).collect()
 }
 
-/// W rounded to `f32`, as the products above [`F32_ABOVE`] units read it,
-/// and widened back (exactly).
-fn rounded(w: &[f64]) -> Vec<f64> {
-    rounded_to_f32(w).into_iter().map(f64::from).collect()
-}
-
 fn relative_gap(n: usize, seed: u64) -> f64 {
     let w = gaussian(n, seed);
     let dense = spectral_radius_dense(&w, n);
@@ -38,7 +32,7 @@ fn the_f32_scheme_finds_the_radius_of_w_rounded_to_f32() {
         let w = gaussian(n, seed);
         let w32 = rounded_to_f32(&w);
         let fast = arnoldi_with(&w32, n, F32_SCHEME).expect("Arnoldi converges on a Gaussian matrix");
-        let of_rounded = spectral_radius_dense(&rounded(&w), n);
+        let of_rounded = spectral_radius_dense(&rounded_widened(&w), n);
         let of_w = spectral_radius_dense(&w, n);
         let gap = (fast - of_rounded).abs() / of_rounded;
         assert!(gap < 1e-10, "n = {n}, seed {seed}: against the rounded W's dense result, gap {gap:e}");
@@ -150,7 +144,7 @@ fn every_matvec_kernel_sums_each_row_as_dot_does() {
         let w32 = rounded_to_f32(&w);
         // The f32 entries widen exactly: their sums are those of the
         // rounded W in f64.
-        let want32: Vec<u64> = rounded(&w).chunks_exact(n).map(|row| dot(row, &x).to_bits()).collect();
+        let want32: Vec<u64> = rounded_widened(&w).chunks_exact(n).map(|row| dot(row, &x).to_bits()).collect();
         let got32: Vec<u64> = w32.chunks_exact(n).map(|row| dot(row, &x).to_bits()).collect();
         assert_eq!(got32, want32, "dot of f32 entries, {m} x {n}");
         check_kernels(&w, &x, m, n);
@@ -243,28 +237,47 @@ fn implicit_shifts_are_qr_steps_that_keep_h_hessenberg() {
 /// the implicit steps equal the explicit ones).
 #[test]
 fn implicit_shifts_start_q_at_the_shift_polynomial_applied_to_e1() {
-    let m = 12;
-    let h = hessenberg(m, 9);
-    let shifts = [
-        Complex::new(0.5, 1.5),
-        Complex::new(0.5, -1.5),
-        Complex::new(-1.0, 0.0),
-        Complex::new(2.0, 0.0),
-        Complex::new(-0.3, 0.7),
-        Complex::new(-0.3, -0.7),
-    ];
-    let (_, q) = shifts::implicit(h.clone(), &shifts);
-    // p(H) e₁, one factor at a time: (H − μ) for a real shift, H² − 2 Re μ H + |μ|² for a pair.
-    let mut p = DVector::<f64>::zeros(m);
-    p[0] = 1.0;
-    for mu in [shifts[0], shifts[2], shifts[3], shifts[4]] {
-        let hp = &h * &p;
-        p = if mu.im != 0.0 { &h * &hp - hp * (2.0 * mu.re) + &p * mu.norm_sqr() } else { hp - &p * mu.re };
+    // m = 3 and 4 reach the edges of the chase's ranges (the last 3 × 3
+    // reflector is the first).
+    for m in [3, 4, 12] {
+        let h = hessenberg(m, 9);
+        let shifts = [
+            Complex::new(0.5, 1.5),
+            Complex::new(0.5, -1.5),
+            Complex::new(-1.0, 0.0),
+            Complex::new(2.0, 0.0),
+            Complex::new(-0.3, 0.7),
+            Complex::new(-0.3, -0.7),
+        ];
+        let (_, q) = shifts::implicit(h.clone(), &shifts);
+        // p(H) e₁, one factor at a time: (H − μ) for a real shift, H² − 2 Re μ H + |μ|² for a pair.
+        let mut p = DVector::<f64>::zeros(m);
+        p[0] = 1.0;
+        for mu in [shifts[0], shifts[2], shifts[3], shifts[4]] {
+            let hp = &h * &p;
+            p = if mu.im != 0.0 { &h * &hp - hp * (2.0 * mu.re) + &p * mu.norm_sqr() } else { hp - &p * mu.re };
+        }
+        p /= p.norm();
+        let sign = if q[(0, 0)] * p[0] < 0.0 { -1.0 } else { 1.0 };
+        let gap = (0..m).map(|r| (q[(r, 0)] * sign - p[r]).abs()).fold(0.0, f64::max);
+        assert!(gap < 1e-12, "m = {m}: first column of Q against p(H) e1: gap {gap:e}");
     }
-    p /= p.norm();
-    let sign = if q[(0, 0)] * p[0] < 0.0 { -1.0 } else { 1.0 };
-    let gap = (0..m).map(|r| (q[(r, 0)] * sign - p[r]).abs()).fold(0.0, f64::max);
-    assert!(gap < 1e-12, "first column of Q against p(H) e1: gap {gap:e}");
+}
+
+/// A reflector for entries too small below x₀ for v₀ (their squares at the
+/// edge of the subnormals) is the identity, not NaN; an ordinary one maps x
+/// to (‖x‖, 0, 0).
+#[test]
+fn reflectors_map_x_to_its_norm_and_never_make_nan() {
+    let mut a = DMatrix::from_column_slice(3, 1, &[3.0, 4.0, 12.0]);
+    shifts::Reflector::new(&[3.0, 4.0, 12.0]).rows(&mut a, 0, 0);
+    assert!((a[0] - 13.0).abs() < 1e-14 && a[1].abs() < 1e-14 && a[2].abs() < 1e-14, "{a}");
+    for x in [[1.0, 2.3e-162, 0.0], [40.0, 1e-161, 1e-170]] {
+        let mut a = DMatrix::from_column_slice(3, 1, &x);
+        shifts::Reflector::new(&x).rows(&mut a, 0, 0);
+        assert!(a.iter().all(|e| e.is_finite()), "{x:?} gave {a}");
+        assert_eq!(a[0], x[0]);
+    }
 }
 
 #[test]

@@ -141,9 +141,9 @@ fn memory_floors(reps: usize, quick: bool) {
             &[
                 (22_500, "training at 2,000 units (22,500 paired steps)"),
                 // Above 1,000 units the spectral radius's products read W
-                // rounded to f32 (about 680 products at 2,000 units, over
+                // rounded to f32 (669 products on average at 2,000 units over
                 // reservoir seeds 1-60).
-                (680, "generation at 2,000 units (about 680 products)"),
+                (670, "generation at 2,000 units (about 670 products)"),
             ],
         ),
     ];
