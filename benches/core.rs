@@ -1,6 +1,7 @@
 //! Criterion benchmarks of the speed targets (`cargo bench -p recna`): the
 //! state update, training at 100 and 600 units on the 45,000 recorded samples
-//! of E1, and a closed-loop evaluation. `recna bench` prints the same figures
+//! of E1, a closed-loop evaluation, and generating a reservoir of 2,000
+//! units. `recna bench` prints the same figures
 //! as a table in one run; these give confidence intervals. `sense+step`
 //! measures one simulator step among 10, 1,000 and 10,000 obstacles (the
 //! grid), next to the brute-force queries it replaced.
@@ -57,6 +58,23 @@ fn benches(c: &mut Criterion) {
             let mut recna = Recna::new(r600.clone(), &readout);
             recna.use_two_threads();
             evaluate(world, recna, &ProtocolConfig::default(), 1)
+        })
+    });
+    group.finish();
+
+    // Generation at 2,000 units: the draw and the spectral radius (above
+    // 1,000 units, of W rounded to f32). Seed 1, and the draws of seeds 1-8
+    // in turn (one a iteration), since a draw's restarts set its time.
+    let mut group = c.benchmark_group("generate n_r = 2,000");
+    group.sample_size(10);
+    group.bench_function("seed 1 (target < 0.5 s)", |b| {
+        b.iter(|| Reservoir::generate(ReservoirParams::recna(2000, 1)).expect("valid parameters"))
+    });
+    let mut seed = 0;
+    group.bench_function("seeds 1-8 in turn (target < 0.5 s)", |b| {
+        b.iter(|| {
+            seed = seed % 8 + 1;
+            Reservoir::generate(ReservoirParams::recna(2000, seed)).expect("valid parameters")
         })
     });
     group.finish();
