@@ -1,3 +1,4 @@
+use super::kernels::*;
 use super::shifts::matmul;
 use super::*;
 use crate::rng::Rng;

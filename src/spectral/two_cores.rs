@@ -10,7 +10,7 @@
 //! those of one thread. A panic on either thread reaches the caller: the
 //! other thread stops waiting ([`crate::two_threads`]'s poison flag).
 
-use super::{rows, Entry};
+use super::kernels::{rows, Entry};
 use crate::two_threads::{spin_until, Poison, SharedBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
