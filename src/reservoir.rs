@@ -193,6 +193,26 @@ pub struct ParamError {
     pub rule: &'static str,
 }
 
+/// The instruction set the kernels use on this CPU: `avx512` or `avx2`
+/// (chosen at run time on x86-64), `simd128` (wasm built with it) or
+/// `portable`. Every choice gives the same bits; only the speed differs.
+pub fn simd_kernels() -> &'static str {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            return "avx512";
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            return "avx2";
+        }
+    }
+    if cfg!(all(target_arch = "wasm32", target_feature = "simd128")) {
+        "simd128"
+    } else {
+        "portable"
+    }
+}
+
 /// A method that runs its portable body compiled for the widest SIMD the CPU
 /// has (AVX-512, AVX2, or the target's baseline, as on wasm): the body's
 /// element-wise loops vectorise across units, which changes no unit's

@@ -351,3 +351,15 @@ fn a_taught_behaviour_is_named_or_refused() {
         "is not 0 (EE), 1 (TS) or 2",
     );
 }
+
+#[test]
+fn bench_refuses_an_output_folder_that_is_a_file_before_measuring() {
+    let d = scratch("bench-out");
+    let file = d.join("speed");
+    std::fs::write(&file, "kept").unwrap();
+    let o = recna(&["bench", "--quick", "--out", file.to_str().unwrap()]);
+    common::assert_clean_failure(&o, "bench --out FILE", file.to_str().unwrap());
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "kept");
+    // Refused before measuring anything: not one row printed.
+    assert!(!String::from_utf8_lossy(&o.stdout).contains("| benchmark"), "{}", common::text(&o));
+}

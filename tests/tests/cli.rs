@@ -576,3 +576,61 @@ fn fit_with_dagger_rounds_grows_the_data() {
     let o = recna(&[&args[..], &["--dagger-arenas", "2005", "--out", model.to_str().unwrap()][..]].concat());
     assert!(!o.status.success() && text(&o).contains("2005 is not a training arena"), "{}", text(&o));
 }
+
+/// `recna bench --quick --out DIR` writes every row it prints as JSON and
+/// Markdown, with the machine and the code, and each row's best time is the
+/// least of its repetitions and is judged against its target. (Correctness,
+/// not speed: the times depend on the machine and what runs beside.)
+#[test]
+fn bench_writes_its_rows_with_the_machine() {
+    let d = scratch("bench");
+    let out = d.join("speed");
+    let o = recna(&["bench", "--quick", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    let report = read_json(out.join("bench.json"));
+    assert_eq!(report["quick"], true);
+    assert_eq!(report["repetitions"], 1);
+    let kernels = report["machine"]["kernels"].as_str().unwrap();
+    assert!(["avx512", "avx2", "portable"].contains(&kernels), "{kernels}");
+    assert!(report["machine"]["logical_cores"].as_u64().unwrap() >= 1);
+    assert_eq!(report["code"]["version"], env!("CARGO_PKG_VERSION"));
+    let md = std::fs::read_to_string(out.join("bench.md")).unwrap();
+    let printed = String::from_utf8_lossy(&o.stdout).into_owned();
+    let rows = report["rows"].as_array().unwrap();
+    let ids: Vec<&str> = rows.iter().map(|r| r["id"].as_str().unwrap()).collect();
+    for id in [
+        "process-collect-e1",
+        "process-train-600",
+        "collect-e1",
+        "train-100",
+        "train-600",
+        "eval-600",
+        "eval-600-lockstep",
+        "generate-600",
+        "memory-w-600",
+    ] {
+        assert!(ids.contains(&id), "no row {id} in {ids:?}");
+    }
+    // --quick leaves the whole `recna reproduce` out.
+    assert!(!ids.contains(&"process-reproduce"));
+    for row in rows {
+        let times: Vec<f64> = row["times"].as_array().unwrap().iter().map(|t| t.as_f64().unwrap()).collect();
+        let best = row["seconds"].as_f64().unwrap();
+        assert_eq!(times.len(), 1, "{row}");
+        assert!(best.is_finite() && best > 0.0 && best == times[0], "{row}");
+        if let Some(target) = row.get("target") {
+            let bar = target["seconds"].as_f64().unwrap();
+            let met = if target["strict"].as_bool().unwrap() { best < bar } else { best <= bar };
+            assert_eq!(row["met"].as_bool(), Some(met), "{row}");
+        }
+        let what = row["what"].as_str().unwrap();
+        assert!(md.contains(what) && printed.contains(what), "{what} missing from bench.md or the output");
+    }
+    // The whole processes' own peak memory: more than nothing, and not the
+    // bench's (a 600-unit training holds tens of MB).
+    let train = rows.iter().find(|r| r["id"] == "process-train-600").unwrap();
+    let note = train["note"].as_str().unwrap();
+    if cfg!(target_os = "linux") {
+        assert!(note.contains("CPU ") && note.contains("peak resident"), "{note}");
+    }
+}

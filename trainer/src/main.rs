@@ -45,12 +45,8 @@ enum Command {
     Generalize(generalize::GeneralizeArgs),
     /// Measure the teacher pair: naive vs conditioned, through the protocol over noise seeds in a suite of arenas.
     Teachers(teachers::TeachersArgs),
-    /// Benchmark collection, training and evaluation; prints a table.
-    Bench {
-        /// Fewer repetitions and sizes (a quick check).
-        #[arg(long)]
-        quick: bool,
-    },
+    /// Benchmark collection, training, evaluation and the whole commands; prints a table (`--out DIR`: also as JSON and Markdown).
+    Bench(bench::BenchArgs),
 }
 
 fn main() -> ExitCode {
@@ -65,7 +61,7 @@ fn main() -> ExitCode {
         Command::Reproduce(a) => reproduce::run(a),
         Command::Teachers(a) => teachers::run(a),
         Command::Generalize(a) => generalize::run(a),
-        Command::Bench { quick } => bench::run(*quick),
+        Command::Bench(a) => bench::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

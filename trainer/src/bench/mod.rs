@@ -1,0 +1,316 @@
+//! `recna bench`: wall-clock figures for the speed targets, as a table, and
+//! with `--out DIR` as `bench.json` and `bench.md` (the machine and the
+//! commit beside every repetition's time).
+
+mod process;
+mod report;
+
+use anyhow::{Context, Result};
+use recna::collect::{collect, CollectConfig};
+use recna::dataset::Dataset;
+use recna::episode::Driver;
+use recna::protocol::{evaluate, evaluate_many, ProtocolConfig};
+use recna::recna::Recna;
+use recna::reservoir::{Reservoir, ReservoirParams};
+use recna::training::{train, train_reference_f64, TrainParams};
+use recna::{Arena, World};
+use report::{Report, Target};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// `recna bench`.
+#[derive(clap::Args, Clone, Debug)]
+pub struct BenchArgs {
+    /// Fewer repetitions and sizes (a quick check; no `recna reproduce` row).
+    #[arg(long)]
+    pub quick: bool,
+    /// A folder to write `bench.json` and `bench.md` into (created if needed).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// Runs `f` `reps` times: every time, and the last value.
+fn timed<T>(reps: usize, mut f: impl FnMut() -> T) -> (Vec<f64>, T) {
+    let mut times = Vec::with_capacity(reps);
+    let mut last = None;
+    for _ in 0..reps {
+        let t0 = Instant::now();
+        let v = f();
+        times.push(t0.elapsed().as_secs_f64());
+        last = Some(v);
+    }
+    (times, last.expect("reps > 0"))
+}
+
+/// A scratch folder for the processes' files, removed when dropped.
+struct Scratch(PathBuf);
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+pub fn run(a: &BenchArgs) -> Result<()> {
+    // The output folder first, so that a bad --out fails before minutes of
+    // measuring.
+    if let Some(out) = &a.out {
+        std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    }
+    let quick = a.quick;
+    let reps = if quick { 1 } else { 3 };
+    let mut table = Report::begin(quick, reps);
+    let arena = Arc::new(Arena::load(Path::new("assets/arenas/e1.json"))?);
+    table.print_head();
+    // The whole commands first, while this process is small (their peak
+    // memory is read as `wait4` gives it: [`process::time_recna`]).
+    processes(&mut table, reps, quick)?;
+    let cfg = CollectConfig::default();
+    let (t, c) = timed(reps, || collect(&arena, &cfg));
+    let c = c?;
+    table.push(
+        "collect-e1",
+        "collect E1 (2 × 30,000 conditioning + 45,000 recorded steps)",
+        t,
+        Target::under(2.0),
+        String::new(),
+    );
+    let data = Dataset::from_csv(&c.dataset.to_csv(), "bench")?;
+    let sizes: &[usize] = if quick { &[100, 600] } else { &[100, 200, 400, 600, 1000, 2000] };
+    for &n in sizes {
+        let res = Reservoir::generate(ReservoirParams::recna(n, 1))?;
+        let (t, fit) = timed(reps, || train(&res, &data, &TrainParams::default()));
+        let (_, report) = fit?;
+        let target = match n {
+            100 => Target::at_most(0.05),
+            600 => Target::at_most(0.5),
+            2000 => Target::at_most(4.0),
+            _ => None,
+        };
+        let mut note = format!("NMSE {:.4}", report.nmse);
+        if n <= 600 && !quick {
+            let (_, r64) = train_reference_f64(&res, &data, &TrainParams::default())?;
+            note = format!(
+                "NMSE {:.4} (f64 reference {:.4}, diff {:.1e})",
+                report.nmse,
+                r64.nmse,
+                (report.nmse - r64.nmse).abs()
+            );
+        }
+        let what = format!("train n_r = {}, 45,000 samples (harvest + solve)", thousands(n));
+        table.push(&format!("train-{n}"), &what, t, target, note);
+    }
+    let res = Reservoir::generate(ReservoirParams::recna(600, 1))?;
+    for frac in [4usize, 2] {
+        // The first 1/frac of each stage, so that both behaviours are in.
+        let stages: Vec<&[_]> = data.samples.chunk_by(|a, b| a.behavior == b.behavior).collect();
+        let part = Dataset { samples: stages.iter().flat_map(|s| s[..s.len() / frac].iter().cloned()).collect() };
+        let (t, _) = timed(reps, || train(&res, &part, &TrainParams::default()));
+        let samples = part.samples.len();
+        table.push(
+            &format!("train-600-{samples}"),
+            &format!("train n_r = 600, {} samples", thousands(samples)),
+            t,
+            None,
+            String::new(),
+        );
+    }
+    let (readout, _) = train(&res, &data, &TrainParams::default())?;
+    for two_threads in [true, false] {
+        let (t, _) = timed(reps, || {
+            let world = World::new(arena.clone(), Default::default(), 1).expect("arena checked");
+            let mut recna = Recna::new(res.clone(), &readout);
+            if two_threads {
+                recna.use_two_threads();
+            }
+            evaluate(world, recna, &ProtocolConfig::default(), 1)
+        });
+        let (id, how, target) = if two_threads {
+            ("eval-600", "update on both cores, as `recna eval`", Target::at_most(0.5))
+        } else {
+            ("eval-600-one-core", "one core", None)
+        };
+        table.push(id, &format!("eval n_r = 600, 20,000 closed-loop steps, {how}"), t, target, String::new());
+    }
+    // Four runs of one model in lockstep on one core (noise seeds 1-4), as
+    // `reproduce` and `generalize` run a model's arenas: time per run.
+    let (t, _) = timed(reps, || {
+        let runs = (1..=4)
+            .map(|seed| {
+                let world = World::new(arena.clone(), Default::default(), seed).expect("arena checked");
+                (world, Driver::Recna(Box::new(Recna::new(res.clone(), &readout))), seed)
+            })
+            .collect();
+        evaluate_many(runs, &ProtocolConfig::default())
+    });
+    table.push(
+        "eval-600-lockstep",
+        "eval n_r = 600, 20,000 closed-loop steps, four runs in lockstep on one core (per run)",
+        t.iter().map(|t| t / 4.0).collect(),
+        None,
+        String::new(),
+    );
+    let gen_sizes: &[usize] = if quick { &[600] } else { &[600, 1000, 2000] };
+    for &n in gen_sizes {
+        let (t, res) = timed(reps, || Reservoir::generate(ReservoirParams::recna(n, 1)));
+        let res = res?;
+        let mut note = "once per model, not training".to_string();
+        if !quick {
+            // Over draws, not seed 1 alone: one generation of each of seeds
+            // 1-8 (a draw whose Arnoldi restarts drift takes a fresh start).
+            let mut times = (1..=8)
+                .map(|seed| {
+                    let (t, drawn) = timed(1, || Reservoir::generate(ReservoirParams::recna(n, seed)));
+                    drawn.map(|_| t[0])
+                })
+                .collect::<Result<Vec<f64>, _>>()?;
+            times.sort_by(f64::total_cmp);
+            let median = (times[3] + times[4]) / 2.0;
+            let over_seeds = format!("seeds 1-8: median {median:.3} s, slowest {:.3} s", times[7]);
+            // The dense reference: the scaled f32 W's spectral radius.
+            let w: Vec<f64> = res.w_rows().into_iter().flatten().map(f64::from).collect();
+            let t0 = Instant::now();
+            let dense = recna::reservoir::spectral_radius_dense(&w, n);
+            note = format!(
+                "{over_seeds}; seed 1's dense Schur {:.3} s, its spectral radius of the scaled f32 W {dense:.12} (target 0.9)",
+                t0.elapsed().as_secs_f64()
+            );
+        }
+        let target = if n == 2000 { Target::under(0.5) } else { None };
+        let what = format!("generate n_r = {}, seed 1 (draw + Arnoldi spectral radius)", thousands(n));
+        table.push(&format!("generate-{n}"), &what, t, target, note);
+    }
+    memory_floors(&mut table, reps, quick);
+    if let Some(out) = &a.out {
+        table.write(out)?;
+    }
+    Ok(())
+}
+
+/// `recna collect` in E1, `recna train` at 600 units on its data and
+/// (unless `quick`) `recna reproduce`, as whole processes of this binary,
+/// as a user runs them: wall time, CPU time, peak memory.
+fn processes(table: &mut Report, reps: usize, quick: bool) -> Result<()> {
+    let dir = Scratch(std::env::temp_dir().join(format!("recna-bench-{}", std::process::id())));
+    std::fs::create_dir_all(&dir.0).with_context(|| format!("creating {}", dir.0.display()))?;
+    let path = |name: &str| dir.0.join(name).to_string_lossy().into_owned();
+    let log = path("process.log");
+    let mut time = |id: &str, what: &str, args: &[&str], reps: usize, target: Option<Target>| -> Result<()> {
+        let took = (0..reps).map(|_| process::time_recna(args, Path::new(&log))).collect::<Result<Vec<_>>>()?;
+        table.push(id, what, took.iter().map(|t| t.seconds).collect(), target, usage(&took));
+        Ok(())
+    };
+    let data = path("e1.csv");
+    time(
+        "process-collect-e1",
+        "`recna collect --arena assets/arenas/e1.json --out e1.csv`, the whole process",
+        &["collect", "--arena", "assets/arenas/e1.json", "--out", &data],
+        reps,
+        None,
+    )?;
+    time(
+        "process-train-600",
+        "`recna train --data e1.csv --reservoir 600 --out m.json`, the whole process (CSV in, model out)",
+        &["train", "--data", &data, "--reservoir", "600", "--out", &path("model.json")],
+        reps,
+        Target::at_most(0.35),
+    )?;
+    if !quick {
+        time(
+            "process-reproduce",
+            "`recna reproduce --out DIR`, the whole process (once)",
+            &["reproduce", "--out", &path("reproduce")],
+            1,
+            Target::at_most(20.0),
+        )?;
+    }
+    Ok(())
+}
+
+/// The processes' CPU seconds and peak memory, where known.
+fn usage(took: &[process::Took]) -> String {
+    let cpu: Option<Vec<String>> = took.iter().map(|t| t.cpu_seconds.map(|c| format!("{c:.2}"))).collect();
+    let peak = took.iter().filter_map(|t| t.peak_bytes).max();
+    let mut parts = Vec::new();
+    if let Some(cpu) = cpu {
+        parts.push(format!("CPU {} s", cpu.join(", ")));
+    }
+    if let Some(peak) = peak {
+        parts.push(format!("peak resident {:.1} MB", peak as f64 / 1e6));
+    }
+    parts.join("; ")
+}
+
+/// The floors that memory sets: W's bytes read, half on each core, as
+/// often as a training or a generation reads them, at the rate this
+/// machine streams a buffer of W's size. The kernels read W no faster than
+/// that, so where the floor is above a target no kernel meets it.
+fn memory_floors(table: &mut Report, reps: usize, quick: bool) {
+    // (id, what, bytes of W, the reads timed, the jobs: (their reads, what they are)).
+    type Case = (&'static str, &'static str, usize, usize, &'static [(usize, &'static str)]);
+    let cases: &[Case] = &[
+        (
+            "memory-w-600",
+            "f32 W of 600 units",
+            600 * 608 * 4,
+            22_500,
+            &[(22_500, "training at 600 units (22,500 paired steps)")],
+        ),
+        (
+            "memory-w-2000",
+            "f32 W of 2,000 units",
+            2000 * 2000 * 4,
+            1_125,
+            &[
+                (22_500, "training at 2,000 units (22,500 paired steps)"),
+                // Above 1,000 units the spectral radius's products read W
+                // rounded to f32 (669 products on average at 2,000 units over
+                // reservoir seeds 1-60).
+                (670, "generation at 2,000 units (about 670 products)"),
+            ],
+        ),
+    ];
+    for &(id, what, bytes, reads, jobs) in if quick { &cases[..1] } else { cases } {
+        let words: Vec<u32> = (0..bytes / 4).map(|i| i as u32).collect();
+        let (a, b) = words.split_at(words.len() / 2);
+        let (t, _) = timed(reps, || {
+            std::thread::scope(|s| {
+                let other = s.spawn(|| read_times(b, reads));
+                read_times(a, reads) ^ other.join().expect("no panic")
+            })
+        });
+        let best = t.iter().copied().fold(f64::INFINITY, f64::min);
+        let rate = (bytes * reads) as f64 / best;
+        let floors: Vec<String> = jobs
+            .iter()
+            .map(|&(job_reads, job)| format!("{job} reads it for at least {:.3} s", (bytes * job_reads) as f64 / rate))
+            .collect();
+        let what = format!(
+            "memory: read the {what} ({:.1} MB, half on each core) {} times",
+            bytes as f64 / 1e6,
+            thousands(reads)
+        );
+        table.push(id, &what, t, None, format!("{:.0} GB/s: {}", rate / 1e9, floors.join("; ")));
+    }
+}
+
+/// `n` with a comma between thousands (22,500).
+fn thousands(n: usize) -> String {
+    if n >= 1000 {
+        format!("{},{:03}", n / 1000, n % 1000)
+    } else {
+        n.to_string()
+    }
+}
+
+/// Reads every word of `words` `times` times (a wrapping sum, which the
+/// compiler vectorises), so that nothing is skipped.
+fn read_times(words: &[u32], times: usize) -> u32 {
+    let mut total = 0u32;
+    for _ in 0..times {
+        let words = std::hint::black_box(words);
+        total = words.iter().fold(total, |acc, &w| acc.wrapping_add(w));
+    }
+    total
+}
