@@ -626,11 +626,19 @@ fn bench_writes_its_rows_with_the_machine() {
         let what = row["what"].as_str().unwrap();
         assert!(md.contains(what) && printed.contains(what), "{what} missing from bench.md or the output");
     }
-    // The whole processes' own peak memory: more than nothing, and not the
-    // bench's (a 600-unit training holds tens of MB).
+    // The whole process's own peak memory (the bench leaves out a figure no
+    // higher than its own peak): a 600-unit training on 45,000 samples holds
+    // tens of MB.
     let train = rows.iter().find(|r| r["id"] == "process-train-600").unwrap();
     let note = train["note"].as_str().unwrap();
     if cfg!(target_os = "linux") {
-        assert!(note.contains("CPU ") && note.contains("peak resident"), "{note}");
+        let kib: u64 = note
+            .split("peak resident ")
+            .nth(1)
+            .and_then(|rest| rest.split(" KiB").next())
+            .map(|n| n.replace(',', "").parse().unwrap())
+            .unwrap_or_else(|| panic!("no peak in {note}"));
+        assert!(kib > 10_000, "{note}");
+        assert!(note.contains("CPU "), "{note}");
     }
 }

@@ -52,6 +52,7 @@ impl Drop for Scratch {
     }
 }
 
+/// Runs `recna bench`.
 pub fn run(a: &BenchArgs) -> Result<()> {
     // The output folder first, so that a bad --out fails before minutes of
     // measuring.
@@ -192,8 +193,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
 /// (unless `quick`) `recna reproduce`, as whole processes of this binary,
 /// as a user runs them: wall time, CPU time, peak memory.
 fn processes(table: &mut Report, reps: usize, quick: bool) -> Result<()> {
-    let dir = Scratch(std::env::temp_dir().join(format!("recna-bench-{}", std::process::id())));
-    std::fs::create_dir_all(&dir.0).with_context(|| format!("creating {}", dir.0.display()))?;
+    let dir = Scratch(fresh_folder()?);
     let path = |name: &str| dir.0.join(name).to_string_lossy().into_owned();
     let log = path("process.log");
     let mut time = |id: &str, what: &str, args: &[&str], reps: usize, target: Option<Target>| -> Result<()> {
@@ -228,16 +228,31 @@ fn processes(table: &mut Report, reps: usize, quick: bool) -> Result<()> {
     Ok(())
 }
 
+/// A new folder under the system's temporary folder, never one that was
+/// there (a name taken, by another run or anything else, is skipped).
+fn fresh_folder() -> Result<PathBuf> {
+    let base = std::env::temp_dir();
+    for k in 0..1000 {
+        let dir = base.join(format!("recna-bench-{}-{k}", std::process::id()));
+        match std::fs::create_dir(&dir) {
+            Ok(()) => return Ok(dir),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            Err(e) => return Err(e).with_context(|| format!("creating {}", dir.display())),
+        }
+    }
+    anyhow::bail!("no free name for a scratch folder in {}", base.display())
+}
+
 /// The processes' CPU seconds and peak memory, where known.
 fn usage(took: &[process::Took]) -> String {
     let cpu: Option<Vec<String>> = took.iter().map(|t| t.cpu_seconds.map(|c| format!("{c:.2}"))).collect();
-    let peak = took.iter().filter_map(|t| t.peak_bytes).max();
+    let peak = took.iter().filter_map(|t| t.peak_kib).max();
     let mut parts = Vec::new();
     if let Some(cpu) = cpu {
         parts.push(format!("CPU {} s", cpu.join(", ")));
     }
     if let Some(peak) = peak {
-        parts.push(format!("peak resident {:.1} MB", peak as f64 / 1e6));
+        parts.push(format!("peak resident {} KiB", thousands_u64(peak)));
     }
     parts.join("; ")
 }
@@ -297,11 +312,20 @@ fn memory_floors(table: &mut Report, reps: usize, quick: bool) {
 
 /// `n` with a comma between thousands (22,500).
 fn thousands(n: usize) -> String {
-    if n >= 1000 {
-        format!("{},{:03}", n / 1000, n % 1000)
-    } else {
-        n.to_string()
+    thousands_u64(n as u64)
+}
+
+/// [`thousands`] of a `u64` (1,234,567).
+fn thousands_u64(n: u64) -> String {
+    let digits = n.to_string();
+    let mut out = String::new();
+    for (k, c) in digits.chars().enumerate() {
+        if k > 0 && (digits.len() - k).is_multiple_of(3) {
+            out.push(',');
+        }
+        out.push(c);
     }
+    out
 }
 
 /// Reads every word of `words` `times` times (a wrapping sum, which the
@@ -313,4 +337,15 @@ fn read_times(words: &[u32], times: usize) -> u32 {
         total = words.iter().fold(total, |acc, &w| acc.wrapping_add(w));
     }
     total
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn thousands_have_commas() {
+        assert_eq!(super::thousands(999), "999");
+        assert_eq!(super::thousands(22_500), "22,500");
+        assert_eq!(super::thousands_u64(1_234_567), "1,234,567");
+        assert_eq!(super::thousands_u64(0), "0");
+    }
 }

@@ -72,7 +72,7 @@ pub struct Machine {
     pub kernels: &'static str,
     /// One core's L2 cache, bytes (Linux's `/sys`), if known.
     pub l2_bytes: Option<u64>,
-    /// The L3 cache, bytes, if known.
+    /// CPU 0's L3 cache, bytes, if known (on Zen, its core complex's).
     pub l3_bytes: Option<u64>,
     /// `linux`, `macos`, ...
     pub os: &'static str,
@@ -243,6 +243,8 @@ impl Report {
     }
 }
 
+/// One row of the Markdown table. `met` was judged on the unrounded best
+/// time, which the table shows to the millisecond.
 fn markdown_row(row: &Row) -> String {
     let target = match (row.target, row.met) {
         (Some(t), Some(met)) => format!("{} {}", t.markdown(), if met { "✓" } else { "✗" }),
@@ -251,6 +253,7 @@ fn markdown_row(row: &Row) -> String {
     format!("| {} | {:.3} | {target} | {} |", row.what, row.seconds, row.note)
 }
 
+/// A cache's size in MiB or KiB.
 fn cache_text(bytes: u64) -> String {
     if bytes >= 1 << 20 && bytes.is_multiple_of(1 << 20) {
         format!("{} MiB", bytes >> 20)
