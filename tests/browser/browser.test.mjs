@@ -4,7 +4,7 @@
 import { test } from "node:test";
 import assert from "node:assert/strict";
 import { spawn, execFileSync } from "node:child_process";
-import { mkdtempSync, mkdirSync, readFileSync, rmSync, writeFileSync } from "node:fs";
+import { mkdtempSync, mkdirSync, readFileSync, renameSync, rmSync, writeFileSync } from "node:fs";
 import { createRequire } from "node:module";
 import { tmpdir } from "node:os";
 import { join, dirname } from "node:path";
@@ -18,6 +18,29 @@ const { chromium } = require(join(root, "web", "node_modules", "playwright-core"
 const dist = join(root, "web", "dist");
 const out = join(here, "out");
 mkdirSync(out, { recursive: true });
+
+/// With RECNA_SPEED_OUT=FILE, the speed figures this suite prints (steps a
+/// second, in-page training seconds) are also written to FILE as JSON, with
+/// the date, the commit and Chromium's version: the README's browser rows
+/// come from `docs/results/bench/browser.json`, written so. A file from an
+/// earlier run is replaced; each figure rewrites it whole (a temporary file,
+/// then a rename).
+const speedRun = new Date().toISOString();
+function recordSpeed(key, value, what) {
+  const file = process.env.RECNA_SPEED_OUT;
+  if (!file) return;
+  let doc = null;
+  try { doc = JSON.parse(readFileSync(file, "utf8")); } catch { /* none yet, or not ours */ }
+  if (!doc || doc.run !== speedRun) {
+    const said = (cmd, args) => { try { return execFileSync(cmd, args, { cwd: root }).toString().trim(); } catch { return null; } };
+    doc = { run: speedRun, commit: said("git", ["rev-parse", "HEAD"]), chromium: said("/usr/bin/chromium", ["--version"]),
+      cores: said("nproc", []), figures: {} };
+  }
+  doc.figures[key] = { value, what };
+  const tmp = `${file}.tmp${process.pid}`;
+  writeFileSync(tmp, JSON.stringify(doc, null, 2) + "\n");
+  renameSync(tmp, file);
+}
 
 const BASE = ["--headless", "--no-sandbox", "--disable-quic", "--no-first-run", "--disable-background-networking",
   "--disable-component-update", "--disable-sync"];
@@ -174,6 +197,7 @@ for (const [backend, flags, expect] of [["webgl", [], "gl"], ["webgpu", WEBGPU, 
     const hash = await page.evaluate((n) => { window.recna.run_steps(n); return JSON.parse(window.recna.stats()).trajectory_hash; }, steps);
     const rate = steps / ((Date.now() - t0) / 1000);
     console.log(`${backend}: ${rate.toFixed(0)} steps/s (600 units, rendering paused); fps at default speed logged below`);
+    recordSpeed(`${backend}-steps-per-second-6000`, Math.round(rate), `${backend}: steps a second at 600 units over 6,000 steps, rendering paused (target 15,000)`);
     assert.equal(hash, nativeHash(steps), "browser trajectory = native trajectory");
     await page.uncheck("#protocol");
     // The page's protocol evaluation is `recna eval`'s run (20,000 steps).
@@ -183,6 +207,7 @@ for (const [backend, flags, expect] of [["webgl", [], "gl"], ["webgpu", WEBGPU, 
     assert.equal(ev.steps, 20000);
     // A second, longer window than the 6,000 steps above: the whole run in one call.
     console.log(`${backend}: ${(ev.steps / ev.seconds).toFixed(0)} steps/s over the 20,000-step evaluation (600 units, one call)`);
+    recordSpeed(`${backend}-steps-per-second-20000`, Math.round(ev.steps / ev.seconds), `${backend}: steps a second at 600 units over the page's 20,000-step evaluation (target 15,000)`);
     assert.equal(ev.trajectory_hash, nativeHash(20000), "the page's evaluation = recna eval");
     assert.match(await page.locator("#evaluation").textContent(), /E1, 600 units, seed 1: (correct|not correct)/);
     // Beside it, the shipped Table III row (docs/results/table.json) of this model and arena.
@@ -447,6 +472,8 @@ test("a model trained in the page (in a worker, the page running on) is recna tr
     console.log(`in-page training, ${units} units on 45,000 samples, ${trained.workers} workers: ${trained.seconds.toFixed(2)} s, ` +
       `${f.n} frames drawn meanwhile (longest gap ${(f.gap / 1000).toFixed(2)} s), the run at ${f.during.toFixed(0)} steps/s ` +
       `(${f.before.toFixed(0)} before)`);
+    recordSpeed(`in-page-training-${units}`, Number(trained.seconds.toFixed(3)),
+      `in-page training, ${units} units on 45,000 samples, ${trained.workers} workers, seconds${units === 600 ? " (target 3)" : ""}`);
     assert.ok(f.n >= 1 && f.gap <= 1000, `the page drew ${f.n} frames while training, the longest gap ${f.gap.toFixed(0)} ms`);
     assert.ok(f.during > 0, "the run went on while training");
     // The trained model drives: it is the page's model now, and the run moves.
