@@ -611,8 +611,11 @@ fn bench_writes_its_rows_with_the_machine() {
     ] {
         assert!(ids.contains(&id), "no row {id} in {ids:?}");
     }
-    // --quick leaves the whole `recna reproduce` out.
-    assert!(!ids.contains(&"process-reproduce"));
+    // --quick leaves out the long processes: `recna reproduce`, and training
+    // at 2,000 units or on ten files.
+    for id in ["process-reproduce", "process-train-2000", "process-train-600-ten-files"] {
+        assert!(!ids.contains(&id), "{id} in --quick");
+    }
     for row in rows {
         let times: Vec<f64> = row["times"].as_array().unwrap().iter().map(|t| t.as_f64().unwrap()).collect();
         let best = row["seconds"].as_f64().unwrap();

@@ -217,6 +217,26 @@ fn processes(table: &mut Report, reps: usize, quick: bool) -> Result<()> {
         Target::at_most(0.35),
     )?;
     if !quick {
+        // The memory rows: the peak at 2,000 units, and with ten data
+        // files at once (ten copies of the E1 data: 450,000 samples).
+        time(
+            "process-train-2000",
+            "`recna train --data e1.csv --reservoir 2000 --out m.json`, the whole process (once)",
+            &["train", "--data", &data, "--reservoir", "2000", "--out", &path("model-2000.json")],
+            1,
+            None,
+        )?;
+        let copies: Vec<String> = (1..=10).map(|k| path(&format!("e1-{k}.csv"))).collect();
+        for copy in &copies {
+            std::fs::copy(&data, copy).with_context(|| format!("copying {data} to {copy}"))?;
+        }
+        time(
+            "process-train-600-ten-files",
+            "`recna train --data d1.csv,...,d10.csv --reservoir 600 --out m.json`, ten copies of e1.csv (450,000 samples), the whole process (once)",
+            &["train", "--data", &copies.join(","), "--reservoir", "600", "--out", &path("model-ten.json")],
+            1,
+            None,
+        )?;
         time(
             "process-reproduce",
             "`recna reproduce --out DIR`, the whole process (once)",
