@@ -64,7 +64,7 @@ fn benches(c: &mut Criterion) {
 
     // Generation at 2,000 units: the draw and the spectral radius (above
     // 1,000 units, of W rounded to f32). Seed 1, and the draws of seeds 1-8
-    // in turn (one a iteration), since a draw's restarts set its time.
+    // in turn (one an iteration), since a draw's restarts set its time.
     let mut group = c.benchmark_group("generate n_r = 2,000");
     group.sample_size(10);
     group.bench_function("seed 1 (target < 0.5 s)", |b| {
