@@ -11,10 +11,11 @@
 
 use crate::robot::{Touch, N_SENSORS};
 use crate::Fnv1a;
-use std::fmt::Write as _;
 use std::path::Path;
 
+mod fields;
 mod numbers;
+use fields::{parse_f64, push_code, push_fixed6, push_u64, split_commas};
 pub use numbers::{NumbersError, SAMPLE_NUMBERS};
 
 /// One recorded step.
@@ -88,38 +89,6 @@ fn header_before_touch() -> String {
 
 const N_COLUMNS: usize = 2 + 2 * N_SENSORS + 8;
 
-/// `s.parse::<f64>()`, with a fast path for the plain decimals that `recna
-/// collect` writes (`-0.123456`, `-1`): with at most 15 digits, the digits
-/// are an exact integer m < 2^53 and the value m / 10^k is one correctly
-/// rounded division of two exact doubles, so it is the double nearest the
-/// decimal, which `parse` returns too (Clinger's fast path, which `parse`
-/// reaches itself only after more general checks). Anything else (an
-/// exponent, a sign `+`, more digits, a malformed field) goes to `parse`,
-/// with its value or its error.
-fn parse_f64(s: &str) -> Result<f64, std::num::ParseFloatError> {
-    const POW10: [f64; 16] = [1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15];
-    let (negative, body) = match s.as_bytes() {
-        [b'-', rest @ ..] => (true, rest),
-        all => (false, all),
-    };
-    let (mut m, mut digits, mut point) = (0u64, 0usize, None);
-    for &c in body {
-        match c {
-            b'0'..=b'9' if digits < 15 => {
-                m = m * 10 + u64::from(c - b'0');
-                digits += 1;
-            }
-            b'.' if point.is_none() => point = Some(digits),
-            _ => return s.parse(),
-        }
-    }
-    if digits == 0 {
-        return s.parse();
-    }
-    let v = m as f64 / POW10[point.map_or(0, |at| digits - at)];
-    Ok(if negative { -v } else { v })
-}
-
 fn column_name(k: usize) -> String {
     match k {
         0 => "step".into(),
@@ -157,87 +126,44 @@ impl Sample {
     }
 }
 
-/// Writes `v` as `format!("{v:.6}")` does, the same text (exactly rounded,
-/// ties to even, the sign of a negative value kept even when it rounds to
-/// zero) without the general formatting machinery: |v| × 10⁶ is rounded in
-/// integer arithmetic on v's binary significand (below 9.2 × 10¹⁸, |v| × 10⁶
-/// × 2 fits in 84 bits). Larger values and non-finite ones go to `format!`.
-pub fn write_fixed6(out: &mut String, v: f64) {
-    const SCALE: u128 = 1_000_000;
-    if !v.is_finite() || v.abs() >= 9.2e18 {
-        let _ = write!(out, "{v:.6}");
-        return;
-    }
-    let bits = v.to_bits();
-    let biased = ((bits >> 52) & 0x7ff) as i32;
-    let fraction = u128::from(bits & ((1 << 52) - 1));
-    // |v| = significand × 2^exponent, exactly.
-    let (significand, exponent) = if biased == 0 { (fraction, -1074) } else { (fraction | (1 << 52), biased - 1075) };
-    let scaled = significand * SCALE;
-    let rounded = if exponent >= 0 {
-        scaled << exponent
-    } else {
-        let shift = exponent.unsigned_abs();
-        if shift >= 127 {
-            // Below 2^53 × 10^6 × 2^-127: far under half a millionth.
-            0
-        } else {
-            let (quotient, rest) = (scaled >> shift, scaled & ((1u128 << shift) - 1));
-            let half = 1u128 << (shift - 1);
-            quotient + u128::from(rest > half || (rest == half && quotient & 1 == 1))
-        }
-    };
-    if v.is_sign_negative() {
-        out.push('-');
-    }
-    let _ = write!(out, "{}.{:06}", rounded / SCALE, rounded % SCALE);
-}
-
-/// Writes a colour code as `format!("{c}")` does (`-1`, `0`, `1`; anything
-/// else through `format!`).
-fn write_code(out: &mut String, c: f64) {
-    match c {
-        1.0 => out.push('1'),
-        -1.0 => out.push_str("-1"),
-        0.0 if c.is_sign_positive() => out.push('0'),
-        _ => {
-            let _ = write!(out, "{c}");
-        }
-    }
-}
-
 impl Dataset {
     /// The CSV text (6 decimals for readings, enough for noise of std 0.1).
     pub fn to_csv(&self) -> String {
-        let mut out = String::with_capacity(self.samples.len() * 300);
-        self.csv_pieces(|piece| out.push_str(piece));
-        out
+        let mut out = Vec::with_capacity(self.samples.len() * 300);
+        self.csv_pieces(|piece| out.extend_from_slice(piece));
+        String::from_utf8(out).expect("the CSV is ASCII")
     }
 
     /// Hands [`Dataset::to_csv`]'s text to `sink` in pieces (the header,
     /// then row by row), without holding all of it.
-    fn csv_pieces(&self, mut sink: impl FnMut(&str)) {
-        let mut row = header();
-        row.push('\n');
+    fn csv_pieces(&self, mut sink: impl FnMut(&[u8])) {
+        let mut row = header().into_bytes();
+        row.push(b'\n');
         sink(&row);
         for s in &self.samples {
             row.clear();
-            let _ = write!(row, "{},{}", s.step, s.behavior);
+            push_u64(&mut row, s.step);
+            row.push(b',');
+            push_u64(&mut row, u64::from(s.behavior));
             for &d in &s.distance {
-                row.push(',');
-                write_fixed6(&mut row, d);
+                row.push(b',');
+                push_fixed6(&mut row, d);
             }
             for &c in &s.colour {
-                row.push(',');
-                write_code(&mut row, c);
+                row.push(b',');
+                push_code(&mut row, c);
             }
             for v in [s.turn_deg, s.x, s.y, s.heading_deg] {
-                row.push(',');
-                write_fixed6(&mut row, v);
+                row.push(b',');
+                push_fixed6(&mut row, v);
             }
-            row.push_str(if s.captured { ",1" } else { ",0" });
-            row.push_str(if s.collided { ",1" } else { ",0" });
-            let _ = writeln!(row, ",{},{}", s.touch.blocked_steps, s.touch.side);
+            row.extend_from_slice(if s.captured { b",1" } else { b",0" });
+            row.extend_from_slice(if s.collided { b",1" } else { b",0" });
+            row.push(b',');
+            push_u64(&mut row, u64::from(s.touch.blocked_steps));
+            row.extend_from_slice(if s.touch.side < 0 { b",-" } else { b"," });
+            push_u64(&mut row, u64::from(s.touch.side.unsigned_abs()));
+            row.push(b'\n');
             sink(&row);
         }
     }
@@ -261,12 +187,13 @@ impl Dataset {
             _ => return Err(DatasetError::Header { file: file.into(), expected }),
         };
         let mut samples: Vec<Sample> = Vec::new();
+        let mut fields: Vec<&str> = Vec::with_capacity(N_COLUMNS);
         for (n, line) in lines.enumerate() {
             let line_no = n + 2;
             if line.trim().is_empty() {
                 continue;
             }
-            let fields: Vec<&str> = line.split(',').collect();
+            split_commas(line, &mut fields);
             if fields.len() != columns {
                 return Err(DatasetError::FieldCount {
                     file: file.into(),
@@ -375,7 +302,7 @@ impl Dataset {
     /// FNV-1a of the CSV text: identifies the data a model was trained on.
     pub fn hash_hex(&self) -> String {
         let mut h = Fnv1a::default();
-        self.csv_pieces(|piece| h.write(piece.as_bytes()));
+        self.csv_pieces(|piece| h.write(piece));
         h.hex()
     }
 }
@@ -384,113 +311,7 @@ impl Dataset {
 mod tests {
     use super::*;
     use crate::rng::Rng;
-
-    fn fixed6(v: f64) -> String {
-        let mut s = String::new();
-        write_fixed6(&mut s, v);
-        s
-    }
-
-    /// The fast path of `parse_f64` gives `parse`'s bits, and anything it
-    /// does not take goes to `parse`: fixed decimals of every width of the
-    /// data's magnitudes and of random doubles, 15 and 16 digits, signed
-    /// zeros, and fields that are not plain decimals.
-    #[test]
-    fn parse_f64_is_parse_bit_for_bit() {
-        let mut rng = Rng::seed_from_u64(8);
-        let mut fields: Vec<String> = [
-            "",
-            "-",
-            ".",
-            "-.",
-            "1.",
-            ".5",
-            "-.5",
-            "+1",
-            "+0.5",
-            "1e5",
-            "1.5E-3",
-            "inf",
-            "-inf",
-            "NaN",
-            "-0",
-            "0",
-            "-0.000000",
-            "0.000000",
-            "1.2.3",
-            "1-2",
-            " 1",
-            "1 ",
-            "--1",
-            "123456789012345",
-            "1234567890123456",
-            "0.999999999999999",
-            "0.9999999999999999",
-            "000000000000001.5",
-            "999999999999999.",
-            "9007199254740993",
-            "0.1",
-            "0.2",
-            "0.3",
-            "2.5",
-            "-122.0703125",
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-        for _ in 0..100_000 {
-            let v = (rng.uniform() * 2.0 - 1.0) * [1.0, 100.0, 5000.0, 1e-3][fields.len() % 4];
-            let d = fields.len() % 16;
-            fields.push(format!("{v:.d$}"));
-            fields.push(format!("{v:.6}"));
-            fields.push(format!("{}", f64::from_bits(rng.next_u64())));
-        }
-        for f in &fields {
-            match (parse_f64(f), f.parse::<f64>()) {
-                (Ok(a), Ok(b)) => assert_eq!(a.to_bits(), b.to_bits(), "`{f}`: {a} against {b}"),
-                (Err(a), Err(b)) => assert_eq!(a, b, "`{f}`"),
-                (a, b) => panic!("`{f}`: {a:?} against {b:?}"),
-            }
-        }
-    }
-
-    /// The fast formatter writes what `format!("{v:.6}")` writes: for random
-    /// bit patterns of every exponent, exact ties (odd multiples of 2^-k
-    /// whose 7th decimal is a 5 and nothing after it), the doubles either
-    /// side of a tie, signed zeros, subnormals and huge values.
-    #[test]
-    fn fixed6_is_format_bit_for_bit() {
-        let mut rng = Rng::seed_from_u64(6);
-        let mut values =
-            vec![0.0, -0.0, 1.0, -1.0, 0.5e-6, -0.5e-6, 1e-7, -1e-7, 9.2e18, -9.3e18, 1e300, 5e-324, -5e-324];
-        values.extend([0.0078125, 122.0703125, -122.0703125, 0.0234375, 2.5e-6, 3.5e-6, 0.9999995, 999999.9999995]);
-        for _ in 0..200_000 {
-            values.push(f64::from_bits(rng.next_u64()));
-            // Readings, poses and headings of the magnitudes recorded.
-            values.push((rng.uniform() - 0.5) * [1.0, 30.0, 2000.0, 720.0, 1e-5, 1e9][(rng.next_u64() % 6) as usize]);
-        }
-        // Exact ties: m × 2^-k with m × 10^6 × 2^-k ending in .5.
-        for k in 1..=60 {
-            for _ in 0..500 {
-                let m = (rng.next_u64() >> 20) | 1;
-                let v = m as f64 / 2f64.powi(k);
-                values.extend([v, -v, f64::from_bits(v.to_bits() + 1), f64::from_bits(v.to_bits() - 1)]);
-            }
-            let tie = 15625.0 * ((rng.next_u64() % 1000) as f64 * 2.0 + 1.0) / 128.0;
-            values.extend([tie, f64::from_bits(tie.to_bits() + 1), f64::from_bits(tie.to_bits() - 1)]);
-        }
-        for v in values.into_iter().filter(|v| v.is_finite()) {
-            assert_eq!(fixed6(v), format!("{v:.6}"), "{v:e} ({:#x})", v.to_bits());
-        }
-        for v in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
-            assert_eq!(fixed6(v), format!("{v:.6}"));
-        }
-        for c in [-1.0, 0.0, -0.0, 1.0, 0.5] {
-            let mut s = String::new();
-            write_code(&mut s, c);
-            assert_eq!(s, format!("{c}"));
-        }
-    }
+    use std::fmt::Write as _;
 
     /// `count` samples with every field varied: random readings and pose,
     /// all three behaviours, both flags, and one-step touch streaks on both
