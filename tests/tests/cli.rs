@@ -593,6 +593,11 @@ fn bench_writes_its_rows_with_the_machine() {
     let kernels = report["machine"]["kernels"].as_str().unwrap();
     assert!(["avx512", "avx2", "portable"].contains(&kernels), "{kernels}");
     assert!(report["machine"]["logical_cores"].as_u64().unwrap() >= 1);
+    if cfg!(all(target_os = "linux", target_arch = "x86_64")) {
+        // /proc/cpuinfo names every x86 part's family and model.
+        let (family, model) = (&report["machine"]["cpu_family"], &report["machine"]["cpu_model"]);
+        assert!(family.is_u64() && model.is_u64(), "{family} {model}");
+    }
     assert_eq!(report["code"]["version"], env!("CARGO_PKG_VERSION"));
     let md = std::fs::read_to_string(out.join("bench.md")).unwrap();
     let printed = String::from_utf8_lossy(&o.stdout).into_owned();

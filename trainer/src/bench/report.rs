@@ -66,6 +66,11 @@ pub struct Row {
 pub struct Machine {
     /// The CPU's model name (`/proc/cpuinfo`), or `unknown`.
     pub cpu: String,
+    /// Its family number (`/proc/cpuinfo`; on AMD, 25 is Zen 3 and 26 Zen
+    /// 5), where the name alone does not tell the part.
+    pub cpu_family: Option<u32>,
+    /// Its model number within the family (`/proc/cpuinfo`).
+    pub cpu_model: Option<u32>,
     /// Logical cores the process may use.
     pub logical_cores: usize,
     /// The kernels chosen on this CPU ([`recna::reservoir::simd_kernels`]).
@@ -81,14 +86,18 @@ pub struct Machine {
 impl Machine {
     /// This machine, as far as it can be read.
     pub fn this() -> Machine {
-        let cpu = std::fs::read_to_string("/proc/cpuinfo")
-            .ok()
-            .and_then(|c| {
-                c.lines().find(|l| l.starts_with("model name"))?.split_once(':').map(|(_, v)| v.trim().to_string())
-            })
-            .unwrap_or_else(|| "unknown".to_string());
+        let info = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
+        // CPU 0's value of `key` (the first `key : value` line).
+        let field = |key: &str| {
+            info.lines()
+                .filter_map(|l| l.split_once(':'))
+                .find(|(k, _)| k.trim() == key)
+                .map(|(_, v)| v.trim().to_string())
+        };
         Machine {
-            cpu,
+            cpu: field("model name").unwrap_or_else(|| "unknown".to_string()),
+            cpu_family: field("cpu family").and_then(|v| v.parse().ok()),
+            cpu_model: field("model").and_then(|v| v.parse().ok()),
             logical_cores: std::thread::available_parallelism().map_or(1, |n| n.get()),
             kernels: recna::reservoir::simd_kernels(),
             l2_bytes: cache_bytes(2),
@@ -214,8 +223,12 @@ impl Report {
             (Some(c), _) => format!("commit `{}`", &c[..c.len().min(7)]),
             (None, _) => "no git commit".to_string(),
         };
+        let part = match (m.cpu_family, m.cpu_model) {
+            (Some(f), Some(n)) => format!(" family {f} model {n}"),
+            _ => String::new(),
+        };
         let mut md = format!(
-            "`recna bench{}` on {} ({}, {} logical cores, {} kernels{caches}), recna {}, {commit}:\n\n{}\n",
+            "`recna bench{}` on {} ({}{part}, {} logical cores, {} kernels{caches}), recna {}, {commit}:\n\n{}\n",
             if self.quick { " --quick" } else { "" },
             self.date,
             m.cpu,
