@@ -5,19 +5,24 @@ spectral radius 0.9, inputs and bias +-0.2 on 20 % of the weights (the
 behaviour column too: ReservoirPy has no per-column setting), no leak, the
 state from 0 at each recorded stage, and a ridge readout of [1, u, x] on the
 turn / 15 deg. Prints the times of reading the CSV, building the reservoir
-(W and its spectral radius) and the fit, in seconds, and the training NMSE.
+(W and its spectral radius) and the fit, in seconds, and the training NMSE;
+with --json, one JSON object of the same figures and the versions instead.
 """
 
+import json
 import sys
 import time
 
 t0 = time.perf_counter()
 import numpy as np  # noqa: E402
 import reservoirpy as rpy  # noqa: E402
+import scipy  # noqa: E402
 from reservoirpy.nodes import Reservoir, Ridge  # noqa: E402
 
 t_import = time.perf_counter() - t0
-path, units = sys.argv[1], int(sys.argv[2])
+args = [a for a in sys.argv[1:] if a != "--json"]
+as_json = len(args) < len(sys.argv) - 1
+path, units = args[0], int(args[1])
 rng = np.random.default_rng(1)
 
 t0 = time.perf_counter()
@@ -59,5 +64,22 @@ for x in xs:
 pred = np.vstack(pred)
 target = np.vstack(ys)
 nmse = float(np.mean((pred - target) ** 2) / np.var(target))
-print(f"reservoirpy {rpy.__version__}: import {t_import:.3f} s, read CSV {t_read:.3f} s, "
-      f"build {t_build:.3f} s, fit {t_fit:.3f} s, total {t_read + t_build + t_fit:.3f} s; NMSE {nmse:.4f}")
+if as_json:
+    blas = np.__config__.CONFIG["Build Dependencies"]["blas"]
+    print(json.dumps({
+        "reservoirpy": rpy.__version__,
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+        "blas": f"{blas.get('name')} {blas.get('version')}",
+        "python": sys.version.split()[0],
+        "import_seconds": t_import,
+        "read_seconds": t_read,
+        "build_seconds": t_build,
+        "fit_seconds": t_fit,
+        "total_seconds": t_read + t_build + t_fit,
+        "samples": int(len(data)),
+        "nmse": nmse if np.isfinite(nmse) else None,
+    }, allow_nan=False))
+else:
+    print(f"reservoirpy {rpy.__version__}: import {t_import:.3f} s, read CSV {t_read:.3f} s, "
+          f"build {t_build:.3f} s, fit {t_fit:.3f} s, total {t_read + t_build + t_fit:.3f} s; NMSE {nmse:.4f}")
