@@ -459,6 +459,10 @@ test("a model trained in the page (in a worker, the page running on) is recna tr
     // While the workers trained, the page kept stepping and drawing (4
     // frames a second while the workers take every core): no gap of a
     // second without a frame, the window's edges counted, and the run moved.
+    // A training shorter than two frame intervals (100 units on a fast CPU:
+    // 0.15 s) may see no frame; a longer one (600 units: 1-3 s) must, since
+    // the gap alone, capped by the window, cannot catch a stalled page in a
+    // window under a second.
     const f = await page.evaluate(([t0, t1]) => {
       const inside = window.drawLog.filter(([t]) => t >= t0 && t <= t1);
       const before = window.drawLog.filter(([t]) => t < t0);
@@ -474,8 +478,9 @@ test("a model trained in the page (in a worker, the page running on) is recna tr
       `(${f.before.toFixed(0)} before)`);
     recordSpeed(`in-page-training-${units}`, Number(trained.seconds.toFixed(3)),
       `in-page training, ${units} units on 45,000 samples, ${trained.workers} workers, seconds${units === 600 ? " (target 3)" : ""}`);
-    assert.ok(f.n >= 1 && f.gap <= 1000, `the page drew ${f.n} frames while training, the longest gap ${f.gap.toFixed(0)} ms`);
-    assert.ok(f.during > 0, "the run went on while training");
+    assert.ok(f.gap <= 1000 && (f.n >= 1 || trained.seconds <= 0.5),
+      `the page drew ${f.n} frames in ${trained.seconds.toFixed(2)} s of training, the longest gap ${f.gap.toFixed(0)} ms`);
+    if (f.n >= 1) assert.ok(f.during > 0, "the run went on while training");
     // The trained model drives: it is the page's model now, and the run moves.
     await page.waitForFunction((u) => window.recnaStats.units === u, units, { timeout: 30000 });
     const at = (await stats(page)).step;
