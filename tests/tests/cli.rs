@@ -613,6 +613,7 @@ fn bench_writes_its_rows_with_the_machine() {
         "eval-600-lockstep",
         "generate-600",
         "memory-w-600",
+        "arithmetic-pair-600",
     ] {
         assert!(ids.contains(&id), "no row {id} in {ids:?}");
     }

@@ -2,6 +2,7 @@
 //! with `--out DIR` as `bench.json` and `bench.md` (the machine and the
 //! commit beside every repetition's time).
 
+mod floors;
 mod process;
 mod report;
 
@@ -182,7 +183,8 @@ pub fn run(a: &BenchArgs) -> Result<()> {
         let what = format!("generate n_r = {}, seed 1 (draw + Arnoldi spectral radius)", thousands(n));
         table.push(&format!("generate-{n}"), &what, t, target, note);
     }
-    memory_floors(&mut table, reps, quick);
+    floors::memory(&mut table, reps, quick);
+    floors::arithmetic(&mut table, reps)?;
     if let Some(out) = &a.out {
         table.write(out)?;
     }
@@ -277,59 +279,6 @@ fn usage(took: &[process::Took]) -> String {
     parts.join("; ")
 }
 
-/// The floors that memory sets: W's bytes read, half on each core, as
-/// often as a training or a generation reads them, at the rate this
-/// machine streams a buffer of W's size. The kernels read W no faster than
-/// that, so where the floor is above a target no kernel meets it.
-fn memory_floors(table: &mut Report, reps: usize, quick: bool) {
-    // (id, what, bytes of W, the reads timed, the jobs: (their reads, what they are)).
-    type Case = (&'static str, &'static str, usize, usize, &'static [(usize, &'static str)]);
-    let cases: &[Case] = &[
-        (
-            "memory-w-600",
-            "f32 W of 600 units",
-            600 * 608 * 4,
-            22_500,
-            &[(22_500, "training at 600 units (22,500 paired steps)")],
-        ),
-        (
-            "memory-w-2000",
-            "f32 W of 2,000 units",
-            2000 * 2000 * 4,
-            1_125,
-            &[
-                (22_500, "training at 2,000 units (22,500 paired steps)"),
-                // Above 1,000 units the spectral radius's products read W
-                // rounded to f32 (669 products on average at 2,000 units over
-                // reservoir seeds 1-60).
-                (670, "generation at 2,000 units (about 670 products)"),
-            ],
-        ),
-    ];
-    for &(id, what, bytes, reads, jobs) in if quick { &cases[..1] } else { cases } {
-        let words: Vec<u32> = (0..bytes / 4).map(|i| i as u32).collect();
-        let (a, b) = words.split_at(words.len() / 2);
-        let (t, _) = timed(reps, || {
-            std::thread::scope(|s| {
-                let other = s.spawn(|| read_times(b, reads));
-                read_times(a, reads) ^ other.join().expect("no panic")
-            })
-        });
-        let best = t.iter().copied().fold(f64::INFINITY, f64::min);
-        let rate = (bytes * reads) as f64 / best;
-        let floors: Vec<String> = jobs
-            .iter()
-            .map(|&(job_reads, job)| format!("{job} reads it for at least {:.3} s", (bytes * job_reads) as f64 / rate))
-            .collect();
-        let what = format!(
-            "memory: read the {what} ({:.1} MB, half on each core) {} times",
-            bytes as f64 / 1e6,
-            thousands(reads)
-        );
-        table.push(id, &what, t, None, format!("{:.0} GB/s: {}", rate / 1e9, floors.join("; ")));
-    }
-}
-
 /// `n` with a comma between thousands (22,500).
 fn thousands(n: usize) -> String {
     thousands_u64(n as u64)
@@ -346,17 +295,6 @@ fn thousands_u64(n: u64) -> String {
         out.push(c);
     }
     out
-}
-
-/// Reads every word of `words` `times` times (a wrapping sum, which the
-/// compiler vectorises), so that nothing is skipped.
-fn read_times(words: &[u32], times: usize) -> u32 {
-    let mut total = 0u32;
-    for _ in 0..times {
-        let words = std::hint::black_box(words);
-        total = words.iter().fold(total, |acc, &w| acc.wrapping_add(w));
-    }
-    total
 }
 
 #[cfg(test)]
