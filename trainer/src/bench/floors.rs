@@ -65,9 +65,9 @@ pub(super) fn memory(table: &mut Report, reps: usize, quick: bool) {
 /// and tanh) of the first 16 units of the 600-unit reservoir, whose 38.9 KB
 /// of W stay in L1, as often on each core as training at 600 units updates
 /// its 300 units there: the same multiplies, adds and tanh, with W's loads
-/// as cheap as they get. Not a strict floor: 16 units a call cost more
-/// around the kernel than training's 300 (with 8 units a call, whose tanh
-/// fills half a vector, it took twice as long).
+/// as cheap as they get. Not a strict floor: 16 units a call spend more
+/// around the kernel than training's 300 do (with 8 units a call this took
+/// twice as long).
 pub(super) fn arithmetic(table: &mut Report, reps: usize) -> Result<()> {
     const UNITS: usize = 600;
     const ROWS: usize = 16;
