@@ -10,6 +10,7 @@ import { tmpdir } from "node:os";
 import { join, dirname } from "node:path";
 import { fileURLToPath } from "node:url";
 import net from "node:net";
+import { gzipSync } from "node:zlib";
 
 const require = createRequire(import.meta.url);
 const here = dirname(fileURLToPath(import.meta.url));
@@ -223,6 +224,24 @@ for (const [backend, flags, expect] of [["webgl", [], "gl"], ["webgpu", WEBGPU, 
     assert.deepEqual(errors, [], "no console errors");
   });
 }
+
+// Issue 13's size bar: each module the page loads within 1 MB gzipped, by
+// GNU gzip -9 as web/build.sh prints it. zlib's deflate, which servers and
+// node use, packs this code a little worse (0.9 % larger here): recorded
+// beside it, not held to the bar.
+test("the wasm modules are within 1 MB gzipped", () => {
+  for (const [name, pkg] of [["webgpu", "pkg"], ["webgl", "pkg-webgl"]]) {
+    const file = join(dist, pkg, "recna_viewer_bg.wasm");
+    const wasm = readFileSync(file);
+    const gz = execFileSync("gzip", ["-9", "-c", file], { maxBuffer: 1 << 26 }).length;
+    const zlib = gzipSync(wasm, { level: 9 }).length;
+    console.log(`${name}: wasm ${wasm.length} bytes, ${gz} gzipped (gzip -9), ${zlib} by zlib at level 9`);
+    recordSpeed(`wasm-bytes-${name}`, wasm.length, `${name}: the module's bytes (${pkg}/recna_viewer_bg.wasm)`);
+    recordSpeed(`wasm-gzipped-bytes-${name}`, gz, `${name}: the module by gzip -9, bytes (target 1,000,000)`);
+    recordSpeed(`wasm-zlib9-bytes-${name}`, zlib, `${name}: the module by zlib at level 9 (node's gzipSync), bytes`);
+    assert.ok(gz <= 1_000_000, `${pkg}: ${gz} bytes by gzip -9, over 1 MB`);
+  }
+});
 
 test("a bad model URL shows an error message", async (t) => {
   const server = await serve();

@@ -598,6 +598,10 @@ fn bench_writes_its_rows_with_the_machine() {
         let (family, model) = (&report["machine"]["cpu_family"], &report["machine"]["cpu_model"]);
         assert!(family.is_u64() && model.is_u64(), "{family} {model}");
     }
+    // Where /sys names the L2, it names the L1 data cache too.
+    if report["machine"]["l2_bytes"].is_u64() {
+        assert!(report["machine"]["l1d_bytes"].as_u64().is_some_and(|b| b >= 4096), "{}", report["machine"]);
+    }
     assert_eq!(report["code"]["version"], env!("CARGO_PKG_VERSION"));
     let md = std::fs::read_to_string(out.join("bench.md")).unwrap();
     let printed = String::from_utf8_lossy(&o.stdout).into_owned();

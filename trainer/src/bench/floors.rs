@@ -1,10 +1,10 @@
-//! The floors under training's time: the bytes of W it reads, at the rate
-//! this machine streams a buffer of W's size with its widest loads, and the
-//! arithmetic of its paired state updates, at the rate the kernel runs on
-//! rows of W that stay in L1. Where a floor is above a target, no kernel
-//! with this arithmetic (multiply, then add: the same bits everywhere)
-//! meets it.
+//! What bounds training's time: the bytes of W it reads, at the rate this
+//! machine streams a buffer of W's size with its widest loads (a floor: no
+//! kernel reads W faster), and the arithmetic of its paired state updates,
+//! at the rate the library's kernel runs on rows of W that stay in L1 (an
+//! estimate, not a strict floor: see [`arithmetic`]).
 
+use super::report::cache_bytes;
 use super::{thousands, timed, Report};
 use anyhow::Result;
 use recna::reservoir::{Reservoir, ReservoirParams, N_INPUTS};
@@ -37,7 +37,11 @@ pub(super) fn memory(table: &mut Report, reps: usize, quick: bool) {
         ),
     ];
     for &(id, what, bytes, reads, jobs) in if quick { &cases[..1] } else { cases } {
-        let words: Vec<u32> = (0..bytes / 4).map(|i| i as u32).collect();
+        // W's rows start on cache lines (64-byte aligned): so does the
+        // buffer, so that no 64-byte load spans two lines.
+        let buffer: Vec<u32> = (0..bytes / 4 + 16).map(|i| i as u32).collect();
+        let start = buffer.as_ptr().align_offset(64).min(16);
+        let words = &buffer[start..start + bytes / 4];
         let (a, b) = words.split_at(words.len() / 2);
         let (t, _) = timed(reps, || {
             std::thread::scope(|s| {
@@ -65,9 +69,11 @@ pub(super) fn memory(table: &mut Report, reps: usize, quick: bool) {
 /// and tanh) of the first 16 units of the 600-unit reservoir, whose 38.9 KB
 /// of W stay in L1, as often on each core as training at 600 units updates
 /// its 300 units there: the same multiplies, adds and tanh, with W's loads
-/// as cheap as they get. Not a strict floor: 16 units a call spend more
-/// around the kernel than training's 300 do (with 8 units a call this took
-/// twice as long).
+/// as cheap as they get (where L1d holds 48 KiB, as on the AVX-512 VM; a
+/// 32 KiB L1d holds half of it, and the rest comes from L2). Not a strict
+/// floor: 16 units a call spend more around the kernel than training's 300
+/// do (in one quick run with 8 units a call, 0.368 s against 0.150-0.182 s
+/// with 16), and training's steps each wait for the other core's half.
 pub(super) fn arithmetic(table: &mut Report, reps: usize) -> Result<()> {
     const UNITS: usize = 600;
     const ROWS: usize = 16;
@@ -101,8 +107,9 @@ pub(super) fn arithmetic(table: &mut Report, reps: usize) -> Result<()> {
     let stride = reservoir.zero_state().len();
     // Multiply-adds a second on each core (two states, `stride` columns).
     let rate = (calls * ROWS * stride * 2) as f64 / best;
+    let l1d = cache_bytes(1).map(|b| format!("; L1d {} KiB a core", b >> 10)).unwrap_or_default();
     let what = format!(
-        "arithmetic: the paired update of {ROWS} units (their {:.1} KB of W in L1) {} times on each core, as many units as training at 600 units updates",
+        "arithmetic: the paired update of {ROWS} units (their {:.1} KB of W{l1d}) {} times on each core, as many units as training at 600 units updates",
         (ROWS * stride * 4) as f64 / 1e3,
         thousands(calls)
     );
@@ -112,7 +119,7 @@ pub(super) fn arithmetic(table: &mut Report, reps: usize) -> Result<()> {
         t,
         None,
         format!(
-            "{:.1} G multiply-adds a second a core (multiply, then add): with W's loads from L1, training at 600 units' paired updates would take about {best:.3} s (MᵀM not counted)",
+            "{:.1} G multiply-adds a second a core (multiply, then add): with W's loads from L1, training at 600 units' paired updates would take about {best:.3} s (MᵀM and the steps' waits not counted)",
             rate / 1e9
         ),
     );
@@ -136,8 +143,8 @@ fn read_width() -> &'static str {
 /// Reads every word of `words` `times` times (a wrapping sum), with the
 /// widest loads this CPU has, so that the rate is the cache's and not the
 /// loop's (a baseline x86-64 build vectorises a plain fold with 16-byte
-/// loads, which on an AVX-512 core read an L2-resident buffer at a third
-/// of the rate).
+/// loads: on one AVX-512 core these read an L2-resident buffer at a third
+/// of the 64-byte loads' rate, on both cores at about two fifths).
 fn read_times(words: &[u32], times: usize) -> u32 {
     #[cfg(target_arch = "x86_64")]
     {
@@ -150,6 +157,11 @@ fn read_times(words: &[u32], times: usize) -> u32 {
             return unsafe { read_times_avx2(words, times) };
         }
     }
+    read_times_portable(words, times)
+}
+
+/// [`read_times`] as the compiler vectorises it for the build's target.
+fn read_times_portable(words: &[u32], times: usize) -> u32 {
     let mut total = 0u32;
     for _ in 0..times {
         let words = std::hint::black_box(words);
@@ -209,19 +221,24 @@ fn read_times_avx2(words: &[u32], times: usize) -> u32 {
 
 #[cfg(test)]
 mod tests {
-    /// Every path sums every word, the tail past the last whole chunk
-    /// included, as often as asked.
+    /// Every path this CPU has sums every word, the tail past the last
+    /// whole chunk included, as often as asked.
     #[test]
     fn reads_sum_every_word() {
         for n in [0usize, 1, 63, 64, 127, 128, 129, 1000] {
             let words: Vec<u32> = (0..n as u32).map(|i| i.wrapping_mul(2_654_435_761)).collect();
-            let once = words.iter().fold(0u32, |t, &w| t.wrapping_add(w));
-            assert_eq!(super::read_times(&words, 3), once.wrapping_mul(3), "{n} words");
+            let thrice = words.iter().fold(0u32, |t, &w| t.wrapping_add(w)).wrapping_mul(3);
+            assert_eq!(super::read_times(&words, 3), thrice, "{n} words");
+            assert_eq!(super::read_times_portable(&words, 3), thrice, "{n} words, portable");
             #[cfg(target_arch = "x86_64")]
             {
                 if std::arch::is_x86_feature_detected!("avx2") {
                     // SAFETY: AVX2 is present.
-                    assert_eq!(unsafe { super::read_times_avx2(&words, 3) }, once.wrapping_mul(3), "{n} words");
+                    assert_eq!(unsafe { super::read_times_avx2(&words, 3) }, thrice, "{n} words, AVX2");
+                }
+                if std::arch::is_x86_feature_detected!("avx512f") {
+                    // SAFETY: AVX-512F is present.
+                    assert_eq!(unsafe { super::read_times_avx512(&words, 3) }, thrice, "{n} words, AVX-512");
                 }
             }
         }

@@ -37,7 +37,8 @@ fn timed<T>(reps: usize, mut f: impl FnMut() -> T) -> (Vec<f64>, T) {
     let mut last = None;
     for _ in 0..reps {
         let t0 = Instant::now();
-        let v = f();
+        // Opaque to the optimiser, so that no measured work is dead code.
+        let v = std::hint::black_box(f());
         times.push(t0.elapsed().as_secs_f64());
         last = Some(v);
     }

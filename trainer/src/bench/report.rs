@@ -75,6 +75,8 @@ pub struct Machine {
     pub logical_cores: usize,
     /// The kernels chosen on this CPU ([`recna::reservoir::simd_kernels`]).
     pub kernels: &'static str,
+    /// One core's L1 data cache, bytes (Linux's `/sys`), if known.
+    pub l1d_bytes: Option<u64>,
     /// One core's L2 cache, bytes (Linux's `/sys`), if known.
     pub l2_bytes: Option<u64>,
     /// CPU 0's L3 cache, bytes, if known (on Zen, its core complex's).
@@ -100,6 +102,7 @@ impl Machine {
             cpu_model: field("model").and_then(|v| v.parse().ok()),
             logical_cores: std::thread::available_parallelism().map_or(1, |n| n.get()),
             kernels: recna::reservoir::simd_kernels(),
+            l1d_bytes: cache_bytes(1),
             l2_bytes: cache_bytes(2),
             l3_bytes: cache_bytes(3),
             os: std::env::consts::OS,
@@ -107,8 +110,9 @@ impl Machine {
     }
 }
 
-/// CPU 0's cache of `level` in bytes, from `/sys/devices/system/cpu`.
-fn cache_bytes(level: u32) -> Option<u64> {
+/// CPU 0's cache of `level` in bytes (its data cache at level 1), from
+/// `/sys/devices/system/cpu`.
+pub(super) fn cache_bytes(level: u32) -> Option<u64> {
     let base = Path::new("/sys/devices/system/cpu/cpu0/cache");
     std::fs::read_dir(base).ok()?.flatten().find_map(|entry| {
         let read = |name: &str| std::fs::read_to_string(entry.path().join(name)).ok();
@@ -214,9 +218,10 @@ impl Report {
     /// The table as Markdown, under a line naming the machine and the code.
     pub fn markdown(&self) -> String {
         let m = &self.machine;
+        let l1d = m.l1d_bytes.map(|b| format!(", L1d {} a core", cache_text(b))).unwrap_or_default();
         let caches = match (m.l2_bytes, m.l3_bytes) {
-            (Some(l2), Some(l3)) => format!(", L2 {} a core, L3 {}", cache_text(l2), cache_text(l3)),
-            _ => String::new(),
+            (Some(l2), Some(l3)) => format!("{l1d}, L2 {} a core, L3 {}", cache_text(l2), cache_text(l3)),
+            _ => l1d,
         };
         let commit = match (&self.code.commit, self.code.modified) {
             (Some(c), Some(true)) => format!("commit `{}` with changes", &c[..c.len().min(7)]),
