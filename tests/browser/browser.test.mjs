@@ -227,9 +227,11 @@ for (const [backend, flags, expect] of [["webgl", [], "gl"], ["webgpu", WEBGPU, 
 
 // Issue 13's size bar: each module the page loads within 1 MB gzipped, by
 // GNU gzip -9 as web/build.sh prints it. zlib's deflate, which servers and
-// node use, packs this code a little worse (0.9 % larger here): recorded
-// beside it, not held to the bar.
+// node use, packs this code a little worse (the WebGL2 module 0.9 % larger
+// here): recorded beside it, not held to the bar. Both modules are measured
+// and recorded before either is held to it.
 test("the wasm modules are within 1 MB gzipped", () => {
+  const sizes = [];
   for (const [name, pkg] of [["webgpu", "pkg"], ["webgl", "pkg-webgl"]]) {
     const file = join(dist, pkg, "recna_viewer_bg.wasm");
     const wasm = readFileSync(file);
@@ -239,8 +241,9 @@ test("the wasm modules are within 1 MB gzipped", () => {
     recordSpeed(`wasm-bytes-${name}`, wasm.length, `${name}: the module's bytes (${pkg}/recna_viewer_bg.wasm)`);
     recordSpeed(`wasm-gzipped-bytes-${name}`, gz, `${name}: the module by gzip -9, bytes (target 1,000,000)`);
     recordSpeed(`wasm-zlib9-bytes-${name}`, zlib, `${name}: the module by zlib at level 9 (node's gzipSync), bytes`);
-    assert.ok(gz <= 1_000_000, `${pkg}: ${gz} bytes by gzip -9, over 1 MB`);
+    sizes.push([pkg, gz]);
   }
+  for (const [pkg, gz] of sizes) assert.ok(gz <= 1_000_000, `${pkg}: ${gz} bytes by gzip -9, over 1 MB`);
 });
 
 test("a bad model URL shows an error message", async (t) => {

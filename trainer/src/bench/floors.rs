@@ -107,7 +107,11 @@ pub(super) fn arithmetic(table: &mut Report, reps: usize) -> Result<()> {
     let stride = reservoir.zero_state().len();
     // Multiply-adds a second on each core (two states, `stride` columns).
     let rate = (calls * ROWS * stride * 2) as f64 / best;
-    let l1d = cache_bytes(1).map(|b| format!("; L1d {} KiB a core", b >> 10)).unwrap_or_default();
+    let l1d_bytes = cache_bytes(1);
+    let l1d = l1d_bytes.map(|b| format!("; L1d {} KiB a core", b >> 10)).unwrap_or_default();
+    // The rows and the two states (where /sys does not say, taken to fit).
+    let fits = l1d_bytes.is_none_or(|b| b as usize >= (ROWS + 2) * stride * 4);
+    let from = if fits { "from L1" } else { "from L1 and L2 (the rows and states exceed this L1d)" };
     let what = format!(
         "arithmetic: the paired update of {ROWS} units (their {:.1} KB of W{l1d}) {} times on each core, as many units as training at 600 units updates",
         (ROWS * stride * 4) as f64 / 1e3,
@@ -119,7 +123,7 @@ pub(super) fn arithmetic(table: &mut Report, reps: usize) -> Result<()> {
         t,
         None,
         format!(
-            "{:.1} G multiply-adds a second a core (multiply, then add): with W's loads from L1, training at 600 units' paired updates would take about {best:.3} s (MᵀM and the steps' waits not counted)",
+            "{:.1} G multiply-adds a second a core (multiply, then add): with W's loads {from}, training at 600 units' paired updates would take about {best:.3} s (MᵀM and the steps' waits not counted)",
             rate / 1e9
         ),
     );
