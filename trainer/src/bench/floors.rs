@@ -81,6 +81,7 @@ pub(super) fn arithmetic(table: &mut Report, reps: usize) -> Result<()> {
     let reservoir = Reservoir::generate(ReservoirParams::recna(UNITS, 1))?;
     let calls = STEPS * (UNITS / 2) / ROWS;
     let mut x = reservoir.zero_state();
+    let stride = x.len();
     for (j, v) in x.iter_mut().take(UNITS).enumerate() {
         *v = ((j % 13) as f32 - 6.0) / 8.0;
     }
@@ -104,7 +105,6 @@ pub(super) fn arithmetic(table: &mut Report, reps: usize) -> Result<()> {
         })
     });
     let best = t.iter().copied().fold(f64::INFINITY, f64::min);
-    let stride = reservoir.zero_state().len();
     // Multiply-adds a second on each core (two states, `stride` columns).
     let rate = (calls * ROWS * stride * 2) as f64 / best;
     let l1d_bytes = cache_bytes(1);
