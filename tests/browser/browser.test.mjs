@@ -225,11 +225,10 @@ for (const [backend, flags, expect] of [["webgl", [], "gl"], ["webgpu", WEBGPU, 
   });
 }
 
-// Issue 13's size bar: each module the page loads within 1 MB gzipped, by
-// GNU gzip -9 as web/build.sh prints it. zlib's deflate, which servers and
-// node use, packs this code a little worse (the WebGL2 module 0.9 % larger
-// here): recorded beside it, not held to the bar. Both modules are measured
-// and recorded before either is held to it.
+// Issue 13's size bar: each module the page loads within 1 MB gzipped, both
+// by GNU gzip -9 (as web/build.sh prints it) and by zlib's deflate at level 9
+// (node's gzipSync; what most servers use, and it packs this code about 1 %
+// worse). Both modules are measured and recorded before either is held to it.
 test("the wasm modules are within 1 MB gzipped", () => {
   const sizes = [];
   for (const [name, pkg] of [["webgpu", "pkg"], ["webgl", "pkg-webgl"]]) {
@@ -240,10 +239,13 @@ test("the wasm modules are within 1 MB gzipped", () => {
     console.log(`${name}: wasm ${wasm.length} bytes, ${gz} gzipped (gzip -9), ${zlib} by zlib at level 9`);
     recordSpeed(`wasm-bytes-${name}`, wasm.length, `${name}: the module's bytes (${pkg}/recna_viewer_bg.wasm)`);
     recordSpeed(`wasm-gzipped-bytes-${name}`, gz, `${name}: the module by gzip -9, bytes (target 1,000,000)`);
-    recordSpeed(`wasm-zlib9-bytes-${name}`, zlib, `${name}: the module by zlib at level 9 (node's gzipSync), bytes`);
-    sizes.push([pkg, gz]);
+    recordSpeed(`wasm-zlib9-bytes-${name}`, zlib, `${name}: the module by zlib at level 9 (node's gzipSync), bytes (target 1,000,000)`);
+    sizes.push([pkg, gz, zlib]);
   }
-  for (const [pkg, gz] of sizes) assert.ok(gz <= 1_000_000, `${pkg}: ${gz} bytes by gzip -9, over 1 MB`);
+  for (const [pkg, gz, zlib] of sizes) {
+    assert.ok(gz <= 1_000_000, `${pkg}: ${gz} bytes by gzip -9, over 1 MB`);
+    assert.ok(zlib <= 1_000_000, `${pkg}: ${zlib} bytes by zlib at level 9, over 1 MB`);
+  }
 });
 
 test("a bad model URL shows an error message", async (t) => {
