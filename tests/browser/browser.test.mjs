@@ -27,6 +27,14 @@ mkdirSync(out, { recursive: true });
 /// earlier run is replaced; each figure rewrites it whole (a temporary file,
 /// then a rename).
 const speedRun = new Date().toISOString();
+/// The CPU, as bench.json records it (this VM changes kind between sessions):
+/// the first processor's model name, family and model from /proc/cpuinfo.
+function cpuInfo() {
+  let text;
+  try { text = readFileSync("/proc/cpuinfo", "utf8"); } catch { return null; }
+  const field = (name) => text.match(new RegExp(`^${name}\\s*: (.*)$`, "m"))?.[1] ?? null;
+  return { model_name: field("model name"), family: field("cpu family"), model: field("model") };
+}
 function recordSpeed(key, value, what) {
   const file = process.env.RECNA_SPEED_OUT;
   if (!file) return;
@@ -34,8 +42,8 @@ function recordSpeed(key, value, what) {
   try { doc = JSON.parse(readFileSync(file, "utf8")); } catch { /* none yet, or not ours */ }
   if (!doc || doc.run !== speedRun) {
     const said = (cmd, args) => { try { return execFileSync(cmd, args, { cwd: root }).toString().trim(); } catch { return null; } };
-    doc = { run: speedRun, commit: said("git", ["rev-parse", "HEAD"]), chromium: said("/usr/bin/chromium", ["--version"]),
-      cores: said("nproc", []), figures: {} };
+    doc = { run: speedRun, commit: said("git", ["rev-parse", "HEAD"]), modified: (said("git", ["status", "--porcelain", "--untracked-files=no"]) ?? "?") !== "",
+      chromium: said("/usr/bin/chromium", ["--version"]), cores: said("nproc", []), cpu: cpuInfo(), figures: {} };
   }
   doc.figures[key] = { value, what };
   const tmp = `${file}.tmp${process.pid}`;
