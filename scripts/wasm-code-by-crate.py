@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """What takes a wasm module's code: function bodies' bytes by crate.
 
-Usage: scripts/wasm-code-by-crate.py MODULE.wasm [TOP]
+Usage: scripts/wasm-code-by-crate.py MODULE.wasm [TOP [DEPTH]]
 
 Reads the code section and the `name` section's function names, so give it
 the module cargo writes (target/wasm32-unknown-unknown/web/recna_viewer.wasm),
@@ -9,9 +9,12 @@ before wasm-bindgen and wasm-opt strip the names. Each function counts for
 the first path segment of its legacy-mangled name, or the first crate root of
 a v0-mangled one (the precompiled std's); a trait impl `<T as Trait>::f`
 counts for the crate of T (`T` itself where T is a bare type parameter, as in
-`<&T as Debug>`); an unmangled name (C code, wasm-bindgen's shims) counts as
-itself. Prints the code's and the data
-section's bytes, then the TOP (default 20) crates by bytes.
+`<&T as Debug>`; other self types, such as `dyn Trait`, slices and tuples,
+give groups named by their first word); an unmangled name (C code,
+wasm-bindgen's shims) counts as itself. With DEPTH > 1, legacy-mangled names
+other than trait impls are grouped by their first DEPTH path segments instead (`naga::front::wgsl` at
+3). Prints the code's and the data section's bytes, then the TOP (default 20)
+groups by bytes.
 """
 import collections
 import re
@@ -63,6 +66,8 @@ def sections(data):
                     j = skip_limits(data, j)
                 elif kind == 3:
                     j += 2
+                elif kind == 4:  # a tag (exception handling): attribute, type index
+                    _, j = leb(data, j + 1)
                 else:
                     raise ValueError(f"import kind {kind} not known")
         elif sid == 10:
@@ -92,8 +97,8 @@ def sections(data):
     return imported, bodies, data_bytes, names
 
 
-def crate_of(name):
-    """The crate a mangled function name belongs to, as the module doc says."""
+def crate_of(name, depth=1):
+    """The group a mangled function name belongs to, as the module doc says."""
     if name.startswith("_R"):  # v0 mangling (the precompiled std's): the first crate root
         m = re.search(r"C(?:s[0-9A-Za-z]*_)?(\d+)", name[2:])
         if m:
@@ -117,14 +122,24 @@ def crate_of(name):
         inner = re.split(r"\$u20\$as\$u20\$|\$GT\$", first[4:])[0]
         inner = inner.replace("$RF$", "").replace("$BP$", "").replace("mut$u20$", "").replace("const$u20$", "")
         first = re.split(r"\.\.|\$LT\$", inner)[0] or "(other)"
+        return first
+    if depth > 1:
+        return "::".join([first] + [seg for seg in segs[1:depth] if not re.fullmatch(r"h[0-9a-f]{16}", seg)])
     return first
 
 
 def main():
-    if len(sys.argv) not in (2, 3):
-        sys.exit(__doc__.strip().splitlines()[2])
+    usage = __doc__.strip().splitlines()[2]
+    if len(sys.argv) not in (2, 3, 4):
+        sys.exit(usage)
     path = sys.argv[1]
-    top = int(sys.argv[2]) if len(sys.argv) == 3 else 20
+    try:
+        top = int(sys.argv[2]) if len(sys.argv) > 2 else 20
+        depth = int(sys.argv[3]) if len(sys.argv) > 3 else 1
+    except ValueError:
+        sys.exit(f"TOP and DEPTH are whole numbers\n{usage}")
+    if top < 1 or depth < 1:
+        sys.exit(f"TOP and DEPTH are at least 1\n{usage}")
     try:
         with open(path, "rb") as f:
             data = f.read()
@@ -132,12 +147,17 @@ def main():
         sys.exit(f"{path}: {e.strerror}")
     if data[:4] != b"\0asm":
         sys.exit(f"{path}: not a wasm module (no \\0asm magic)")
-    imported, bodies, data_bytes, names = sections(data)
+    if data[4:8] != b"\1\0\0\0":
+        sys.exit(f"{path}: wasm binary version {int.from_bytes(data[4:8], 'little')}, not 1")
+    try:
+        imported, bodies, data_bytes, names = sections(data)
+    except (IndexError, ValueError) as e:
+        sys.exit(f"{path}: a malformed module ({e})")
     if not names:
         sys.exit(f"{path}: no function names (a module after wasm-bindgen or wasm-opt has none)")
     by_crate = collections.Counter()
     for k, size in enumerate(bodies):
-        by_crate[crate_of(names.get(imported + k, ""))] += size
+        by_crate[crate_of(names.get(imported + k, ""), depth)] += size
     code = sum(bodies)
     print(f"{path}: code {code} bytes in {len(bodies)} functions; data section {data_bytes} bytes")
     for crate, size in by_crate.most_common(top):

@@ -27,13 +27,15 @@ mkdirSync(out, { recursive: true });
 /// earlier run is replaced; each figure rewrites it whole (a temporary file,
 /// then a rename).
 const speedRun = new Date().toISOString();
-/// The CPU, as bench.json records it (this VM changes kind between sessions):
-/// the first processor's model name, family and model from /proc/cpuinfo.
+/// The CPU, with bench.json's keys for its `machine` (this VM changes kind
+/// between sessions): the first processor's model name, family and model from
+/// /proc/cpuinfo; null where a field is missing.
 function cpuInfo() {
   let text;
   try { text = readFileSync("/proc/cpuinfo", "utf8"); } catch { return null; }
   const field = (name) => text.match(new RegExp(`^${name}\\s*: (.*)$`, "m"))?.[1] ?? null;
-  return { model_name: field("model name"), family: field("cpu family"), model: field("model") };
+  const number = (name) => { const v = Number.parseInt(field(name) ?? "", 10); return Number.isNaN(v) ? null : v; };
+  return { cpu: field("model name"), cpu_family: number("cpu family"), cpu_model: number("model") };
 }
 function recordSpeed(key, value, what) {
   const file = process.env.RECNA_SPEED_OUT;
@@ -42,8 +44,9 @@ function recordSpeed(key, value, what) {
   try { doc = JSON.parse(readFileSync(file, "utf8")); } catch { /* none yet, or not ours */ }
   if (!doc || doc.run !== speedRun) {
     const said = (cmd, args) => { try { return execFileSync(cmd, args, { cwd: root }).toString().trim(); } catch { return null; } };
-    doc = { run: speedRun, commit: said("git", ["rev-parse", "HEAD"]), modified: (said("git", ["status", "--porcelain", "--untracked-files=no"]) ?? "?") !== "",
-      chromium: said("/usr/bin/chromium", ["--version"]), cores: said("nproc", []), cpu: cpuInfo(), figures: {} };
+    const status = said("git", ["status", "--porcelain", "--untracked-files=no"]);
+    doc = { run: speedRun, commit: said("git", ["rev-parse", "HEAD"]), modified: status === null ? null : status !== "",
+      chromium: said("/usr/bin/chromium", ["--version"]), cores: said("nproc", []), machine: cpuInfo(), figures: {} };
   }
   doc.figures[key] = { value, what };
   const tmp = `${file}.tmp${process.pid}`;
