@@ -49,6 +49,8 @@ def sections(data):
         sid = data[i]
         size, i = leb(data, i + 1)
         end = i + size
+        if end > len(data):
+            raise ValueError(f"section {sid} runs past the end of the file")
         if sid == 2:  # imports: function imports come first in the index space
             count, j = leb(data, i)
             for _ in range(count):
@@ -76,6 +78,8 @@ def sections(data):
                 n, j = leb(data, j)
                 bodies.append(n)
                 j += n
+                if j > end:
+                    raise ValueError("a function body runs past the code section")
         elif sid == 11:
             data_bytes = size
         elif sid == 0:
@@ -110,7 +114,7 @@ def crate_of(name, depth=1):
     rest, segs, p = name[3:], [], 0
     while p < len(rest) and rest[p].isdigit():
         q = p
-        while rest[q].isdigit():
+        while q < len(rest) and rest[q].isdigit():
             q += 1
         n = int(rest[p:q])
         segs.append(rest[q : q + n])
@@ -145,7 +149,7 @@ def main():
             data = f.read()
     except OSError as e:
         sys.exit(f"{path}: {e.strerror}")
-    if data[:4] != b"\0asm":
+    if len(data) < 8 or data[:4] != b"\0asm":
         sys.exit(f"{path}: not a wasm module (no \\0asm magic)")
     if data[4:8] != b"\1\0\0\0":
         sys.exit(f"{path}: wasm binary version {int.from_bytes(data[4:8], 'little')}, not 1")
