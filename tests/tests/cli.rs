@@ -604,6 +604,10 @@ fn bench_writes_its_rows_with_the_machine() {
     }
     assert_eq!(report["code"]["version"], env!("CARGO_PKG_VERSION"));
     let md = std::fs::read_to_string(out.join("bench.md")).unwrap();
+    if cfg!(target_os = "linux") {
+        let steal = report["steal_seconds"].as_f64().unwrap_or_else(|| panic!("no steal: {}", report["machine"]));
+        assert!(steal.is_finite() && steal >= 0.0 && md.contains("the host's steal over the run"), "{steal}");
+    }
     let printed = String::from_utf8_lossy(&o.stdout).into_owned();
     let rows = report["rows"].as_array().unwrap();
     let ids: Vec<&str> = rows.iter().map(|r| r["id"].as_str().unwrap()).collect();
@@ -631,6 +635,12 @@ fn bench_writes_its_rows_with_the_machine() {
         let best = row["seconds"].as_f64().unwrap();
         assert_eq!(times.len(), 1, "{row}");
         assert!(best.is_finite() && best > 0.0 && best == times[0], "{row}");
+        if cfg!(target_os = "linux") {
+            // The host's steal during each repetition, from /proc/stat.
+            let steal = row["steal_seconds"].as_array().unwrap_or_else(|| panic!("no steal in {row}"));
+            assert_eq!(steal.len(), times.len(), "{row}");
+            assert!(steal.iter().all(|s| s.as_f64().is_some_and(|s| s.is_finite() && s >= 0.0)), "{row}");
+        }
         if let Some(target) = row.get("target") {
             let bar = target["seconds"].as_f64().unwrap();
             let met = if target["strict"].as_bool().unwrap() { best < bar } else { best <= bar };

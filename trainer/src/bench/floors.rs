@@ -49,7 +49,7 @@ pub(super) fn memory(table: &mut Report, reps: usize, quick: bool) {
                 read_times(a, reads) ^ other.join().expect("no panic")
             })
         });
-        let best = t.iter().copied().fold(f64::INFINITY, f64::min);
+        let best = t.best();
         let rate = (bytes * reads) as f64 / best;
         let floors: Vec<String> = jobs
             .iter()
@@ -104,7 +104,7 @@ pub(super) fn arithmetic(table: &mut Report, reps: usize) -> Result<()> {
             run() + other.join().expect("no panic")
         })
     });
-    let best = t.iter().copied().fold(f64::INFINITY, f64::min);
+    let best = t.best();
     // Multiply-adds a second on each core (two states, `stride` columns).
     let rate = (calls * ROWS * stride * 2) as f64 / best;
     let l1d_bytes = cache_bytes(1);

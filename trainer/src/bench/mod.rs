@@ -5,6 +5,7 @@
 mod floors;
 mod process;
 mod report;
+mod steal;
 
 use anyhow::{Context, Result};
 use recna::collect::{collect, CollectConfig};
@@ -31,15 +32,52 @@ pub struct BenchArgs {
     pub out: Option<PathBuf>,
 }
 
-/// Runs `f` `reps` times: every time, and the last value.
-fn timed<T>(reps: usize, mut f: impl FnMut() -> T) -> (Vec<f64>, T) {
-    let mut times = Vec::with_capacity(reps);
+/// A row's repetitions: each one's seconds, and the host's steal while it
+/// ran ([`steal`]; `None` where it could not be read every time).
+#[derive(Clone, Debug, Default)]
+pub struct Reps {
+    /// Seconds, in the order run.
+    pub seconds: Vec<f64>,
+    /// The steal during each, seconds (all of this machine's CPUs).
+    pub steal: Option<Vec<f64>>,
+}
+
+impl Reps {
+    /// Adds a repetition.
+    fn add(&mut self, seconds: f64, steal: Option<f64>) {
+        let known = self.steal.is_some() || self.seconds.is_empty();
+        self.seconds.push(seconds);
+        self.steal = match (known, steal) {
+            (true, Some(s)) => Some(self.steal.take().unwrap_or_default().into_iter().chain([s]).collect()),
+            _ => None,
+        };
+    }
+
+    /// The least of the times.
+    fn best(&self) -> f64 {
+        self.seconds.iter().copied().fold(f64::INFINITY, f64::min)
+    }
+
+    /// The same repetitions, each time divided by `k` (a time per run of
+    /// `k`); the steal is the whole repetition's.
+    fn per(mut self, k: f64) -> Reps {
+        self.seconds.iter_mut().for_each(|s| *s /= k);
+        self
+    }
+}
+
+/// Runs `f` `reps` times: every time (with the steal), and the last value.
+fn timed<T>(reps: usize, mut f: impl FnMut() -> T) -> (Reps, T) {
+    let mut times = Reps::default();
     let mut last = None;
     for _ in 0..reps {
-        let t0 = Instant::now();
-        // Opaque to the optimiser, so that no measured work is dead code.
-        let v = std::hint::black_box(f());
-        times.push(t0.elapsed().as_secs_f64());
+        let ((seconds, v), steal) = steal::during(|| {
+            let t0 = Instant::now();
+            // Opaque to the optimiser, so that no measured work is dead code.
+            let v = std::hint::black_box(f());
+            (t0.elapsed().as_secs_f64(), v)
+        });
+        times.add(seconds, steal);
         last = Some(v);
     }
     (times, last.expect("reps > 0"))
@@ -150,7 +188,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     table.push(
         "eval-600-lockstep",
         "eval n_r = 600, 20,000 closed-loop steps, four runs in lockstep on one core (per run)",
-        t.iter().map(|t| t / 4.0).collect(),
+        t.per(4.0),
         None,
         String::new(),
     );
@@ -165,7 +203,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
             let mut times = (1..=8)
                 .map(|seed| {
                     let (t, drawn) = timed(1, || Reservoir::generate(ReservoirParams::recna(n, seed)));
-                    drawn.map(|_| t[0])
+                    drawn.map(|_| t.seconds[0])
                 })
                 .collect::<Result<Vec<f64>, _>>()?;
             times.sort_by(f64::total_cmp);
@@ -200,8 +238,15 @@ fn processes(table: &mut Report, reps: usize, quick: bool) -> Result<()> {
     let path = |name: &str| dir.0.join(name).to_string_lossy().into_owned();
     let log = path("process.log");
     let mut time = |id: &str, what: &str, args: &[&str], reps: usize, target: Option<Target>| -> Result<()> {
-        let took = (0..reps).map(|_| process::time_recna(args, Path::new(&log))).collect::<Result<Vec<_>>>()?;
-        table.push(id, what, took.iter().map(|t| t.seconds).collect(), target, usage(&took));
+        let mut times = Reps::default();
+        let mut took = Vec::with_capacity(reps);
+        for _ in 0..reps {
+            let (t, steal) = steal::during(|| process::time_recna(args, Path::new(&log)));
+            let t = t?;
+            times.add(t.seconds, steal);
+            took.push(t);
+        }
+        table.push(id, what, times, target, usage(&took));
         Ok(())
     };
     let data = path("e1.csv");
@@ -300,6 +345,27 @@ fn thousands_u64(n: u64) -> String {
 
 #[cfg(test)]
 mod tests {
+    use super::Reps;
+
+    #[test]
+    fn reps_keep_the_steal_only_while_every_reading_worked() {
+        let mut r = Reps::default();
+        r.add(1.0, Some(0.0));
+        r.add(2.0, Some(0.3));
+        assert_eq!((r.seconds.clone(), r.steal.clone()), (vec![1.0, 2.0], Some(vec![0.0, 0.3])));
+        let r = r.per(4.0);
+        assert_eq!((r.seconds, r.steal), (vec![0.25, 0.5], Some(vec![0.0, 0.3])), "per run: the times alone");
+        let mut r = Reps::default();
+        r.add(1.0, Some(0.1));
+        r.add(1.0, None);
+        r.add(1.0, Some(0.1));
+        assert_eq!((r.seconds.len(), r.steal), (3, None), "one reading failed: no steal for the row");
+        let mut r = Reps::default();
+        r.add(1.0, None);
+        r.add(1.0, Some(0.1));
+        assert_eq!(r.steal, None, "the first reading failed");
+    }
+
     #[test]
     fn thousands_have_commas() {
         assert_eq!(super::thousands(999), "999");

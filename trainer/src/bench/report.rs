@@ -51,6 +51,10 @@ pub struct Row {
     pub seconds: f64,
     /// Every repetition, in seconds, in the order run.
     pub times: Vec<f64>,
+    /// The host's steal during each repetition, seconds, summed over this
+    /// machine's CPUs (Linux's `/proc/stat`; where it could be read).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub steal_seconds: Option<Vec<f64>>,
     /// The target, if the project has one for this row.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub target: Option<Target>,
@@ -177,8 +181,15 @@ pub struct Report {
     pub machine: Machine,
     /// What ran.
     pub code: Code,
+    /// The host's steal over the whole run so far (from [`Report::begin`]
+    /// to the last [`Report::write`]), seconds, all CPUs.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub steal_seconds: Option<f64>,
     /// The rows, in the order measured.
     pub rows: Vec<Row>,
+    /// The steal counter when the run began.
+    #[serde(skip)]
+    steal_at_start: Option<f64>,
 }
 
 impl Report {
@@ -192,7 +203,9 @@ impl Report {
             repetitions,
             machine: Machine::this(),
             code: Code::here(),
+            steal_seconds: None,
             rows: Vec::new(),
+            steal_at_start: super::steal::steal_seconds(),
         }
     }
 
@@ -207,10 +220,12 @@ impl Report {
 
     /// Adds a row measured `times` (seconds; the best is reported) and
     /// prints it.
-    pub fn push(&mut self, id: &str, what: &str, times: Vec<f64>, target: Option<Target>, note: String) {
-        let seconds = times.iter().copied().fold(f64::INFINITY, f64::min);
+    pub fn push(&mut self, id: &str, what: &str, times: super::Reps, target: Option<Target>, note: String) {
+        let seconds = times.best();
+        let super::Reps { seconds: times, steal } = times;
         let met = target.map(|t| t.met_by(seconds));
-        let row = Row { id: id.to_string(), what: what.to_string(), seconds, times, target, met, note };
+        let row =
+            Row { id: id.to_string(), what: what.to_string(), seconds, times, steal_seconds: steal, target, met, note };
         println!("{}", markdown_row(&row));
         self.rows.push(row);
     }
@@ -232,8 +247,12 @@ impl Report {
             (Some(f), Some(n)) => format!(" family {f} model {n}"),
             _ => String::new(),
         };
+        let steal = self
+            .steal_seconds
+            .map(|s| format!("; the host's steal over the run {s:.2} s (`/proc/stat`, all CPUs)"))
+            .unwrap_or_default();
         let mut md = format!(
-            "`recna bench{}` on {} ({}{part}, {} logical cores, {} kernels{caches}), recna {}, {commit}:\n\n{}\n",
+            "`recna bench{}` on {} ({}{part}, {} logical cores, {} kernels{caches}), recna {}, {commit}{steal}:\n\n{}\n",
             if self.quick { " --quick" } else { "" },
             self.date,
             m.cpu,
@@ -249,8 +268,11 @@ impl Report {
         md
     }
 
-    /// Writes `bench.json` and `bench.md` into `out` (each atomically).
-    pub fn write(&self, out: &Path) -> Result<()> {
+    /// Writes `bench.json` and `bench.md` into `out` (each atomically),
+    /// with the steal over the run so far.
+    pub fn write(&mut self, out: &Path) -> Result<()> {
+        self.steal_seconds =
+            self.steal_at_start.zip(super::steal::steal_seconds()).map(|(start, now)| (now - start).max(0.0));
         let json = serde_json::to_string_pretty(self).context("serialising the bench report")? + "\n";
         for (name, text) in [("bench.json", json), ("bench.md", self.markdown())] {
             let path = out.join(name);
@@ -268,7 +290,15 @@ fn markdown_row(row: &Row) -> String {
         (Some(t), Some(met)) => format!("{} {}", t.markdown(), if met { "✓" } else { "✗" }),
         _ => String::new(),
     };
-    format!("| {} | {:.3} | {target} | {} |", row.what, row.seconds, row.note)
+    // The steal, where a repetition had a tick of it (10 ms) or more.
+    let steal = match &row.steal_seconds {
+        Some(s) if s.iter().any(|&v| v >= 0.005) => {
+            format!("host steal {} s", s.iter().map(|v| format!("{v:.2}")).collect::<Vec<_>>().join(", "))
+        }
+        _ => String::new(),
+    };
+    let note = [row.note.as_str(), &steal].into_iter().filter(|p| !p.is_empty()).collect::<Vec<_>>().join("; ");
+    format!("| {} | {:.3} | {target} | {note} |", row.what, row.seconds)
 }
 
 /// A cache's size in MiB or KiB.
@@ -320,18 +350,28 @@ mod tests {
 
     #[test]
     fn targets_and_rows() {
+        let reps = |seconds: &[f64], steal: Option<&[f64]>| super::super::Reps {
+            seconds: seconds.to_vec(),
+            steal: steal.map(<[f64]>::to_vec),
+        };
         let mut r = Report::begin(true, 2);
-        r.push("a", "at the bar", vec![0.6, 0.5], Target::at_most(0.5), String::new());
-        r.push("b", "under the bar", vec![0.5], Target::under(0.5), String::new());
-        r.push("c", "no target", vec![1.0, 2.0], None, "n".into());
+        r.push("a", "at the bar", reps(&[0.6, 0.5], Some(&[0.0, 0.0])), Target::at_most(0.5), String::new());
+        r.push("b", "under the bar", reps(&[0.5], None), Target::under(0.5), String::new());
+        r.push("c", "no target", reps(&[1.0, 2.0], Some(&[0.0, 0.31])), None, "n".into());
+        r.push("d", "steal alone", reps(&[1.0], Some(&[0.02])), None, String::new());
         assert_eq!((r.rows[0].seconds, r.rows[0].met), (0.5, Some(true)));
         assert_eq!(r.rows[1].met, Some(false));
         assert_eq!(r.rows[2].met, None);
         let md = r.markdown();
         assert!(md.contains("| at the bar | 0.500 | ≤ 0.5 s ✓ |  |"), "{md}");
         assert!(md.contains("| under the bar | 0.500 | < 0.5 s ✗ |  |"), "{md}");
+        // The steal shows where a repetition had some (under 5 ms: none).
+        assert!(md.contains("| no target | 1.000 |  | n; host steal 0.00, 0.31 s |"), "{md}");
+        assert!(md.contains("| steal alone | 1.000 |  | host steal 0.02 s |"), "{md}");
         let json: serde_json::Value = serde_json::from_str(&serde_json::to_string(&r).unwrap()).unwrap();
         assert_eq!(json["rows"][2]["times"], serde_json::json!([1.0, 2.0]));
+        assert_eq!(json["rows"][2]["steal_seconds"], serde_json::json!([0.0, 0.31]));
+        assert!(json["rows"][1].get("steal_seconds").is_none());
         assert!(json["rows"][2].get("met").is_none());
     }
 }
