@@ -7,7 +7,8 @@
 # in, reservoir, fit, model out); ReservoirPy's is reading the CSV with
 # numpy, building the reservoir (W and its spectral radius) and the fit,
 # without the Python start-up. With OUT, also writes every round, the best
-# of each, the versions and the machine to OUT as JSON (a temporary file
+# of each, the versions, the machine and the host's steal on each side of
+# every round (Linux's /proc/stat) to OUT as JSON (a temporary file
 # beside it, then a rename; a relative OUT is from the folder it was run in).
 # Usage: scripts/compare-reservoirpy.sh [UNITS] [ROUNDS] [OUT]
 set -euo pipefail
@@ -42,21 +43,35 @@ data="$work/e1.csv"
 "$recna" collect --arena assets/arenas/e1.json --seed 1 --out "$data" >/dev/null
 rows="$work/rounds.jsonl"
 : > "$rows"
+# The host's steal so far (Linux's /proc/stat, all CPUs), in seconds, or
+# null: the time a shared VM's host paused its cores, which slows the side
+# of a round it falls in.
+hz=$(getconf CLK_TCK 2>/dev/null || echo 100)
+steal() {
+  awk -v hz="$hz" '$1 == "cpu" && $9 ~ /^[0-9]+$/ { printf "%.2f", $9 / hz; found = 1 } END { if (!found) printf "null" }' /proc/stat 2>/dev/null || printf 'null'
+}
+# b - a, or null where either is.
+took() {
+  if [[ $1 == null || $2 == null ]]; then printf 'null'; else awk -v a="$1" -v b="$2" 'BEGIN { printf "%.2f", b - a }'; fi
+}
 for i in $(seq "$rounds"); do
+  steal0=$(steal)
   s=$(date +%s%N)
   if ! said=$("$recna" train --data "$data" --reservoir "$units" --out "$work/model.json" 2>&1); then
     printf '%s\n' "$said" >&2
     exit 1
   fi
   r=$(( $(date +%s%N) - s ))
+  steal1=$(steal)
   nmse=$(echo "$said" | sed -n 's/.*NMSE \([0-9.]*\),.*/\1/p')
   rpy=$("$venv/bin/python" scripts/reservoirpy_fit.py "$data" "$units" --json)
+  steal2=$(steal)
   # One JSON object, or the round fails here rather than after the last.
   printf '%s' "$rpy" | "$venv/bin/python" -c "import json, sys; json.load(sys.stdin)" || {
     echo "compare-reservoirpy.sh: round $i: reservoirpy_fit.py printed no JSON object: $rpy" >&2
     exit 1
   }
-  echo "{\"round\": $i, \"recna_seconds\": $(awk -v r="$r" 'BEGIN { printf "%.6f", r / 1e9 }'), \"recna_nmse\": ${nmse:-null}, \"reservoirpy\": $rpy}" >> "$rows"
+  echo "{\"round\": $i, \"recna_seconds\": $(awk -v r="$r" 'BEGIN { printf "%.6f", r / 1e9 }'), \"recna_nmse\": ${nmse:-null}, \"recna_steal_seconds\": $(took "$steal0" "$steal1"), \"reservoirpy\": $rpy, \"reservoirpy_steal_seconds\": $(took "$steal1" "$steal2")}" >> "$rows"
 done
 "$venv/bin/python" - "$rows" "$units" "$out" "$out_as_given" <<'EOF'
 import json, os, subprocess, sys, time
@@ -66,7 +81,8 @@ for r in rows:
     p = r["reservoirpy"]
     print(f"round {r['round']}: recna train (whole process) {r['recna_seconds']:.3f} s, NMSE {r['recna_nmse']}; "
           f"reservoirpy {p['reservoirpy']}: read CSV {p['read_seconds']:.3f} s, build {p['build_seconds']:.3f} s, "
-          f"fit {p['fit_seconds']:.3f} s, total {p['total_seconds']:.3f} s, NMSE {p['nmse']:.4f}")
+          f"fit {p['fit_seconds']:.3f} s, total {p['total_seconds']:.3f} s, NMSE {p['nmse']:.4f}; "
+          f"host steal {r['recna_steal_seconds']} and {r['reservoirpy_steal_seconds']} s")
 best_r = min(r["recna_seconds"] for r in rows)
 best_p = min(r["reservoirpy"]["total_seconds"] for r in rows)
 print(f"best of {len(rows)} at {units} units: recna train {best_r:.3f} s, ReservoirPy {best_p:.3f} s: "

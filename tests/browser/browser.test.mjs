@@ -37,7 +37,22 @@ function cpuInfo() {
   const number = (name) => { const v = Number.parseInt(field(name) ?? "", 10); return Number.isNaN(v) ? null : v; };
   return { cpu: field("model name"), cpu_family: number("cpu family"), cpu_model: number("model") };
 }
-function recordSpeed(key, value, what) {
+/// The host's steal so far, seconds (Linux's /proc/stat, all CPUs: the time
+/// a shared VM's host paused its cores), or null: the aggregate `cpu` line's
+/// eighth number, in USER_HZ ticks (100 a second in Linux's x86 ABI).
+function stealSeconds() {
+  try {
+    const f = readFileSync("/proc/stat", "utf8").match(/^cpu\s+(.*)$/m)?.[1].trim().split(/\s+/);
+    const ticks = Number.parseInt(f?.[7] ?? "", 10);
+    return Number.isNaN(ticks) ? null : ticks / 100;
+  } catch { return null; }
+}
+const stealAtStart = stealSeconds();
+/// The steal since `from` (a stealSeconds() reading), or null.
+const stealSince = (from) => { const now = stealSeconds(); return from === null || now === null ? null : Number((now - from).toFixed(2)); };
+/// Records a figure; `steal`, where given, is the host's steal while it was
+/// measured. The document also keeps the steal over the run so far.
+function recordSpeed(key, value, what, steal) {
   const file = process.env.RECNA_SPEED_OUT;
   if (!file) return;
   let doc = null;
@@ -48,7 +63,8 @@ function recordSpeed(key, value, what) {
     doc = { run: speedRun, commit: said("git", ["rev-parse", "HEAD"]), modified: status === null ? null : status !== "",
       chromium: said("/usr/bin/chromium", ["--version"]), cores: said("nproc", []), machine: cpuInfo(), figures: {} };
   }
-  doc.figures[key] = { value, what };
+  doc.figures[key] = steal === undefined ? { value, what } : { value, what, steal_seconds: steal };
+  doc.steal_seconds = stealSince(stealAtStart);
   const tmp = `${file}.tmp${process.pid}`;
   writeFileSync(tmp, JSON.stringify(doc, null, 2) + "\n");
   renameSync(tmp, file);
@@ -205,21 +221,25 @@ for (const [backend, flags, expect] of [["webgl", [], "gl"], ["webgpu", WEBGPU, 
     await page.waitForFunction(() => window.recnaStats.units === 600, null, { timeout: 30000 });
     await page.check("#protocol");
     const steps = 6000;
+    const steal0 = stealSeconds();
     const t0 = Date.now();
     const hash = await page.evaluate((n) => { window.recna.run_steps(n); return JSON.parse(window.recna.stats()).trajectory_hash; }, steps);
     const rate = steps / ((Date.now() - t0) / 1000);
-    console.log(`${backend}: ${rate.toFixed(0)} steps/s (600 units, rendering paused); fps at default speed logged below`);
-    recordSpeed(`${backend}-steps-per-second-6000`, Math.round(rate), `${backend}: steps a second at 600 units over 6,000 steps, rendering paused (target 15,000)`);
+    const steal = stealSince(steal0);
+    console.log(`${backend}: ${rate.toFixed(0)} steps/s (600 units, rendering paused; host steal ${steal} s); fps at default speed logged below`);
+    recordSpeed(`${backend}-steps-per-second-6000`, Math.round(rate), `${backend}: steps a second at 600 units over 6,000 steps, rendering paused (target 15,000)`, steal);
     assert.equal(hash, nativeHash(steps), "browser trajectory = native trajectory");
     await page.uncheck("#protocol");
     // The page's protocol evaluation is `recna eval`'s run (20,000 steps).
+    const evSteal0 = stealSeconds();
     await page.click("#evaluate");
     await page.waitForFunction(() => window.recnaEvaluation, null, { timeout: 60000 });
+    const evSteal = stealSince(evSteal0);
     const ev = await page.evaluate(() => window.recnaEvaluation);
     assert.equal(ev.steps, 20000);
     // A second, longer window than the 6,000 steps above: the whole run in one call.
     console.log(`${backend}: ${(ev.steps / ev.seconds).toFixed(0)} steps/s over the 20,000-step evaluation (600 units, one call)`);
-    recordSpeed(`${backend}-steps-per-second-20000`, Math.round(ev.steps / ev.seconds), `${backend}: steps a second at 600 units over the page's 20,000-step evaluation (target 15,000)`);
+    recordSpeed(`${backend}-steps-per-second-20000`, Math.round(ev.steps / ev.seconds), `${backend}: steps a second at 600 units over the page's 20,000-step evaluation (target 15,000)`, evSteal);
     assert.equal(ev.trajectory_hash, nativeHash(20000), "the page's evaluation = recna eval");
     assert.match(await page.locator("#evaluation").textContent(), /E1, 600 units, seed 1: (correct|not correct)/);
     // Beside it, the shipped Table III row (docs/results/table.json) of this model and arena.
@@ -481,8 +501,10 @@ test("a model trained in the page (in a worker, the page running on) is recna tr
     await page.fill("#train-units", String(units));
     await page.fill("#train-seed", String(seed));
     await page.evaluate(() => { window.recnaTrained = null; });
+    const trainSteal0 = stealSeconds();
     await page.click("#train");
     await page.waitForFunction(() => window.recnaTrained || window.recnaError, null, { timeout: 120000, polling: 100 });
+    const trainSteal = stealSince(trainSteal0);
     assert.equal(await page.evaluate(() => window.recnaError || null), null);
     const trained = await page.evaluate(() => window.recnaTrained);
     const status = await page.locator("#train-status").textContent();
@@ -512,7 +534,7 @@ test("a model trained in the page (in a worker, the page running on) is recna tr
       `${f.n} frames drawn meanwhile (longest gap ${(f.gap / 1000).toFixed(2)} s), the run at ${f.during.toFixed(0)} steps/s ` +
       `(${f.before.toFixed(0)} before)`);
     recordSpeed(`in-page-training-${units}`, Number(trained.seconds.toFixed(3)),
-      `in-page training, ${units} units on 45,000 samples, ${trained.workers} workers, seconds${units === 600 ? " (target 3)" : ""}`);
+      `in-page training, ${units} units on 45,000 samples, ${trained.workers} workers, seconds${units === 600 ? " (target 3)" : ""}`, trainSteal);
     assert.ok(f.gap <= 1000 && (f.n >= 1 || trained.seconds <= 0.5),
       `the page drew ${f.n} frames in ${trained.seconds.toFixed(2)} s of training, the longest gap ${f.gap.toFixed(0)} ms`);
     if (f.n >= 1) assert.ok(f.during > 0, "the run went on while training");
