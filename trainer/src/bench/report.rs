@@ -187,9 +187,9 @@ pub struct Report {
     pub steal_seconds: Option<f64>,
     /// The rows, in the order measured.
     pub rows: Vec<Row>,
-    /// The steal counter when the run began.
+    /// The steal counter when the run began (ticks).
     #[serde(skip)]
-    steal_at_start: Option<f64>,
+    steal_at_start: Option<u64>,
 }
 
 impl Report {
@@ -205,7 +205,7 @@ impl Report {
             code: Code::here(),
             steal_seconds: None,
             rows: Vec::new(),
-            steal_at_start: super::steal::steal_seconds(),
+            steal_at_start: super::steal::ticks_now(),
         }
     }
 
@@ -271,8 +271,7 @@ impl Report {
     /// Writes `bench.json` and `bench.md` into `out` (each atomically),
     /// with the steal over the run so far.
     pub fn write(&mut self, out: &Path) -> Result<()> {
-        self.steal_seconds =
-            self.steal_at_start.zip(super::steal::steal_seconds()).map(|(start, now)| (now - start).max(0.0));
+        self.steal_seconds = super::steal::seconds_between(self.steal_at_start, super::steal::ticks_now());
         let json = serde_json::to_string_pretty(self).context("serialising the bench report")? + "\n";
         for (name, text) in [("bench.json", json), ("bench.md", self.markdown())] {
             let path = out.join(name);

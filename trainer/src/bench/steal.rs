@@ -3,12 +3,18 @@
 //! machine it is why one repetition is slower than the next: the two-core
 //! updates wait at every step for a core the host has paused.
 
-/// The steal so far, in seconds, summed over this machine's CPUs (the
-/// aggregate `cpu` line of `/proc/stat`, in the kernel's clock ticks:
-/// 10 ms each at the usual 100 a second), where it can be read.
-pub fn steal_seconds() -> Option<f64> {
-    let stat = std::fs::read_to_string("/proc/stat").ok()?;
-    Some(steal_ticks(&stat)? as f64 / ticks_per_second()?)
+/// The steal so far, in the kernel's clock ticks (10 ms each at the usual
+/// 100 a second), summed over this machine's CPUs (the aggregate `cpu` line
+/// of `/proc/stat`), where it can be read.
+pub fn ticks_now() -> Option<u64> {
+    steal_ticks(&std::fs::read_to_string("/proc/stat").ok()?)
+}
+
+/// The steal between two readings of [`ticks_now`], in seconds (whole
+/// ticks, so 0.01 s steps at 100 a second), where both were read.
+pub fn seconds_between(before: Option<u64>, after: Option<u64>) -> Option<f64> {
+    let ticks = after?.saturating_sub(before?);
+    Some(ticks as f64 / ticks_per_second()?)
 }
 
 /// The steal field (the eighth number) of the aggregate `cpu` line.
@@ -34,10 +40,9 @@ fn ticks_per_second() -> Option<f64> {
 /// Runs `f`: its value, and the steal while it ran (where readable before
 /// and after).
 pub fn during<T>(f: impl FnOnce() -> T) -> (T, Option<f64>) {
-    let before = steal_seconds();
+    let before = ticks_now();
     let v = f();
-    let after = steal_seconds();
-    (v, before.zip(after).map(|(b, a)| (a - b).max(0.0)))
+    (v, seconds_between(before, ticks_now()))
 }
 
 #[cfg(test)]
@@ -55,6 +60,17 @@ mod tests {
         assert_eq!(steal_ticks("cpu0 1 2 3 4 5 6 7 8 0 0\n"), None);
         assert_eq!(steal_ticks("cpu  1 2 3 4 5 6 7\n"), None);
         assert_eq!(steal_ticks("cpu  1 2 3 4 5 6 7 x\n"), None);
+    }
+
+    #[test]
+    fn seconds_between_readings_are_whole_ticks() {
+        if let Some(hz) = ticks_per_second() {
+            assert_eq!(seconds_between(Some(15_270), Some(15_753)), Some(483.0 / hz));
+            // A counter that went back (it never should) gives no negative time.
+            assert_eq!(seconds_between(Some(10), Some(9)), Some(0.0));
+        }
+        assert_eq!(seconds_between(None, Some(9)), None);
+        assert_eq!(seconds_between(Some(9), None), None);
     }
 
     #[test]
