@@ -8,7 +8,8 @@
 # numpy, building the reservoir (W and its spectral radius) and the fit,
 # without the Python start-up. With OUT, also writes every round, the best
 # of each, the versions, the machine and the host's steal on each side of
-# every round (Linux's /proc/stat) to OUT as JSON (a temporary file
+# every round (Linux's /proc/stat; ReservoirPy's side includes its Python
+# start-up, which its seconds do not) to OUT as JSON (a temporary file
 # beside it, then a rename; a relative OUT is from the folder it was run in).
 # Usage: scripts/compare-reservoirpy.sh [UNITS] [ROUNDS] [OUT]
 set -euo pipefail

@@ -37,14 +37,19 @@ function cpuInfo() {
   const number = (name) => { const v = Number.parseInt(field(name) ?? "", 10); return Number.isNaN(v) ? null : v; };
   return { cpu: field("model name"), cpu_family: number("cpu family"), cpu_model: number("model") };
 }
+/// The unit of /proc/stat's times (USER_HZ, `getconf CLK_TCK`; 100 where
+/// that fails, as in Linux's x86 ABI).
+const ticksPerSecond = (() => {
+  try { const hz = Number.parseInt(execFileSync("getconf", ["CLK_TCK"]).toString(), 10); return hz > 0 ? hz : 100; } catch { return 100; }
+})();
 /// The host's steal so far, seconds (Linux's /proc/stat, all CPUs: the time
 /// a shared VM's host paused its cores), or null: the aggregate `cpu` line's
-/// eighth number, in USER_HZ ticks (100 a second in Linux's x86 ABI).
+/// eighth number, in clock ticks.
 function stealSeconds() {
   try {
     const f = readFileSync("/proc/stat", "utf8").match(/^cpu\s+(.*)$/m)?.[1].trim().split(/\s+/);
     const ticks = Number.parseInt(f?.[7] ?? "", 10);
-    return Number.isNaN(ticks) ? null : ticks / 100;
+    return Number.isNaN(ticks) ? null : ticks / ticksPerSecond;
   } catch { return null; }
 }
 const stealAtStart = stealSeconds();

@@ -1,6 +1,7 @@
 //! `recna bench`: wall-clock figures for the speed targets, as a table, and
 //! with `--out DIR` as `bench.json` and `bench.md` (the machine and the
-//! commit beside every repetition's time).
+//! commit beside every repetition's time, and the host's steal during each
+//! repetition and over the run).
 
 mod floors;
 mod process;

@@ -52,7 +52,9 @@ pub struct Row {
     /// Every repetition, in seconds, in the order run.
     pub times: Vec<f64>,
     /// The host's steal during each repetition, seconds, summed over this
-    /// machine's CPUs (Linux's `/proc/stat`; where it could be read).
+    /// machine's CPUs (Linux's `/proc/stat`; where it could be read). For a
+    /// row timed per run of several (the lockstep row), the whole
+    /// repetition's.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub steal_seconds: Option<Vec<f64>>,
     /// The target, if the project has one for this row.
@@ -218,8 +220,8 @@ impl Report {
         format!("| benchmark | best of {} (s) | target | notes |\n|---|---:|---|---|", self.repetitions)
     }
 
-    /// Adds a row measured `times` (seconds; the best is reported) and
-    /// prints it.
+    /// Adds a row measured `times` (each repetition's seconds, the best
+    /// reported, and its steal) and prints it.
     pub fn push(&mut self, id: &str, what: &str, times: super::Reps, target: Option<Target>, note: String) {
         let seconds = times.best();
         let super::Reps { seconds: times, steal } = times;

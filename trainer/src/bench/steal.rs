@@ -1,7 +1,8 @@
-//! The time the hypervisor took from this machine's CPUs while a
-//! repetition ran: Linux's "steal", from `/proc/stat`. On a shared virtual
-//! machine it is why one repetition is slower than the next: the two-core
-//! updates wait at every step for a core the host has paused.
+//! The time the hypervisor took from this machine's CPUs (Linux's "steal",
+//! from `/proc/stat`), while a repetition ran or over a whole run. On a
+//! shared virtual machine it is one reason a repetition is slower than the
+//! next: the two-core updates wait at every step for a core the host has
+//! paused.
 
 /// The steal so far, in the kernel's clock ticks (10 ms each at the usual
 /// 100 a second), summed over this machine's CPUs (the aggregate `cpu` line
