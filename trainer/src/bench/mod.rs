@@ -46,10 +46,14 @@ pub struct Reps {
 impl Reps {
     /// Adds a repetition.
     fn add(&mut self, seconds: f64, steal: Option<f64>) {
-        let known = self.steal.is_some() || self.seconds.is_empty();
+        let first = self.seconds.is_empty();
         self.seconds.push(seconds);
-        self.steal = match (known, steal) {
-            (true, Some(s)) => Some(self.steal.take().unwrap_or_default().into_iter().chain([s]).collect()),
+        self.steal = match (self.steal.take(), steal) {
+            (Some(mut known), Some(s)) => {
+                known.push(s);
+                Some(known)
+            }
+            (None, Some(s)) if first => Some(vec![s]),
             _ => None,
         };
     }
